@@ -1,0 +1,15 @@
+//! pumaga-core: robot models, kinematics, dynamics, obstacle geometry and collision checks
+//! for the GA planners of pumaga (Abu-Dakka 2011, chapter 2).
+//!
+//! The layout follows Pinocchio: an immutable [`model::Model`] and reusable per-thread
+//! workspaces (`kinematics::Data`, `dynamics::Data`); algorithms are functions of
+//! (model, workspace, inputs) and allocate nothing.
+
+pub mod error;
+pub mod kinematics;
+pub mod model;
+pub mod robots;
+
+pub use error::{Error, Result};
+pub use model::{Joint, JointKind, JointLimits, Link, Mdh, Model, NamedPoint, Pose, Segment};
+pub use nalgebra;

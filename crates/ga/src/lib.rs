@@ -1,0 +1,1 @@
+//! pumaga-ga: the island-model genetic algorithm engine and the planners built on it.
