@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# pumaga's whole test suite, from a fresh clone: Rust tests of every crate, then the Python
+# wheel built by maturin, installed into a fresh virtual environment, and its pytest suite.
+# Usage: scripts/test.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== cargo test --workspace"
+cargo test --workspace --locked
+
+echo "== Python: fresh virtual environment, wheel build, pytest"
+rm -rf .venv
+python3 -m venv .venv
+.venv/bin/python -m pip install --quiet --upgrade pip
+.venv/bin/python -m pip install --quiet "maturin>=1.7,<2" "pytest>=7" "numpy>=1.21"
+rm -rf target/wheels
+.venv/bin/maturin build --release --quiet --out target/wheels
+.venv/bin/python -m pip install --quiet --force-reinstall target/wheels/pumaga-*.whl
+# Run from outside the source tree so that the installed package, not python/, is tested.
+(cd python/tests && ../../.venv/bin/python -m pytest -q .)

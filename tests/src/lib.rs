@@ -1,0 +1,1 @@
+//! Fixtures shared by pumaga's integration tests.
