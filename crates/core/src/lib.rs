@@ -6,6 +6,7 @@
 //! (model, workspace, inputs) and allocate nothing.
 
 pub mod error;
+pub mod ik;
 pub mod kinematics;
 pub mod model;
 pub mod robots;
