@@ -2,26 +2,33 @@
 //!
 //! Two solvers:
 //!
-//! - [`PumaIk`] / [`puma_ik`]: the closed form of Craig (thesis eq. 2.19–2.29) for a
-//!   Puma-like arm (six revolute modified-DH joints, two parallel shoulder axes, a spherical
-//!   wrist), returning all eight branches. Craig writes it for α3 = −90°; Table A.1 has
-//!   α3 = +90° (and then α4 = −90°, α5 = +90°). The derivation below is done for both signs
-//!   `σ = sign(α3)`:
-//!   - position part (eq. 2.19–2.25): frame 4's origin in frame 3 is `(a3, −σ·d4, 0)`, so
-//!     Craig's formulas hold with his d4 replaced by `d4c = −σ·d4` (for the table, −d4):
-//!     θ1 = atan2(py, px) − atan2(d3, ±√(px² + py² − d3²)) (eq. 2.19),
+//! - [`PumaIk`] / [`puma_ik`]: the closed form of Craig 2005 that the thesis quotes
+//!   (eq. 2.19–2.29) for a Puma-like arm (six revolute modified-DH joints, parallel joint-2
+//!   and joint-3 axes, a spherical wrist), returning all eight branches. Craig (and the
+//!   thesis) write it for α3 = −90°, α4 = +90°, α5 = −90°; Table A.1 has α3 = +90°,
+//!   α4 = −90°, α5 = +90°. Re-derived here for both signs `σ = sign(α3)`:
+//!   - position (eq. 2.19–2.23), with (px, py, pz) the wrist centre in frame 0: frame 4's
+//!     origin in frame 3 is `(a3, −σ·d4, 0)`, so Craig's formulas hold with his d4 replaced
+//!     by `d4c = −σ·d4` (for the table: −d4):
+//!     q1 = atan2(py, px) − atan2(d3, ±√(px² + py² − d3²)) (eq. 2.19),
 //!     K = (px² + py² + pz² − a2² − a3² − d3² − d4c²) / (2 a2) (eq. 2.20),
-//!     θ3 = atan2(a3, d4c) − atan2(K, ±√(a3² + d4c² − K²)) (eq. 2.21),
-//!     θ23 = atan2(B·X − A·pz, A·X + B·pz) with X = c1 px + s1 py, A = a2 c3 + a3,
-//!     B = a2 s3 − d4c (eq. 2.22–2.23), θ2 = θ23 − θ3 (eq. 2.24);
-//!   - orientation part (eq. 2.26–2.29): with M = ⁰R₃ᵀ · ⁰R₆ the third column of
-//!     ³R₆ = RotX(σ90°) RotZ(θ4) RotX(−σ90°) RotZ(θ5) RotX(σ90°) RotZ(θ6) is
-//!     (σ c4 s5, −σ c5, s4 s5), so θ4 = atan2(M₃₃, σ M₁₃),
-//!     θ5 = atan2(√(M₁₃² + M₃₃²), −σ M₂₃), and θ6 = atan2(N₂₁, N₁₁) with
-//!     N = (RotX(α3) RotZ(θ4) RotX(α4) RotZ(θ5) RotX(α5))ᵀ · M; the flipped wrist is
-//!     (θ4 + π, −θ5, θ6 + π).
+//!     q3 = atan2(a3, d4c) − atan2(K, ±√(a3² + d4c² − K²)) (eq. 2.21),
+//!     q23 = atan2(B·X − A·pz, A·X + B·pz) with X = c1 px + s1 py, A = a2 c3 + a3,
+//!     B = a2 s3 − d4c (eq. 2.22; the thesis prints a minus sign before the A·X term of the
+//!     second argument, which the derivation and the FK round trip do not support),
+//!     q2 = q23 − q3 (eq. 2.23);
+//!   - orientation (eq. 2.24–2.28): with M = ⁰R₃ᵀ · ⁰R₆ (so M₁₃ = c1 c23 r13 + s1 c23 r23 −
+//!     s23 r33, M₂₃ = −c1 s23 r13 − s1 s23 r23 − c23 r33, M₃₃ = −s1 r13 + c1 r23), the third
+//!     column of ³R₆ = RotX(σ90°) RotZ(q4) RotX(−σ90°) RotZ(q5) RotX(σ90°) RotZ(q6) is
+//!     (σ c4 s5, −σ c5, s4 s5). Hence q4 = atan2(M₃₃, σ M₁₃) (eq. 2.24: for σ = +1 the second
+//!     argument changes sign), c5 = −σ M₂₃ (eq. 2.25: likewise), s5 = √(M₁₃² + M₃₃²) ≥ 0,
+//!     q5 = atan2(s5, c5) (eq. 2.26), and q6 = atan2(N₂₁, N₁₁) with
+//!     N = (RotX(α3) RotZ(q4) RotX(α4) RotZ(q5) RotX(α5))ᵀ · M = RotZ(q6) (eq. 2.27–2.28);
+//!   - the flipped wrist (q4 + π, −q5, q6 + π) (eq. 2.29).
 //!
-//!   A wrist centre offset d6 along z6 and a base height d1 are accepted as well.
+//!   A base height d1 and a flange offset d6 along z6 are accepted as well, and the joint
+//!   offsets θ of the table are honoured. Every branch is verified by FK round trips in
+//!   `tests/ik.rs`.
 //!
 //! - [`solve_pose`] / [`solve_point`]: damped least squares (Levenberg–Marquardt with
 //!   adaptive damping and joint-limit clamping) for any serial robot, on the full tool pose
@@ -66,6 +73,9 @@ pub struct IkBranch {
     /// Branch index 0..8: bit 2 selects the second θ1 root (shoulder), bit 1 the second θ3
     /// root (elbow), bit 0 the flipped wrist (θ4 + π, −θ5, θ6 + π).
     pub index: u8,
+    /// The wrist of this branch is singular (s5 ≈ 0): θ4 was set to `q_ref[3]` (`q_ref[3] + π`
+    /// when flipped) and θ6 solved for it.
+    pub wrist_singular: bool,
 }
 
 /// All eight closed-form branches, unfiltered (for diagnostics), see [`PumaIk::branches`].
@@ -73,7 +83,7 @@ pub struct IkBranch {
 pub struct IkBranches {
     /// Branch `k` has `branches[k].index == k`.
     pub branches: [IkBranch; 8],
-    /// The wrist was singular (s5 ≈ 0): θ4 was set to `q_ref[3]` and θ6 solved for it.
+    /// Some branch has a singular wrist (s5 ≈ 0, see [`IkBranch::wrist_singular`]).
     pub wrist_singular: bool,
     /// The wrist centre lay on the joint-1 axis (possible only with d3 = 0): θ1 was set to
     /// `q_ref[0]` (and `q_ref[0] + π` for the second shoulder root).
@@ -212,9 +222,9 @@ impl PumaIk {
             // The FK uses `origin`: it must be the MDH row RotX(α)·TransX(a)·TransZ(d).
             let r = rot_x(m.alpha);
             let t = Vector3::new(m.a, 0.0, 0.0) + r * Vector3::new(0.0, 0.0, m.d);
-            let err = (j.origin.rotation.matrix() - r).norm()
-                + (j.origin.translation.vector - t).norm();
-            if !(err <= 1e-9) {
+            let err =
+                (j.origin.rotation.matrix() - r).norm() + (j.origin.translation.vector - t).norm();
+            if err.is_nan() || err > 1e-9 {
                 return Err(Error::invalid(
                     field("origin"),
                     format!("{:?}", j.origin.translation.vector),
@@ -236,7 +246,8 @@ impl PumaIk {
             sigma * FRAC_PI_2,
         ];
         for i in 0..6 {
-            if !((mdh[i].alpha - want[i]).abs() <= PATTERN_TOL) {
+            let dev = (mdh[i].alpha - want[i]).abs();
+            if dev.is_nan() || dev > PATTERN_TOL {
                 return Err(Error::invalid(
                     format!("joints[{i}] ({}).mdh.alpha", model.joints[i].name),
                     mdh[i].alpha,
@@ -256,7 +267,7 @@ impl PumaIk {
             (5, "a", mdh[5].a),
         ];
         for (i, k, v) in zeros {
-            if !(v.abs() <= PATTERN_TOL) {
+            if v.is_nan() || v.abs() > PATTERN_TOL {
                 return Err(Error::invalid(
                     format!("joints[{i}] ({}).mdh.{k}", model.joints[i].name),
                     v,
@@ -264,7 +275,7 @@ impl PumaIk {
                 ));
             }
         }
-        if !(mdh[2].a.abs() > PATTERN_TOL) {
+        if mdh[2].a.is_nan() || mdh[2].a.abs() <= PATTERN_TOL {
             return Err(Error::invalid(
                 format!("joints[2] ({}).mdh.a", model.joints[2].name),
                 mdh[2].a,
@@ -367,6 +378,7 @@ impl PumaIk {
             q: [0.0; 6],
             within_limits: false,
             index: 0,
+            wrist_singular: false,
         }; 8];
         let mut wrist_singular = false;
         for (i1, &t1) in theta1.iter().enumerate() {
@@ -385,8 +397,9 @@ impl PumaIk {
                 let (m13, m23, m33) = (m[(0, 2)], m[(1, 2)], m[(2, 2)]);
                 let s5 = m13.hypot(m33);
                 let c5 = -self.sigma * m23;
-                let (t4, t5) = if s5 < WRIST_SINGULAR_EPS {
-                    wrist_singular = true;
+                let singular = s5 < WRIST_SINGULAR_EPS;
+                wrist_singular |= singular;
+                let (t4, t5) = if singular {
                     (q_ref[3] + self.offset[3], 0.0f64.atan2(c5))
                 } else {
                     (m33.atan2(self.sigma * m13), s5.atan2(c5))
@@ -418,6 +431,7 @@ impl PumaIk {
                         q,
                         within_limits: within,
                         index,
+                        wrist_singular: singular,
                     };
                 }
             }
@@ -505,7 +519,8 @@ fn check_target(target: &Pose) -> Result<()> {
             "must be finite",
         ));
     }
-    if (m.transpose() * m - Matrix3::identity()).norm() > 1e-6 || (m.determinant() - 1.0).abs() > 1e-6
+    if (m.transpose() * m - Matrix3::identity()).norm() > 1e-6
+        || (m.determinant() - 1.0).abs() > 1e-6
     {
         return Err(Error::invalid(
             "target.rotation",
@@ -520,7 +535,11 @@ fn check_target(target: &Pose) -> Result<()> {
 /// near angle π (where the skew part vanishes).
 pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     let cos = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let w = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+    let w = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
     let angle = cos.acos();
     if angle < 1e-6 {
         // sin θ ≈ θ: ω ≈ vee(R − Rᵀ)/2 (first order, exact to O(θ³)).
@@ -670,8 +689,12 @@ pub fn solve_point<'w>(
     q_start: &[f64],
     opts: &NumIkOptions,
 ) -> Result<&'w [f64]> {
-    for k in 0..3 {
-        crate::error::check_finite(&format!("target[{k}]"), target[k])?;
+    if !target.iter().all(|v| v.is_finite()) {
+        return Err(Error::invalid(
+            "target",
+            format!("{target:?}"),
+            "must be finite",
+        ));
     }
     let pt = target.coords;
     let tp = opts.position_tolerance;
@@ -775,8 +798,7 @@ where
             1.0
         };
         for (j, joint) in model.joints.iter().enumerate() {
-            ws.q_trial[j] =
-                (ws.q[j] + scale * ws.dq[j]).clamp(joint.limits.min, joint.limits.max);
+            ws.q_trial[j] = (ws.q[j] + scale * ws.dq[j]).clamp(joint.limits.min, joint.limits.max);
         }
         forward_unchecked(model, &mut ws.data, &ws.q_trial);
         let e_trial = error(&ws.data);

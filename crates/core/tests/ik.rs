@@ -111,7 +111,11 @@ fn general_puma(sigma: f64) -> Model {
 
 /// Every branch (in limits or not) reproduces the target; the returned solutions are the
 /// in-limit branches, within limits, sorted by distance to `q_ref`, and contain `q`.
-fn check_round_trip(m: &Model, q: &[f64; 6], q_ref: &[f64; 6]) -> std::result::Result<(), TestCaseError> {
+fn check_round_trip(
+    m: &Model,
+    q: &[f64; 6],
+    q_ref: &[f64; 6],
+) -> std::result::Result<(), TestCaseError> {
     let target = fk(m, q);
     let all = puma_ik_branches(m, &target, q_ref).unwrap();
     for (k, b) in all.branches.iter().enumerate() {
@@ -135,7 +139,12 @@ fn check_round_trip(m: &Model, q: &[f64; 6], q_ref: &[f64; 6]) -> std::result::R
         .iter()
         .map(|s| angle_distance(s, q))
         .fold(f64::INFINITY, f64::min);
-    prop_assert!(nearest < 1e-6, "original {:?} not among {:?}", q, sols.as_slice());
+    prop_assert!(
+        nearest < 1e-6,
+        "original {:?} not among {:?}",
+        q,
+        sols.as_slice()
+    );
     Ok(())
 }
 
@@ -144,7 +153,11 @@ fn design_check_values_round_trip() {
     let m = puma560();
     let ik = PumaIk::new(&m).unwrap();
     for (q, wc, g4) in [
-        ([0.0; 6], [0.41148, 0.14909, 0.43180], [0.41148, 0.14909, 0.69880]),
+        (
+            [0.0; 6],
+            [0.41148, 0.14909, 0.43180],
+            [0.41148, 0.14909, 0.69880],
+        ),
         (
             example1_start(),
             [-0.46735, -0.49034, -0.06058],
@@ -158,7 +171,11 @@ fn design_check_values_round_trip() {
         check_round_trip(&m, &q, &q).unwrap();
         // With q_ref = q the nearest solution is q itself.
         let sols = ik.solve(&target, &q).unwrap();
-        assert!(sq_dist(sols.best(), &q) < 1e-18, "{:?} vs {q:?}", sols.best());
+        assert!(
+            sq_dist(sols.best(), &q) < 1e-18,
+            "{:?} vs {q:?}",
+            sols.best()
+        );
     }
 }
 
@@ -170,7 +187,8 @@ fn general_puma_like_models_round_trip_both_alpha_signs() {
         let ik = PumaIk::new(&m).unwrap();
         let mut hits = 0;
         for k in 0..40 {
-            let u = [0.13, 0.71, 0.37, 0.52, 0.91, 0.27].map(|x: f64| (x + 0.173 * k as f64).fract());
+            let u =
+                [0.13, 0.71, 0.37, 0.52, 0.91, 0.27].map(|x: f64| (x + 0.173 * k as f64).fract());
             let q = in_limits(&m, u);
             if q[4].sin().abs() < 1e-3 {
                 continue;
@@ -227,6 +245,32 @@ fn unreachable_poses_are_reported() {
 }
 
 #[test]
+fn shoulder_singularity_takes_q1_from_q_ref() {
+    // With d3 = 0 the wrist centre can lie on the joint-1 axis: q1 is then free.
+    let mut m = puma560();
+    let j = &m.joints[2];
+    let mut row = j.mdh.unwrap();
+    row.d = 0.0;
+    m.joints[2] = Joint::from_mdh(j.name.clone(), j.kind, row, j.limits);
+    let (a2, a3, d4): (f64, f64, f64) = (0.4318, -0.02032, 0.4318);
+    // q3 = 0: X = (a2 + a3) c2 + d4 s2 = 0.
+    let q = [0.2, (-(a2 + a3) / d4).atan(), 0.0, 0.3, 0.5, -0.4];
+    let target = fk(&m, &q);
+    let ik = PumaIk::new(&m).unwrap();
+    let wc = ik.wrist_centre(&target);
+    assert!(wc.x.hypot(wc.y) < 1e-12, "{wc:?}");
+    let q_ref = [0.7, -0.8, 0.1, 0.0, 0.4, 0.0];
+    let all = ik.branches(&target, &q_ref).unwrap();
+    assert!(all.shoulder_singular);
+    for b in &all.branches {
+        assert!(b.q.iter().all(|x| x.is_finite()), "{:?}", b.q);
+        assert!(pose_error(&fk(&m, &b.q), &target) < 1e-9);
+    }
+    let sols = ik.solve(&target, &q_ref).unwrap();
+    assert!(sols.iter().any(|s| (s[0] - q_ref[0]).abs() < 1e-12));
+}
+
+#[test]
 fn no_branch_within_limits_is_reported() {
     let mut m = puma560();
     m.joints[0].limits = JointLimits::position(-0.1, 0.1);
@@ -248,7 +292,11 @@ fn joint6_wraps_into_its_266_degree_range_towards_q_ref() {
     // q6 − 2π = −4.28 rad lies within ±266° (±4.64 rad): with q_ref there it is chosen.
     let q_ref = [0.3, -0.7, 0.5, 0.4, 0.6, -4.0];
     let sols = puma_ik(&m, &target, &q_ref).unwrap();
-    assert!((sols.best()[5] - (2.0 - TAU)).abs() < 1e-9, "{:?}", sols.best());
+    assert!(
+        (sols.best()[5] - (2.0 - TAU)).abs() < 1e-9,
+        "{:?}",
+        sols.best()
+    );
     let sols = puma_ik(&m, &target, &q).unwrap();
     assert!((sols.best()[5] - 2.0).abs() < 1e-9);
 }
@@ -293,8 +341,14 @@ fn non_puma_models_are_rejected() {
         m.joints[i] = Joint::from_mdh(j.name.clone(), j.kind, row, j.limits);
         m
     };
-    expect(&rebuild(3, &|r| r.alpha = 0.0), "joints[3] (joint4).mdh.alpha");
-    expect(&rebuild(5, &|r| r.alpha = -r.alpha), "joints[5] (joint6).mdh.alpha");
+    expect(
+        &rebuild(3, &|r| r.alpha = 0.0),
+        "joints[3] (joint4).mdh.alpha",
+    );
+    expect(
+        &rebuild(5, &|r| r.alpha = -r.alpha),
+        "joints[5] (joint6).mdh.alpha",
+    );
     expect(&rebuild(4, &|r| r.a = 0.05), "joints[4] (joint5).mdh.a");
     expect(&rebuild(1, &|r| r.d = 0.05), "joints[1] (joint2).mdh.d");
     expect(&rebuild(2, &|r| r.a = 0.0), "joints[2] (joint3).mdh.a");
@@ -320,12 +374,17 @@ fn rotation_log_inverts_exp_up_to_pi() {
         let r = Rotation3::new(axis * angle);
         let w = rotation_log(r.matrix());
         let back = Rotation3::new(w);
-        assert!((back.matrix() - r.matrix()).norm() < 1e-9, "angle {angle}: {w:?}");
+        assert!(
+            (back.matrix() - r.matrix()).norm() < 1e-9,
+            "angle {angle}: {w:?}"
+        );
         assert!((w.norm() - angle).abs() < 1e-9, "angle {angle}: {w:?}");
     }
 }
 
-/// Puma with an extra seventh revolute joint after the wrist (a redundant arm).
+/// Puma with an extra seventh revolute joint after the wrist (a redundant arm). Its axis is
+/// offset by a = 0.1 m so that it does not pass through the wrist centre (four wrist axes
+/// through one point would add no dof).
 fn seven_dof() -> Model {
     let mut m = puma560();
     let mut j = Joint::from_mdh(
@@ -333,7 +392,7 @@ fn seven_dof() -> Model {
         JointKind::Revolute,
         Mdh {
             alpha: -90.0 * DEG,
-            a: 0.0,
+            a: 0.1,
             d: 0.08,
             theta: 0.0,
         },
@@ -344,6 +403,16 @@ fn seven_dof() -> Model {
     m.links.push(Link::massless());
     m.validate().unwrap();
     m
+}
+
+/// The closed-form branch index (shoulder, elbow, wrist bits) of a Puma configuration.
+fn branch_of(m: &Model, q: &[f64]) -> u8 {
+    let all = puma_ik_branches(&wide_puma(), &fk(m, q), q).unwrap();
+    all.branches
+        .iter()
+        .min_by(|a, b| angle_distance(&a.q, q).total_cmp(&angle_distance(&b.q, q)))
+        .unwrap()
+        .index
 }
 
 fn unit6() -> impl Strategy<Value = [f64; 6]> {
@@ -388,12 +457,16 @@ proptest! {
             prop_assert!(pose_error(&fk(&m, &b.q), &target) < 1e-9);
         }
         let sols = puma_ik(&m, &target, &q_ref).unwrap();
-        // The free joint 4 takes q_ref[3] in the non-flipped branches.
-        for (s, &k) in sols.iter().zip(sols.branch_indices()) {
-            prop_assert!(s.iter().all(|x| x.is_finite()));
-            if k & 1 == 0 {
-                prop_assert!((s[3] - q_ref[3]).abs() < 1e-12);
+        // The free joint 4 takes q_ref[3] in the non-flipped branches of the singular arm
+        // configurations (the original shoulder/elbow branch at least).
+        prop_assert!(all.branches.iter().filter(|b| b.wrist_singular).count() >= 2);
+        for b in &all.branches {
+            if b.wrist_singular && b.index & 1 == 0 {
+                prop_assert!((b.q[3] - q_ref[3]).abs() < 1e-12, "{:?} vs {:?}", b.q, q_ref);
             }
+        }
+        for s in sols.iter() {
+            prop_assert!(s.iter().all(|x| x.is_finite()));
         }
     }
 
@@ -403,6 +476,9 @@ proptest! {
         let q = in_limits(&m, u.map(|x| 0.05 + 0.9 * x));
         let target = fk(&m, &q);
         let start: Vec<f64> = q.iter().zip(du).map(|(a, d)| a + d).collect();
+        // A local solver converges within the basin of the start: keep the start in the same
+        // closed-form branch (shoulder, elbow, wrist sign) as the target configuration.
+        prop_assume!(branch_of(&m, &q) == branch_of(&m, &start));
         let mut ws = IkWorkspace::new(&m);
         let sol = solve_pose(&m, &mut ws, &target, &start, &NumIkOptions::default()).unwrap().to_vec();
         prop_assert!(m.within_limits(&sol));
@@ -446,12 +522,71 @@ fn numerical_ik_reports_no_convergence_for_unreachable_targets() {
     assert!(matches!(e, Error::NoConvergence { .. }), "{e}");
     let e = solve_point(&m, &mut ws, &Point3::new(3.0, 0.0, 0.0), &[0.0; 6], &opts).unwrap_err();
     assert!(matches!(e, Error::NoConvergence { .. }), "{e}");
-    // The arm still gets as close as it can: the residual is the distance beyond its reach.
-    assert!(ws.residual() > 2.0 && ws.residual() < 3.0, "{}", ws.residual());
+    // The arm still gets as close as it can: the largest distance of the tool point from the
+    // shoulder is |wrist centre|max + 0.267 m = √(d3² + (a2 + √(a3² + d4²))²) + 0.267 m.
+    let reach = (0.14909f64.powi(2)
+        + (0.4318 + (0.02032f64.powi(2) + 0.4318f64.powi(2)).sqrt()).powi(2))
+    .sqrt()
+        + 0.267;
+    let gap = ws.residual() - (3.0 - reach);
+    assert!(
+        (-1e-9..1e-3).contains(&gap),
+        "residual {} reach {reach}",
+        ws.residual()
+    );
     // A workspace of another robot is refused.
     let mut small = IkWorkspace::new(&seven_dof());
     assert!(matches!(
         solve_pose(&m, &mut small, &far, &[0.0; 6], &opts),
         Err(Error::WrongLength { .. })
     ));
+}
+
+/// Counts heap allocations made by the current thread (the tests run in parallel threads).
+struct CountingAlloc;
+
+thread_local! {
+    static ALLOCS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+fn allocations() -> usize {
+    ALLOCS.with(|c| c.get())
+}
+
+#[test]
+fn solvers_do_not_allocate() {
+    let m = puma560();
+    let ik = PumaIk::new(&m).unwrap();
+    let q = [0.3, -0.7, 0.5, 0.4, 0.6, 2.0];
+    let target = fk(&m, &q);
+    let point = Point3::from(target.translation.vector);
+    let start = [0.35, -0.65, 0.45, 0.5, 0.55, 2.1];
+    let mut ws = IkWorkspace::new(&m);
+    let opts = NumIkOptions::default();
+    let before = allocations();
+    let sols = ik.solve(&target, &q).unwrap();
+    let all = ik.branches(&target, &q).unwrap();
+    let sols2 = puma_ik(&m, &target, &q).unwrap();
+    let n_pose = solve_pose(&m, &mut ws, &target, &start, &opts).unwrap()[0];
+    let n_point = solve_point(&m, &mut ws, &point, &start, &opts).unwrap()[0];
+    let after = allocations();
+    assert_eq!(after - before, 0, "the IK solvers allocated");
+    // The counter does see allocations.
+    let v = std::hint::black_box(vec![1u8; 16]);
+    assert!(allocations() > after && v.len() == 16);
+    assert_eq!(sols, sols2);
+    assert!(all.valid().count() == sols.len() && n_pose.is_finite() && n_point.is_finite());
 }
