@@ -5,6 +5,7 @@
 //! workspaces (`kinematics::Data`, `dynamics::Data`); algorithms are functions of
 //! (model, workspace, inputs) and allocate nothing.
 
+pub mod dynamics;
 pub mod error;
 pub mod kinematics;
 pub mod model;
