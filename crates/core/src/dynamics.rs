@@ -405,13 +405,13 @@ pub fn kinetic_energy_unchecked(model: &Model, data: &mut Data, q: &[f64], qd: &
     let mut w_p = Vector3::zeros();
     let mut v_p = Vector3::zeros();
     let mut e = 0.0;
-    for i in 0..model.dof() {
+    for (i, &qdi) in qd.iter().enumerate().take(model.dof()) {
         let r = &data.rot[i];
         let w_r = r.tr_mul(&w_p);
         let v_r = r.tr_mul(&(v_p + w_p.cross(&data.pos[i])));
         let (w, v) = match model.joints[i].kind {
-            JointKind::Revolute => (w_r + ez * qd[i], v_r),
-            JointKind::Prismatic => (w_r, v_r + ez * qd[i]),
+            JointKind::Revolute => (w_r + ez * qdi, v_r),
+            JointKind::Prismatic => (w_r, v_r + ez * qdi),
         };
         let link = &model.links[i];
         let vc = v + w.cross(&link.com);

@@ -621,7 +621,8 @@ fn hot_functions_allocate_nothing() {
     assert!(e.is_finite());
 }
 
-/// Rough timing of the hot inverse dynamics (run with
+/// Rough timing of the hot inverse dynamics: the best of 200 batches of 5000 calls, so that
+/// a loaded machine's preemptions do not count (run with
 /// `cargo test --release -p pumaga-core --test dynamics -- --ignored --nocapture`).
 #[test]
 #[ignore]
@@ -632,14 +633,17 @@ fn rnea_timing() {
     let qd = [0.3, -0.2, 0.5, 1.0, -0.7, 0.4];
     let qdd = [1.0, 2.0, -1.0, 0.5, 0.2, -3.0];
     let mut tau = [0.0; 6];
-    let n = 1_000_000;
+    let n = 5000;
     let mut acc = 0.0;
-    let start = std::time::Instant::now();
-    for k in 0..n {
-        q[0] = (k as f64) * 1e-6;
-        dynamics::rnea_unchecked(&m, &mut d, std::hint::black_box(&q), &qd, &qdd, &mut tau);
-        acc += tau[1];
+    let mut best = f64::INFINITY;
+    for _ in 0..200 {
+        let start = std::time::Instant::now();
+        for k in 0..n {
+            q[0] = (k as f64) * 1e-6;
+            dynamics::rnea_unchecked(&m, &mut d, std::hint::black_box(&q), &qd, &qdd, &mut tau);
+            acc += tau[1];
+        }
+        best = best.min(start.elapsed().as_secs_f64() / n as f64);
     }
-    let dt = start.elapsed().as_secs_f64() / n as f64;
-    println!("rnea_unchecked: {:.3} µs per call ({acc})", dt * 1e6);
+    println!("rnea_unchecked: {:.3} µs per call ({acc})", best * 1e6);
 }
