@@ -1,0 +1,1020 @@
+//! Tests of the robot-agnostic GA engine with toy problems.
+
+use proptest::prelude::*;
+use pumaga_core::Error;
+use pumaga_ga::engine::{
+    run, GaParams, GaRng, IslandGa, IslandModel, Offspring, Problem, Scaling, Selection, Selector,
+    SteadyState, Termination,
+};
+use rand::{Rng, SeedableRng};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+// ---------------------------------------------------------------- allocation counter
+struct Counting;
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        System.realloc(ptr, layout, new_size)
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+fn allocations() -> u64 {
+    ALLOCS.with(|c| c.get())
+}
+
+// ---------------------------------------------------------------- toy problems
+
+/// Minimise Σ x² over [-5, 5]^D (optimum 0 at the origin). Real-coded: blend crossover,
+/// multi-scale single-gene mutation. Operators allocate nothing (they overwrite the kid
+/// buffers in place).
+struct Sphere {
+    dim: usize,
+}
+
+impl Problem for Sphere {
+    type Genome = Vec<f64>;
+    type Workspace = ();
+    fn workspace(&self) {}
+    fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<Vec<f64>> {
+        Some((0..self.dim).map(|_| rng.random_range(-5.0..5.0)).collect())
+    }
+    fn evaluate(&self, _: &mut (), g: &Vec<f64>) -> f64 {
+        g.iter().map(|x| x * x).sum()
+    }
+    fn crossover(
+        &self,
+        _: &mut (),
+        mom: &Vec<f64>,
+        dad: &Vec<f64>,
+        k1: &mut Vec<f64>,
+        k2: &mut Vec<f64>,
+        rng: &mut GaRng,
+    ) -> Offspring {
+        k1.clear();
+        k2.clear();
+        for (a, b) in mom.iter().zip(dad) {
+            let u: f64 = rng.random_range(-0.25..1.25);
+            k1.push(a + u * (b - a));
+            k2.push(b + u * (a - b));
+        }
+        Offspring::Two
+    }
+    fn mutate(&self, _: &mut (), g: &mut Vec<f64>, rng: &mut GaRng) -> bool {
+        let i = rng.random_range(0..g.len());
+        let scale = 10f64.powi(-rng.random_range(0..7));
+        g[i] += scale * rng.random_range(-1.0..1.0);
+        true
+    }
+}
+
+/// Genomes tagged with the island that created them (the workspace knows its island because
+/// workspaces are created in island order). Objective = value; operators copy only.
+struct Tagged {
+    next_island: AtomicUsize,
+}
+
+impl Problem for Tagged {
+    type Genome = (usize, f64);
+    type Workspace = usize;
+    fn workspace(&self) -> usize {
+        self.next_island.fetch_add(1, Ordering::SeqCst)
+    }
+    fn create(&self, ws: &mut usize, rng: &mut GaRng) -> Option<(usize, f64)> {
+        Some((*ws, rng.random_range(0.0..100.0)))
+    }
+    fn evaluate(&self, _: &mut usize, g: &(usize, f64)) -> f64 {
+        g.1
+    }
+    fn crossover(
+        &self,
+        _: &mut usize,
+        _: &(usize, f64),
+        _: &(usize, f64),
+        _: &mut (usize, f64),
+        _: &mut (usize, f64),
+        _: &mut GaRng,
+    ) -> Offspring {
+        Offspring::None
+    }
+    fn mutate(&self, _: &mut usize, _: &mut (usize, f64), _: &mut GaRng) -> bool {
+        false
+    }
+}
+
+/// Integers 0..40, objective = value; `same` is equality. Crossover = midpoint (one child),
+/// mutation = ±1..3 clamped.
+struct Discrete;
+
+impl Problem for Discrete {
+    type Genome = u32;
+    type Workspace = ();
+    fn workspace(&self) {}
+    fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<u32> {
+        Some(rng.random_range(0..40))
+    }
+    fn evaluate(&self, _: &mut (), g: &u32) -> f64 {
+        *g as f64
+    }
+    fn crossover(
+        &self,
+        _: &mut (),
+        a: &u32,
+        b: &u32,
+        k1: &mut u32,
+        _: &mut u32,
+        _: &mut GaRng,
+    ) -> Offspring {
+        *k1 = (a + b) / 2;
+        Offspring::One
+    }
+    fn mutate(&self, _: &mut (), g: &mut u32, rng: &mut GaRng) -> bool {
+        let d: i64 = rng.random_range(-3..=3);
+        let new = (*g as i64 + d).clamp(0, 39) as u32;
+        let changed = new != *g;
+        *g = new;
+        changed
+    }
+    fn same(&self, a: &u32, b: &u32) -> bool {
+        a == b
+    }
+}
+
+/// Every individual has the same objective: nothing can ever improve.
+struct Flat;
+
+impl Problem for Flat {
+    type Genome = f64;
+    type Workspace = ();
+    fn workspace(&self) {}
+    fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<f64> {
+        Some(rng.random())
+    }
+    fn evaluate(&self, _: &mut (), _: &f64) -> f64 {
+        1.0
+    }
+    fn crossover(
+        &self,
+        _: &mut (),
+        a: &f64,
+        b: &f64,
+        k1: &mut f64,
+        k2: &mut f64,
+        _: &mut GaRng,
+    ) -> Offspring {
+        *k1 = *b;
+        *k2 = *a;
+        Offspring::Two
+    }
+    fn mutate(&self, _: &mut (), g: &mut f64, rng: &mut GaRng) -> bool {
+        *g = rng.random();
+        true
+    }
+}
+
+/// `create` succeeds with probability `p_create`; half of the created genomes are infeasible.
+struct Flaky {
+    p_create: f64,
+}
+
+impl Problem for Flaky {
+    type Genome = f64;
+    type Workspace = ();
+    fn workspace(&self) {}
+    fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<f64> {
+        if rng.random_bool(self.p_create) {
+            Some(rng.random_range(-1.0..1.0))
+        } else {
+            None
+        }
+    }
+    fn evaluate(&self, _: &mut (), g: &f64) -> f64 {
+        if *g < 0.0 {
+            f64::INFINITY
+        } else {
+            *g
+        }
+    }
+    fn crossover(
+        &self,
+        _: &mut (),
+        a: &f64,
+        b: &f64,
+        k1: &mut f64,
+        _: &mut f64,
+        _: &mut GaRng,
+    ) -> Offspring {
+        *k1 = 0.5 * (a + b);
+        Offspring::One
+    }
+    fn mutate(&self, _: &mut (), g: &mut f64, rng: &mut GaRng) -> bool {
+        *g += rng.random_range(-0.1..0.1);
+        true
+    }
+}
+
+fn sphere_params() -> GaParams {
+    GaParams {
+        population_size: 30,
+        islands: 4,
+        replacement: 6,
+        crossover_probability: 0.9,
+        mutation_probability: 0.3,
+        migration_count: 3,
+        max_generations: 60,
+        ..GaParams::default()
+    }
+}
+
+// ---------------------------------------------------------------- selection
+
+fn frequencies(sel: &Selector, draws: usize, seed: u64) -> Vec<f64> {
+    let mut rng = GaRng::seed_from_u64(seed);
+    let mut counts = vec![0usize; sel.len()];
+    for _ in 0..draws {
+        counts[sel.select(&mut rng)] += 1;
+    }
+    counts.iter().map(|&c| c as f64 / draws as f64).collect()
+}
+
+fn assert_matches(freq: &[f64], expected: &[f64], draws: usize) {
+    for (i, (&f, &p)) in freq.iter().zip(expected).enumerate() {
+        let sigma = (p * (1.0 - p) / draws as f64).sqrt();
+        assert!(
+            (f - p).abs() <= 5.0 * sigma + 1e-12,
+            "index {i}: frequency {f} vs probability {p} (σ = {sigma})"
+        );
+    }
+}
+
+#[test]
+fn roulette_linear_scaling_is_proportional_and_ignores_infeasible() {
+    let params = GaParams {
+        selection_pressure: 3.0,
+        ..GaParams::default()
+    };
+    let mut sel = Selector::new(&params);
+    sel.update([1.0, 2.0, 3.0, f64::INFINITY]);
+    // Weights 1 + 2 (3 − f)/2: 3, 2, 1, 0.
+    let expected = [3.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0, 0.0];
+    for (i, p) in expected.iter().enumerate() {
+        assert!((sel.probability(i) - p).abs() < 1e-15);
+    }
+    let draws = 120_000;
+    let freq = frequencies(&sel, draws, 7);
+    assert_matches(&freq, &expected, draws);
+    assert_eq!(freq[3], 0.0, "an infeasible individual was selected");
+}
+
+#[test]
+fn roulette_rank_scaling_ignores_spread() {
+    let params = GaParams {
+        scaling: Scaling::Rank,
+        selection_pressure: 2.0,
+        ..GaParams::default()
+    };
+    let mut sel = Selector::new(&params);
+    sel.update([1.0, 1.001, 100.0, f64::INFINITY, f64::NAN]);
+    // Ranks 0, 1, 2 of three feasible: weights 2, 1.5, 1.
+    let expected = [2.0 / 4.5, 1.5 / 4.5, 1.0 / 4.5, 0.0, 0.0];
+    let draws = 90_000;
+    let freq = frequencies(&sel, draws, 11);
+    assert_matches(&freq, &expected, draws);
+    assert_eq!(freq[3] + freq[4], 0.0);
+
+    // Linear scaling of the same objectives puts the first two almost level.
+    let mut lin = Selector::new(&GaParams::default());
+    lin.update([1.0, 1.001, 100.0, f64::INFINITY, f64::NAN]);
+    assert!((lin.probability(0) - lin.probability(1)).abs() < 1e-4);
+    assert!((lin.probability(0) / lin.probability(2) - 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn roulette_with_all_infeasible_or_equal_is_uniform() {
+    let mut sel = Selector::new(&GaParams::default());
+    sel.update([f64::INFINITY; 4]);
+    let draws = 40_000;
+    assert_matches(&frequencies(&sel, draws, 3), &[0.25; 4], draws);
+    sel.update([2.5; 4]);
+    assert_matches(&frequencies(&sel, draws, 4), &[0.25; 4], draws);
+}
+
+#[test]
+fn tournament_selection_probabilities() {
+    let params = GaParams {
+        selection: Selection::Tournament,
+        tournament_size: 3,
+        ..GaParams::default()
+    };
+    let mut sel = Selector::new(&params);
+    sel.update([0.5, 1.0, 2.0, 4.0, f64::INFINITY]);
+    let n = 5.0f64;
+    let expected: Vec<f64> = (0..5)
+        .map(|i| ((n - i as f64) / n).powi(3) - ((n - i as f64 - 1.0) / n).powi(3))
+        .collect();
+    let total: f64 = (0..5).map(|i| sel.probability(i)).sum();
+    assert!((total - 1.0).abs() < 1e-12);
+    for (i, p) in expected.iter().enumerate() {
+        assert!((sel.probability(i) - p).abs() < 1e-12);
+    }
+    let draws = 100_000;
+    assert_matches(&frequencies(&sel, draws, 5), &expected, draws);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    /// Whatever the objectives, roulette probabilities sum to one, are ordered like the
+    /// objectives, are zero exactly for infeasible ones (if any is feasible), and the best
+    /// feasible has `pressure` times the weight of the worst feasible.
+    #[test]
+    fn roulette_probabilities_are_ordered(
+        mut obj in prop::collection::vec(prop_oneof![4 => -1e3..1e3f64, 1 => Just(f64::INFINITY)], 1..20),
+        pressure in 1.0..5.0f64,
+        rank in any::<bool>(),
+    ) {
+        obj.sort_by(|a, b| a.total_cmp(b));
+        let params = GaParams {
+            selection_pressure: pressure,
+            scaling: if rank { Scaling::Rank } else { Scaling::Linear },
+            ..GaParams::default()
+        };
+        let mut sel = Selector::new(&params);
+        sel.update(obj.iter().copied());
+        let p: Vec<f64> = (0..obj.len()).map(|i| sel.probability(i)).collect();
+        prop_assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        let feasible: Vec<usize> = (0..obj.len()).filter(|&i| obj[i].is_finite()).collect();
+        for i in 1..obj.len() {
+            prop_assert!(p[i] <= p[i - 1] + 1e-12);
+        }
+        if let (Some(&b), Some(&w)) = (feasible.first(), feasible.last()) {
+            for i in 0..obj.len() {
+                prop_assert_eq!(p[i] == 0.0, !obj[i].is_finite());
+            }
+            if obj[w] > obj[b] {
+                prop_assert!((p[b] / p[w] - pressure).abs() < 1e-9 * pressure);
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------- steady state
+
+#[test]
+fn steady_state_keeps_population_sorted_and_elitist() {
+    let problem = Sphere { dim: 6 };
+    let params = GaParams {
+        islands: 1,
+        population_size: 20,
+        replacement: 20,
+        mutation_probability: 1.0,
+        ..GaParams::default()
+    };
+    let mut ga = SteadyState::new();
+    let mut rng = GaRng::seed_from_u64(1);
+    ga.initialise(&problem, &mut (), &params, &mut rng).unwrap();
+    assert_eq!(ga.population().len(), 20);
+    assert_eq!(ga.evaluations(), 20);
+    let mut best = ga.best().unwrap().objective;
+    for _ in 0..100 {
+        ga.step(&problem, &mut (), &mut rng);
+        let pop = ga.population();
+        assert_eq!(pop.len(), 20);
+        assert!(pop.windows(2).all(|w| w[0].objective <= w[1].objective));
+        for m in pop {
+            assert_eq!(
+                m.objective.to_bits(),
+                problem.evaluate(&mut (), &m.genome).to_bits()
+            );
+        }
+        assert!(pop[0].objective <= best);
+        best = pop[0].objective;
+    }
+    assert_eq!(ga.generation(), 100);
+}
+
+#[test]
+fn steady_state_step_allocates_nothing_after_warm_up() {
+    let problem = Sphere { dim: 6 };
+    let params = GaParams {
+        islands: 1,
+        reject_duplicates: true,
+        refine_probability: 0.5,
+        ..GaParams::default()
+    };
+    let mut ga = SteadyState::new();
+    let mut rng = GaRng::seed_from_u64(2);
+    ga.initialise(&problem, &mut (), &params, &mut rng).unwrap();
+    for _ in 0..20 {
+        ga.step(&problem, &mut (), &mut rng);
+    }
+    let before = allocations();
+    let evals = ga.evaluations();
+    for _ in 0..200 {
+        ga.step(&problem, &mut (), &mut rng);
+    }
+    assert!(ga.evaluations() > evals + 500);
+    assert_eq!(allocations() - before, 0, "the GA loop allocated");
+}
+
+#[test]
+fn duplicate_rejection_keeps_population_distinct() {
+    let check = |reject: bool| -> bool {
+        let params = GaParams {
+            islands: 1,
+            population_size: 20,
+            replacement: 5,
+            crossover_probability: 0.5,
+            mutation_probability: 0.3,
+            reject_duplicates: reject,
+            ..GaParams::default()
+        };
+        let mut ga = SteadyState::new();
+        let mut rng = GaRng::seed_from_u64(9);
+        ga.initialise(&Discrete, &mut (), &params, &mut rng)
+            .unwrap();
+        let mut ever_duplicate = false;
+        for _ in 0..200 {
+            let pop = ga.population();
+            let mut values: Vec<u32> = pop.iter().map(|m| m.genome).collect();
+            values.sort();
+            values.dedup();
+            ever_duplicate |= values.len() < pop.len();
+            ga.step(&Discrete, &mut (), &mut rng);
+        }
+        if reject {
+            // Distinct values from 0..40 with selection towards 0: the best 20 is 0..20.
+            let best: Vec<u32> = ga.population().iter().map(|m| m.genome).collect();
+            assert_eq!(best, (0..20).collect::<Vec<_>>());
+        }
+        ever_duplicate
+    };
+    assert!(!check(true), "a duplicate entered the population");
+    assert!(
+        check(false),
+        "without rejection, copies of parents should appear"
+    );
+}
+
+#[test]
+fn creation_retries_and_failure() {
+    let params = GaParams {
+        islands: 2,
+        population_size: 10,
+        replacement: 2,
+        migration_count: 1,
+        max_generations: 20,
+        ..GaParams::default()
+    };
+    // A create that fails 80 % of the time still fills the populations.
+    let res = run(&Flaky { p_create: 0.2 }, &params, 3).unwrap();
+    assert!(res.is_feasible());
+    assert!(res.best_objective >= 0.0 && res.best_objective < 0.2);
+    assert_eq!(res.generations, 20);
+    // A create that never succeeds is an error naming the island.
+    match IslandModel::new(&Flaky { p_create: 0.0 }, &params, 3) {
+        Err(Error::NoConvergence { reason }) => {
+            assert!(reason.contains("island 0"), "{reason}");
+            assert!(reason.contains("100 attempts"), "{reason}");
+        }
+        Err(e) => panic!("wrong error {e}"),
+        Ok(_) => panic!("expected an error"),
+    }
+}
+
+#[test]
+fn too_few_creations_fill_with_copies() {
+    // 10 slots × 1 attempt with 30 % success: a few individuals, the rest copies.
+    let params = GaParams {
+        islands: 1,
+        population_size: 10,
+        replacement: 2,
+        create_attempts: 1,
+        ..GaParams::default()
+    };
+    let mut ga = SteadyState::new();
+    let mut rng = GaRng::seed_from_u64(5);
+    ga.initialise(&Flaky { p_create: 0.3 }, &mut (), &params, &mut rng)
+        .unwrap();
+    let pop = ga.population();
+    assert_eq!(pop.len(), 10);
+    assert!(ga.evaluations() < 10);
+    assert!(pop.windows(2).all(|w| w[0].objective <= w[1].objective));
+}
+
+// ---------------------------------------------------------------- island model
+
+#[test]
+fn migration_follows_the_stepping_stone_ring() {
+    let problem = Tagged {
+        next_island: AtomicUsize::new(0),
+    };
+    let k = 4;
+    let params = GaParams {
+        islands: k,
+        population_size: 10,
+        replacement: 3,
+        crossover_probability: 0.0,
+        mutation_probability: 0.0,
+        migration_count: 2,
+        ..GaParams::default()
+    };
+    let mut model = IslandModel::new(&problem, &params, 42).unwrap();
+    model.evolve(1, None);
+    assert_eq!(model.generation(), 1);
+    let before: Vec<Vec<(usize, f64)>> = (0..k)
+        .map(|i| {
+            let pop = model.island(i).population();
+            assert!(
+                pop.iter().all(|m| m.genome.0 == i),
+                "island {i} holds foreign tags"
+            );
+            pop.iter().map(|m| m.genome).collect()
+        })
+        .collect();
+    model.migrate();
+    for i in 0..k {
+        let from = (i + k - 1) % k;
+        let pop = model.island(i).population();
+        assert_eq!(pop.len(), 10);
+        assert!(pop.windows(2).all(|w| w[0].objective <= w[1].objective));
+        let mut immigrants: Vec<(usize, f64)> = pop
+            .iter()
+            .filter(|m| m.genome.0 != i)
+            .map(|m| m.genome)
+            .collect();
+        immigrants.sort_by(|a, b| a.1.total_cmp(&b.1));
+        assert_eq!(immigrants, before[from][..2].to_vec(), "island {i}");
+        let mut natives: Vec<(usize, f64)> = pop
+            .iter()
+            .filter(|m| m.genome.0 == i)
+            .map(|m| m.genome)
+            .collect();
+        natives.sort_by(|a, b| a.1.total_cmp(&b.1));
+        assert_eq!(
+            natives,
+            before[i][..8].to_vec(),
+            "island {i} lost a non-worst native"
+        );
+    }
+    // Master record: the overall best over islands.
+    let (bi, best) = model.best();
+    let overall = before.iter().map(|p| p[0].1).fold(f64::INFINITY, f64::min);
+    assert_eq!(best.objective, overall);
+    assert_eq!(model.island(bi).population()[0].objective, overall);
+}
+
+#[test]
+fn one_island_never_migrates_to_itself() {
+    let problem = Tagged {
+        next_island: AtomicUsize::new(0),
+    };
+    let params = GaParams {
+        islands: 1,
+        population_size: 5,
+        replacement: 1,
+        crossover_probability: 0.0,
+        mutation_probability: 0.0,
+        migration_count: 20, // ignored with one island
+        ..GaParams::default()
+    };
+    let mut model = IslandModel::new(&problem, &params, 1).unwrap();
+    let before: Vec<_> = model.island(0).population().to_vec();
+    model.migrate();
+    assert_eq!(model.island(0).population(), &before[..]);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+    /// The best objective of every island, and the overall best, never increases
+    /// (generations, migrations), for any seed and epoch length.
+    #[test]
+    fn elitism_best_never_lost(seed in any::<u64>(), interval in 1u64..4, dup in any::<bool>()) {
+        let params = GaParams {
+            islands: 3,
+            population_size: 12,
+            replacement: 12,
+            mutation_probability: 1.0,
+            migration_count: 4,
+            migration_interval: interval,
+            reject_duplicates: dup,
+            max_generations: 30,
+            ..GaParams::default()
+        };
+        let res = run(&Sphere { dim: 4 }, &params, seed).unwrap();
+        prop_assert_eq!(res.history.len(), 31);
+        for w in res.history.windows(2) {
+            for i in 0..3 {
+                prop_assert!(w[1][i] <= w[0][i]);
+            }
+        }
+        let last = res.history.last().unwrap();
+        for i in 0..3 {
+            prop_assert_eq!(res.island_best[i].objective, last[i]);
+        }
+        let min = last.iter().copied().fold(f64::INFINITY, f64::min);
+        prop_assert_eq!(res.best_objective, min);
+        prop_assert_eq!(res.best_objective, res.island_best[res.best_island].objective);
+    }
+}
+
+#[test]
+fn identical_for_any_thread_count() {
+    let problem = Sphere { dim: 6 };
+    let params = GaParams {
+        migration_interval: 2,
+        max_generations: 40,
+        ..sphere_params()
+    };
+    let in_pool = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| run(&problem, &params, 2024).unwrap())
+    };
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let a = in_pool(1);
+    let b = in_pool(4);
+    let c = in_pool(4);
+    for other in [&b, &c] {
+        assert_eq!(bits(&a.best), bits(&other.best));
+        assert_eq!(a.best_objective.to_bits(), other.best_objective.to_bits());
+        assert_eq!(a.best_island, other.best_island);
+        assert_eq!(a.evaluations, other.evaluations);
+        assert_eq!(a.generations, other.generations);
+        assert_eq!(a.history.len(), other.history.len());
+        for (x, y) in a.history.iter().zip(&other.history) {
+            assert_eq!(bits(x), bits(y));
+        }
+        for (x, y) in a.island_best.iter().zip(&other.island_best) {
+            assert_eq!(bits(&x.genome), bits(&y.genome));
+            assert_eq!(x.objective.to_bits(), y.objective.to_bits());
+        }
+    }
+    // A different seed gives a different run.
+    let d = run(&problem, &params, 2025).unwrap();
+    assert_ne!(bits(&a.best), bits(&d.best));
+}
+
+#[test]
+fn sphere_converges_near_the_optimum() {
+    let params = GaParams {
+        max_generations: 400,
+        ..sphere_params()
+    };
+    let res = run(&Sphere { dim: 6 }, &params, 7).unwrap();
+    assert_eq!(res.termination, Termination::MaxGenerations);
+    assert_eq!(res.generations, 400);
+    assert!(res.best_objective < 1e-6, "best {}", res.best_objective);
+    assert!(res.best.iter().all(|x| x.abs() < 1e-3), "{:?}", res.best);
+    // Initial best of a random population of 120 points in [-5, 5]^6 is far worse.
+    assert!(res.history[0].iter().all(|&b| b > 1.0));
+    // Every island improved a lot, thanks to migration too.
+    assert!(res.island_best.iter().all(|m| m.objective < 1e-4));
+}
+
+#[test]
+fn cancellation_from_the_progress_callback() {
+    let flag = Arc::new(AtomicBool::new(false));
+    let mut seen = Vec::new();
+    let params = GaParams {
+        max_generations: 1_000_000,
+        ..sphere_params()
+    };
+    let res = {
+        let flag2 = flag.clone();
+        IslandGa::new(&Sphere { dim: 6 }, params)
+            .seed(3)
+            .cancel_flag(flag.clone())
+            .on_progress(|p| {
+                seen.push((p.generation, p.best, p.island_best.to_vec()));
+                if p.generation == 5 {
+                    flag2.store(true, Ordering::Relaxed);
+                }
+            })
+            .run()
+            .unwrap()
+    };
+    assert_eq!(res.termination, Termination::Cancelled);
+    assert_eq!(res.generations, 5);
+    assert_eq!(res.history.len(), 6);
+    assert_eq!(seen.len(), 6);
+    for (g, (gen, best, islands)) in seen.iter().enumerate() {
+        assert_eq!(*gen, g as u64);
+        assert_eq!(islands.len(), 4);
+        assert_eq!(islands, &res.history[g]);
+        assert_eq!(*best, islands.iter().copied().fold(f64::INFINITY, f64::min));
+    }
+}
+
+#[test]
+fn cancellation_before_start_and_from_another_thread() {
+    let flag = Arc::new(AtomicBool::new(true));
+    let params = GaParams {
+        max_generations: u64::MAX,
+        ..sphere_params()
+    };
+    let res = IslandGa::new(&Sphere { dim: 6 }, params)
+        .cancel_flag(flag)
+        .run()
+        .unwrap();
+    assert_eq!(res.termination, Termination::Cancelled);
+    assert_eq!(res.generations, 0);
+    assert_eq!(res.evaluations, 4 * 30);
+
+    let flag = Arc::new(AtomicBool::new(false));
+    let setter = {
+        let flag = flag.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(30));
+            flag.store(true, Ordering::Relaxed);
+        })
+    };
+    let res = IslandGa::new(&Sphere { dim: 6 }, params)
+        .cancel_flag(flag)
+        .run()
+        .unwrap();
+    setter.join().unwrap();
+    assert_eq!(res.termination, Termination::Cancelled);
+    assert!(res.generations > 0);
+    assert_eq!(res.history.len() as u64, res.generations + 1);
+}
+
+#[test]
+fn stall_termination() {
+    let params = GaParams {
+        max_generations: 1000,
+        stall_generations: Some(10),
+        ..sphere_params()
+    };
+    let res = run(&Flat, &params, 1).unwrap();
+    assert_eq!(res.termination, Termination::Stalled);
+    assert_eq!(res.generations, 10);
+
+    // On the sphere: the run stops exactly `stall` generations after the last improvement
+    // of the overall best (read off the history).
+    let params = GaParams {
+        islands: 2,
+        population_size: 10,
+        replacement: 2,
+        migration_count: 2,
+        mutation_probability: 0.05,
+        max_generations: 100_000,
+        stall_generations: Some(15),
+        stall_tolerance: 1e-3,
+        ..GaParams::default()
+    };
+    let res = run(&Sphere { dim: 6 }, &params, 8).unwrap();
+    assert_eq!(res.termination, Termination::Stalled);
+    let overall: Vec<f64> = res
+        .history
+        .iter()
+        .map(|h| h.iter().copied().fold(f64::INFINITY, f64::min))
+        .collect();
+    let mut best = overall[0];
+    let mut last = 0;
+    for (g, &b) in overall.iter().enumerate().skip(1) {
+        if b < best - 1e-3 {
+            best = b;
+            last = g;
+        }
+    }
+    assert!(last > 0);
+    assert_eq!(res.generations, last as u64 + 15);
+}
+
+#[test]
+fn time_budget_termination() {
+    let params = GaParams {
+        max_generations: u64::MAX,
+        time_budget: Some(0.05),
+        ..sphere_params()
+    };
+    let res = run(&Sphere { dim: 6 }, &params, 1).unwrap();
+    assert_eq!(res.termination, Termination::TimeBudget);
+    assert!(res.elapsed >= Duration::from_millis(50));
+    assert!(res.elapsed < Duration::from_secs(5));
+    assert!(res.generations > 0);
+}
+
+#[test]
+fn max_generations_with_uneven_epochs() {
+    let params = GaParams {
+        migration_interval: 4,
+        max_generations: 10,
+        ..sphere_params()
+    };
+    let mut epochs = Vec::new();
+    let res = IslandGa::new(&Sphere { dim: 3 }, params)
+        .on_progress(|p| epochs.push(p.generation))
+        .run()
+        .unwrap();
+    assert_eq!(res.generations, 10);
+    assert_eq!(res.history.len(), 11);
+    assert_eq!(epochs, vec![0, 4, 8, 10]);
+    // Each island makes `replacement` evaluations at most per generation (copies that are
+    // not mutated are not re-evaluated).
+    assert!(res.evaluations <= 4 * 30 + 10 * 4 * 6);
+    assert!(res.evaluations > 4 * 30 + 10 * 4 * 3);
+}
+
+// ---------------------------------------------------------------- parameters
+
+fn field_of(e: Error) -> String {
+    match e {
+        Error::InvalidInput { field, .. } => field,
+        e => panic!("unexpected error {e}"),
+    }
+}
+
+#[test]
+fn parameter_validation_names_the_field() {
+    let ok = GaParams::default();
+    assert!(ok.validate().is_ok());
+    let cases: Vec<(GaParams, &str)> = vec![
+        (
+            GaParams {
+                population_size: 0,
+                ..ok
+            },
+            "population_size",
+        ),
+        (GaParams { islands: 0, ..ok }, "islands"),
+        (
+            GaParams {
+                replacement: 0,
+                ..ok
+            },
+            "replacement",
+        ),
+        (
+            GaParams {
+                replacement: 31,
+                ..ok
+            },
+            "replacement",
+        ),
+        (
+            GaParams {
+                crossover_probability: 1.5,
+                ..ok
+            },
+            "crossover_probability",
+        ),
+        (
+            GaParams {
+                crossover_probability: f64::NAN,
+                ..ok
+            },
+            "crossover_probability",
+        ),
+        (
+            GaParams {
+                mutation_probability: -0.1,
+                ..ok
+            },
+            "mutation_probability",
+        ),
+        (
+            GaParams {
+                refine_probability: 2.0,
+                ..ok
+            },
+            "refine_probability",
+        ),
+        (
+            GaParams {
+                migration_count: 30,
+                ..ok
+            },
+            "migration_count",
+        ),
+        (
+            GaParams {
+                migration_interval: 0,
+                ..ok
+            },
+            "migration_interval",
+        ),
+        (
+            GaParams {
+                selection_pressure: 0.5,
+                ..ok
+            },
+            "selection_pressure",
+        ),
+        (
+            GaParams {
+                selection_pressure: f64::INFINITY,
+                ..ok
+            },
+            "selection_pressure",
+        ),
+        (
+            GaParams {
+                tournament_size: 0,
+                ..ok
+            },
+            "tournament_size",
+        ),
+        (
+            GaParams {
+                create_attempts: 0,
+                ..ok
+            },
+            "create_attempts",
+        ),
+        (
+            GaParams {
+                stall_generations: Some(0),
+                ..ok
+            },
+            "stall_generations",
+        ),
+        (
+            GaParams {
+                stall_tolerance: -1.0,
+                ..ok
+            },
+            "stall_tolerance",
+        ),
+        (
+            GaParams {
+                time_budget: Some(-1.0),
+                ..ok
+            },
+            "time_budget",
+        ),
+        (
+            GaParams {
+                time_budget: Some(f64::NAN),
+                ..ok
+            },
+            "time_budget",
+        ),
+    ];
+    for (p, field) in cases {
+        assert_eq!(field_of(p.validate().unwrap_err()), field);
+        // The engine refuses them too, without panicking.
+        assert_eq!(field_of(run(&Sphere { dim: 2 }, &p, 0).unwrap_err()), field);
+    }
+    // One island needs no migration bound; the message shows the value.
+    assert!(GaParams {
+        islands: 1,
+        migration_count: 30,
+        ..ok
+    }
+    .validate()
+    .is_ok());
+    let msg = GaParams {
+        replacement: 31,
+        ..ok
+    }
+    .validate()
+    .unwrap_err()
+    .to_string();
+    assert!(
+        msg.contains("replacement") && msg.contains("31") && msg.contains("30"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn parameters_from_scenario_files() {
+    let p: GaParams = serde_json::from_str(
+        r#"{"population_size": 50, "selection": "tournament", "scaling": "rank",
+            "stall_generations": 20, "time_budget": 1.5}"#,
+    )
+    .unwrap();
+    assert_eq!(p.population_size, 50);
+    assert_eq!(p.selection, Selection::Tournament);
+    assert_eq!(p.scaling, Scaling::Rank);
+    assert_eq!(p.stall_generations, Some(20));
+    assert_eq!(p.time_budget, Some(1.5));
+    // Everything else is Table 3.9.
+    assert_eq!(p.islands, 3);
+    assert_eq!(p.replacement, 5);
+    assert_eq!(p.crossover_probability, 0.95);
+    assert_eq!(p.mutation_probability, 0.05);
+    assert_eq!(p.migration_count, 7);
+    assert_eq!(p.max_generations, 150);
+    let unknown = serde_json::from_str::<GaParams>(r#"{"popsize": 30}"#).unwrap_err();
+    assert!(unknown.to_string().contains("popsize"), "{unknown}");
+    assert!(serde_json::from_str::<GaParams>(r#"{"selection": "best"}"#).is_err());
+    let round: GaParams = serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();
+    assert_eq!(round, p);
+}
