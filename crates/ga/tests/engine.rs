@@ -240,6 +240,153 @@ fn sphere_params() -> GaParams {
     }
 }
 
+/// Variable-length genome: a path of 8-connected cells on a 10 × 10 grid from (0, 0) to
+/// (8, 2) around a wall at x = 4, y ∈ 0..=6. Objective = Euclidean length; a path with a
+/// broken step or a blocked cell is infeasible. Creation is a biased random walk that may
+/// fail; crossover swaps tails at a common cell (none: cancelled); mutation shortcuts a loop
+/// or moves one cell.
+struct GridPath;
+
+type Cell2 = (i32, i32);
+const GOAL: Cell2 = (8, 2);
+
+fn blocked(c: Cell2) -> bool {
+    !(0..10).contains(&c.0) || !(0..10).contains(&c.1) || (c.0 == 4 && c.1 <= 6)
+}
+fn cheb(a: Cell2, b: Cell2) -> i32 {
+    (a.0 - b.0).abs().max((a.1 - b.1).abs())
+}
+
+impl Problem for GridPath {
+    type Genome = Vec<Cell2>;
+    type Workspace = ();
+    fn workspace(&self) {}
+    fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<Vec<Cell2>> {
+        let mut p = vec![(0, 0)];
+        for _ in 0..300 {
+            let c = *p.last().unwrap();
+            if c == GOAL {
+                return Some(p);
+            }
+            let greedy = ((GOAL.0 - c.0).signum(), (GOAL.1 - c.1).signum());
+            let step = if rng.random_bool(0.5) {
+                greedy
+            } else {
+                (rng.random_range(-1..=1), rng.random_range(-1..=1))
+            };
+            let n = (c.0 + step.0, c.1 + step.1);
+            if n != c && !blocked(n) {
+                p.push(n);
+            }
+        }
+        None
+    }
+    fn evaluate(&self, _: &mut (), g: &Vec<Cell2>) -> f64 {
+        if g.first() != Some(&(0, 0)) || g.last() != Some(&GOAL) || g.iter().any(|&c| blocked(c)) {
+            return f64::INFINITY;
+        }
+        let mut len = 0.0;
+        for w in g.windows(2) {
+            if cheb(w[0], w[1]) != 1 {
+                return f64::INFINITY;
+            }
+            len += (((w[1].0 - w[0].0).pow(2) + (w[1].1 - w[0].1).pow(2)) as f64).sqrt();
+        }
+        len
+    }
+    fn crossover(
+        &self,
+        _: &mut (),
+        mom: &Vec<Cell2>,
+        dad: &Vec<Cell2>,
+        k1: &mut Vec<Cell2>,
+        k2: &mut Vec<Cell2>,
+        rng: &mut GaRng,
+    ) -> Offspring {
+        // A random common interior cell (the "intersection configurations" of §3.2.1).
+        let start = rng.random_range(1..mom.len().max(2));
+        for off in 0..mom.len() {
+            let i = 1 + (start - 1 + off) % (mom.len() - 1).max(1);
+            if i >= mom.len() - 1 {
+                continue;
+            }
+            if let Some(j) = dad[1..dad.len() - 1].iter().position(|&c| c == mom[i]) {
+                let j = j + 1;
+                k1.clear();
+                k1.extend_from_slice(&mom[..i]);
+                k1.extend_from_slice(&dad[j..]);
+                k2.clear();
+                k2.extend_from_slice(&dad[..j]);
+                k2.extend_from_slice(&mom[i..]);
+                return Offspring::Two;
+            }
+        }
+        Offspring::None
+    }
+    fn mutate(&self, _: &mut (), g: &mut Vec<Cell2>, rng: &mut GaRng) -> bool {
+        if g.len() < 3 {
+            return false;
+        }
+        if rng.random_bool(0.5) {
+            let i = rng.random_range(0..g.len() - 2);
+            if let Some(j) = (i + 2..g.len()).rev().find(|&j| cheb(g[i], g[j]) <= 1) {
+                g.drain(i + 1..j);
+                return true;
+            }
+            false
+        } else {
+            let k = rng.random_range(1..g.len() - 1);
+            let c = (
+                g[k].0 + rng.random_range(-1..=1),
+                g[k].1 + rng.random_range(-1..=1),
+            );
+            if c != g[k] && !blocked(c) && cheb(c, g[k - 1]) == 1 && cheb(c, g[k + 1]) == 1 {
+                g[k] = c;
+                return true;
+            }
+            false
+        }
+    }
+    fn same(&self, a: &Vec<Cell2>, b: &Vec<Cell2>) -> bool {
+        a == b
+    }
+}
+
+/// Shortest 8-connected path length from (0, 0) to GOAL (Dijkstra), the independent check.
+fn grid_optimum() -> f64 {
+    let mut dist = [[f64::INFINITY; 10]; 10];
+    let mut done = [[false; 10]; 10];
+    dist[0][0] = 0.0;
+    loop {
+        let mut best: Option<Cell2> = None;
+        for x in 0..10 {
+            for y in 0..10 {
+                if !done[x][y]
+                    && dist[x][y].is_finite()
+                    && best.is_none_or(|b| dist[x][y] < dist[b.0 as usize][b.1 as usize])
+                {
+                    best = Some((x as i32, y as i32));
+                }
+            }
+        }
+        let Some(c) = best else { break };
+        done[c.0 as usize][c.1 as usize] = true;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let n = (c.0 + dx, c.1 + dy);
+                if (dx, dy) == (0, 0) || blocked(n) {
+                    continue;
+                }
+                let d = dist[c.0 as usize][c.1 as usize] + ((dx * dx + dy * dy) as f64).sqrt();
+                if d < dist[n.0 as usize][n.1 as usize] {
+                    dist[n.0 as usize][n.1 as usize] = d;
+                }
+            }
+        }
+    }
+    dist[GOAL.0 as usize][GOAL.1 as usize]
+}
+
 // ---------------------------------------------------------------- selection
 
 fn frequencies(sel: &Selector, draws: usize, seed: u64) -> Vec<f64> {
@@ -421,6 +568,12 @@ fn steady_state_step_allocates_nothing_after_warm_up() {
     for _ in 0..20 {
         ga.step(&problem, &mut (), &mut rng);
     }
+    let probe = allocations();
+    std::hint::black_box(Vec::<u8>::with_capacity(16));
+    assert!(
+        allocations() > probe,
+        "the allocation counter does not count"
+    );
     let before = allocations();
     let evals = ga.evaluations();
     for _ in 0..200 {
@@ -617,13 +770,13 @@ proptest! {
         let res = run(&Sphere { dim: 4 }, &params, seed).unwrap();
         prop_assert_eq!(res.history.len(), 31);
         for w in res.history.windows(2) {
-            for i in 0..3 {
-                prop_assert!(w[1][i] <= w[0][i]);
+            for (now, before) in w[1].iter().zip(&w[0]) {
+                prop_assert!(now <= before);
             }
         }
         let last = res.history.last().unwrap();
-        for i in 0..3 {
-            prop_assert_eq!(res.island_best[i].objective, last[i]);
+        for (ib, &b) in res.island_best.iter().zip(last) {
+            prop_assert_eq!(ib.objective, b);
         }
         let min = last.iter().copied().fold(f64::INFINITY, f64::min);
         prop_assert_eq!(res.best_objective, min);
@@ -676,15 +829,58 @@ fn sphere_converges_near_the_optimum() {
         max_generations: 400,
         ..sphere_params()
     };
-    let res = run(&Sphere { dim: 6 }, &params, 7).unwrap();
-    assert_eq!(res.termination, Termination::MaxGenerations);
-    assert_eq!(res.generations, 400);
-    assert!(res.best_objective < 1e-6, "best {}", res.best_objective);
-    assert!(res.best.iter().all(|x| x.abs() < 1e-3), "{:?}", res.best);
-    // Initial best of a random population of 120 points in [-5, 5]^6 is far worse.
-    assert!(res.history[0].iter().all(|&b| b > 1.0));
-    // Every island improved a lot, thanks to migration too.
-    assert!(res.island_best.iter().all(|m| m.objective < 1e-4));
+    for seed in [7, 8, 9] {
+        let res = run(&Sphere { dim: 6 }, &params, seed).unwrap();
+        assert_eq!(res.termination, Termination::MaxGenerations);
+        assert_eq!(res.generations, 400);
+        assert!(
+            res.best_objective < 1e-6,
+            "seed {seed}: best {}",
+            res.best_objective
+        );
+        assert!(res.best.iter().all(|x| x.abs() < 1e-3), "{:?}", res.best);
+        // The initial best of 120 random points in [-5, 5]^6 is far worse.
+        assert!(res.history[0].iter().all(|&b| b > 1.0));
+        // Every island improved a lot, thanks to migration too.
+        assert!(res.island_best.iter().all(|m| m.objective < 1e-4));
+    }
+}
+
+#[test]
+fn variable_length_grid_path_finds_the_shortest_path() {
+    let optimum = grid_optimum();
+    // Around the wall: (0,0)→(3,3)→(3,6)→(4,7)→(5,6)→(8,3)→(8,2) = 8√2 + 4.
+    assert!(
+        (optimum - (8.0 * 2f64.sqrt() + 4.0)).abs() < 1e-12,
+        "{optimum}"
+    );
+    let params = GaParams {
+        population_size: 30,
+        islands: 3,
+        replacement: 6,
+        crossover_probability: 0.8,
+        mutation_probability: 0.5,
+        migration_count: 3,
+        reject_duplicates: true,
+        max_generations: 300,
+        ..GaParams::default()
+    };
+    let res = run(&GridPath, &params, 5).unwrap();
+    let best = res.best_objective;
+    assert!(
+        best >= optimum - 1e-9,
+        "better than Dijkstra? {best} < {optimum}"
+    );
+    assert!(
+        best < optimum + 1e-9,
+        "best {best}, optimum {optimum}: {:?}",
+        res.best
+    );
+    assert_eq!(
+        GridPath.evaluate(&mut (), &res.best).to_bits(),
+        best.to_bits()
+    );
+    assert!(res.history[0].iter().all(|&b| b > optimum + 1.0));
 }
 
 #[test]
