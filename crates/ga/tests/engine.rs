@@ -1168,6 +1168,16 @@ fn parameter_validation_names_the_field() {
         // The engine refuses them too, without panicking.
         assert_eq!(field_of(run(&Sphere { dim: 2 }, &p, 0).unwrap_err()), field);
     }
+    // A huge budget is valid and simply never reached.
+    let huge = GaParams {
+        time_budget: Some(1e300),
+        max_generations: 3,
+        ..ok
+    };
+    assert_eq!(
+        run(&Sphere { dim: 2 }, &huge, 0).unwrap().termination,
+        Termination::MaxGenerations
+    );
     // One island needs no migration bound; the message shows the value.
     assert!(GaParams {
         islands: 1,

@@ -298,7 +298,10 @@ impl<'a, P: Problem> IslandGa<'a, P> {
         let prm = self.params;
         let mut model = IslandModel::new(self.problem, &prm, self.seed)?;
         let k = model.num_islands();
-        let budget = prm.time_budget.map(Duration::from_secs_f64);
+        // A budget too large for a `Duration` is no budget.
+        let budget = prm
+            .time_budget
+            .and_then(|t| Duration::try_from_secs_f64(t).ok());
         let cancel = self.cancel.clone();
         let cancelled = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
         let mut island_best = vec![f64::INFINITY; k];

@@ -162,6 +162,7 @@ impl<G: Clone> SteadyState<G> {
                 continue;
             };
             if params.reject_duplicates && self.is_duplicate(problem, &g) {
+                self.spare.push(g);
                 continue;
             }
             let objective = self.evaluate(problem, ws, &g);
