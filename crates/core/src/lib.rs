@@ -8,7 +8,9 @@
 pub mod error;
 pub mod kinematics;
 pub mod model;
+pub mod robot_file;
 pub mod robots;
+pub mod urdf;
 
 pub use error::{Error, Result};
 pub use model::{Joint, JointKind, JointLimits, Link, Mdh, Model, NamedPoint, Pose, Segment};
