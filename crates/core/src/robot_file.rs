@@ -425,6 +425,13 @@ impl RobotFile {
             let l = &j.limits;
             check_finite(&f("limits.min"), l.min)?;
             check_finite(&f("limits.max"), l.max)?;
+            if l.min > l.max {
+                return Err(Error::invalid(
+                    f("limits"),
+                    format!("min {} > max {}", l.min, l.max),
+                    "min must not exceed max",
+                ));
+            }
             let opt = |k: &str, v: Option<f64>, conv: bool| -> Result<Option<f64>> {
                 match v {
                     None => Ok(None),
