@@ -144,7 +144,7 @@ fn zeros3() -> Vec<f64> {
     vec![0.0; 3]
 }
 
-/// A modified-DH row `{ alpha, a, d, theta }` (Craig; α[i-1], a[i-1], d[i], θ[i]).
+/// A modified-DH row `{ alpha, a, d, theta }` (Craig; `α[i-1]`, `a[i-1]`, `d[i]`, `θ[i]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MdhSpec {

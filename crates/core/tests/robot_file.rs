@@ -101,6 +101,23 @@ fn puma560_toml_equals_builtin() {
     assert!((g4 - Vector3::new(-0.60450, -0.71402, -0.11004)).amax() < 1e-5);
 }
 
+#[test]
+fn every_file_in_robots_loads() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(repo_root().join("robots")).unwrap() {
+        let path = entry.unwrap().path();
+        if matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("toml" | "json")
+        ) {
+            let m = load_robot_file(&path).unwrap_or_else(|e| panic!("{e}"));
+            toml_json_round_trip(&m);
+            n += 1;
+        }
+    }
+    assert!(n >= 1);
+}
+
 /// The first ```toml block of the module documentation of `robot_file.rs`.
 fn doc_example() -> String {
     let src = std::fs::read_to_string(

@@ -257,6 +257,7 @@ fn ur5() -> Model {
 }
 
 #[test]
+#[allow(clippy::approx_constant)] // the URDF's own literals for ±π and ±2π
 fn ur5_dof_limits_masses() {
     let m = ur5();
     assert_eq!(m.name, "ur5");
