@@ -22,8 +22,9 @@
 //! * `name` — the robot's name.
 //! * `units = { angle, length }` — required, see above.
 //! * `gravity = [gx, gy, gz]` — required, m/s² in the world frame.
-//! * `significant_points = ["...", ...]` — names of the points γ whose motion the path
-//!   metric d_s sums (thesis eq. 3.6); the last one is the end-effector point of d_e.
+//! * `significant_points = ["...", ...]` — required, at least one: names of the points γ
+//!   whose motion the path metric d_s sums (thesis eq. 3.6); the last one is the
+//!   end-effector point of d_e.
 //! * `self_collision = [[i, j], ...]` — optional pairs of segment indices (0-based, in the
 //!   order of `[[segments]]`) checked against each other for self-collision.
 //! * `base = { xyz, rpy }` — optional pose world ← frame 0 (identity if absent).
@@ -41,7 +42,8 @@
 //! * `[[links]]` — one per joint, the body moved by that joint: `mass`, `com = [x, y, z]`
 //!   in the link frame and `inertia` about the centre of mass, either a full matrix
 //!   `[[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]` or a table
-//!   `{ ixx, iyy, izz, ixy, ixz, iyz }` whose products of inertia default to 0.
+//!   `{ ixx, iyy, izz, ixy, ixz, iyz }` (`ixx`, `iyy`, `izz` required; the products of
+//!   inertia default to 0). `links` must have as many entries as `joints`.
 //! * `[[points]]` — named points `{ name, frame, local }`: `frame` 0 is the base frame,
 //!   i = 1..=n the frame of link i; `local` is the position in that frame.
 //! * `[[segments]]` — collision capsules `{ a, b, radius }` between two points named by
