@@ -1,4 +1,5 @@
 //! Tests of the timing kernels: clamped cubic spline (thesis eq. 3.13–3.36) and TOPP-RA.
+#![allow(clippy::needless_range_loop)] // index loops mirror the equations
 
 use proptest::prelude::*;
 use pumaga_core::Error;
@@ -873,4 +874,123 @@ fn hot_functions_do_not_allocate() {
     topp.solve_into(&mut p).unwrap();
     let _ = p.eval(0.3);
     assert_eq!(allocations(), before, "TOPP re-solve allocated");
+}
+
+/// Two-link planar arm in a vertical plane (standard closed form, gravity along −y):
+/// τ = M(q) q̈ + C(q, q̇) q̇ + g(q).
+fn planar_arm(q: &[f64], qd: &[f64], qdd: &[f64], gravity: bool, tau: &mut [f64]) {
+    let (m1, m2, l1, lc1, lc2, i1, i2, g) = (3.0, 2.0, 0.6, 0.3, 0.25, 0.09, 0.04, 9.81);
+    let c2 = q[1].cos();
+    let m11 = m1 * lc1 * lc1 + i1 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2) + i2;
+    let m12 = m2 * (lc2 * lc2 + l1 * lc2 * c2) + i2;
+    let m22 = m2 * lc2 * lc2 + i2;
+    let h = m2 * l1 * lc2 * q[1].sin();
+    tau[0] = m11 * qdd[0] + m12 * qdd[1] - h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]);
+    tau[1] = m12 * qdd[0] + m22 * qdd[1] + h * qd[0] * qd[0];
+    if gravity {
+        tau[0] += (m1 * lc1 + m2 * l1) * g * q[0].cos() + m2 * lc2 * g * (q[0] + q[1]).cos();
+        tau[1] += m2 * lc2 * g * (q[0] + q[1]).cos();
+    }
+}
+
+fn arm_path(s: f64, q: &mut [f64], d: &mut [f64], dd: &mut [f64]) {
+    q[0] = 0.3 + s;
+    q[1] = -0.5 + 0.8 * (1.5 * s).sin();
+    d[0] = 1.0;
+    d[1] = 1.2 * (1.5 * s).cos();
+    dd[0] = 0.0;
+    dd[1] = -1.8 * (1.5 * s).sin();
+}
+
+#[test]
+fn topp_two_link_arm_torque_limits() {
+    let tau_max = [40.0, 12.0];
+    let tau_min = [-40.0, -12.0];
+    let n = 400;
+    let grid = PathGrid::uniform(2, 2.0, n, arm_path).unwrap();
+    let mut topp = Topp::new(grid);
+    topp.add_torque_limits(&tau_min, &tau_max, planar_arm)
+        .unwrap();
+    // The rows factor the dynamics: τ(q, q' ṡ, q' u + q'' x) = a u + b x + c for any (u, x).
+    for i in [0, 77, 200, 399] {
+        let g = topp.grid();
+        for &(u, x) in &[(1.3, 0.7), (-2.0, 4.0), (0.0, 0.0), (5.0, 0.01)] {
+            let sd = f64::sqrt(x);
+            let qd: Vec<f64> = g.dq(i).iter().map(|d| d * sd).collect();
+            let qdd: Vec<f64> = (0..2).map(|j| g.dq(i)[j] * u + g.ddq(i)[j] * x).collect();
+            let mut tau = [0.0; 2];
+            planar_arm(g.q(i), &qd, &qdd, true, &mut tau);
+            for (j, r) in topp.rows(i).iter().enumerate() {
+                let lin = r.a * u + r.b * x + r.c;
+                assert!(
+                    (lin - tau[j]).abs() < 1e-10 * (1.0 + tau[j].abs()),
+                    "grid {i} joint {j}"
+                );
+            }
+        }
+    }
+    let p = topp.solve().unwrap();
+    // Torques at the grid points, from the dynamics closure itself.
+    let g = topp.grid();
+    let (_, k_hi) = topp.controllable_sets();
+    for i in 0..n {
+        let (u, x, sd) = (p.sdd()[i], p.x()[i], p.sd()[i]);
+        let qd: Vec<f64> = g.dq(i).iter().map(|d| d * sd).collect();
+        let qdd: Vec<f64> = (0..2).map(|j| g.dq(i)[j] * u + g.ddq(i)[j] * x).collect();
+        let mut tau = [0.0; 2];
+        planar_arm(g.q(i), &qd, &qdd, true, &mut tau);
+        let mut active = false;
+        for j in 0..2 {
+            assert!(tau[j] <= tau_max[j] * (1.0 + 1e-8) && tau[j] >= tau_min[j] * (1.0 + 1e-8));
+            active |= (tau[j].abs() - tau_max[j]).abs() < 1e-6 * tau_max[j];
+        }
+        // Greedy optimality: u_i is stopped either by a torque limit or by the controllable
+        // set K_{i+1} (at the switches to braking).
+        let k_active = (p.x()[i + 1] - k_hi[i + 1]).abs() <= 1e-9 * (1.0 + k_hi[i + 1]);
+        assert!(active || k_active, "grid {i}: nothing limits u");
+    }
+    // Dense sampling between grid points stays within 2 % of the limits.
+    for k in 0..=4000 {
+        let t = p.duration() * k as f64 / 4000.0;
+        let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        p.joint_state(t, arm_path, &mut q, &mut qd, &mut qdd);
+        let mut tau = [0.0; 2];
+        planar_arm(&q, &qd, &qdd, true, &mut tau);
+        for j in 0..2 {
+            assert!(
+                tau[j].abs() <= tau_max[j] * 1.02,
+                "t = {t}: tau[{j}] = {}",
+                tau[j]
+            );
+        }
+    }
+    // Faster than the best uniformly scaled smoothstep timing s(t) = S σ(t/T).
+    let feasible = |tt: f64| {
+        let sp = ClampedSpline::new(&[vec![0.0], vec![2.0]], &[tt]).unwrap();
+        (0..=4000).all(|k| {
+            let (mut s, mut sd, mut sdd) = ([0.0], [0.0], [0.0]);
+            sp.evaluate_qva(tt * k as f64 / 4000.0, &mut s, &mut sd, &mut sdd);
+            let (mut q, mut d, mut dd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+            arm_path(s[0], &mut q, &mut d, &mut dd);
+            let qd = [d[0] * sd[0], d[1] * sd[0]];
+            let qdd = [
+                d[0] * sdd[0] + dd[0] * sd[0] * sd[0],
+                d[1] * sdd[0] + dd[1] * sd[0] * sd[0],
+            ];
+            let mut tau = [0.0; 2];
+            planar_arm(&q, &qd, &qdd, true, &mut tau);
+            (0..2).all(|j| tau[j] <= tau_max[j] && tau[j] >= tau_min[j])
+        })
+    };
+    let (mut lo, mut hi) = (0.01, 100.0);
+    assert!(feasible(hi) && !feasible(lo));
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if feasible(mid) {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    assert!(p.duration() < hi, "TOPP {} vs scaled {hi}", p.duration());
 }

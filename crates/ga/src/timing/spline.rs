@@ -137,6 +137,7 @@ impl ClampedSpline {
         if dof == 0 {
             return Err(Error::invalid("dof", 0, "need at least one joint"));
         }
+        #[allow(clippy::manual_is_multiple_of)] // is_multiple_of needs Rust 1.87 (MSRV 1.80)
         if knots.len() % dof != 0 {
             return Err(Error::invalid(
                 "knots",

@@ -438,6 +438,16 @@ impl Topp {
         &self.grid
     }
 
+    /// The second-order rows at grid point `i` (in the order they were added).
+    pub fn rows(&self, i: usize) -> &[Row] {
+        &self.rows[i]
+    }
+
+    /// The first-order bound `x̄_i` on `x = ṡ²` at grid point `i` (+∞ if none).
+    pub fn path_velocity_bound(&self, i: usize) -> f64 {
+        self.xmax[i]
+    }
+
     /// Sets the discretisation scheme (default [`Discretization::Collocation`]).
     pub fn set_discretization(&mut self, d: Discretization) {
         self.discretization = d;
@@ -498,15 +508,15 @@ impl Topp {
     pub fn add_acceleration_limits(&mut self, amax: &[f64]) -> Result<()> {
         Self::check_limits("amax", amax, self.grid.dof)?;
         for i in 0..self.grid.s.len() {
-            for j in 0..self.grid.dof {
-                if amax[j].is_finite() {
+            for (j, &lim) in amax.iter().enumerate() {
+                if lim.is_finite() {
                     let (a, b) = (self.grid.dq(i)[j], self.grid.ddq(i)[j]);
                     self.rows[i].push(Row {
                         a,
                         b,
                         c: 0.0,
-                        lo: -amax[j],
-                        hi: amax[j],
+                        lo: -lim,
+                        hi: lim,
                     });
                 }
             }
