@@ -994,3 +994,67 @@ fn topp_two_link_arm_torque_limits() {
     }
     assert!(p.duration() < hi, "TOPP {} vs scaled {hi}", p.duration());
 }
+
+#[test]
+fn topp_interpolation_enforces_both_interval_ends() {
+    let s = ClampedSpline::new(&table_3_7(), &H_3_7).unwrap();
+    let amax: Vec<f64> = [45., 40., 75., 70., 90., 80.]
+        .iter()
+        .map(|v| v * DEG)
+        .collect();
+    let mut topp = Topp::new(PathGrid::from_spline(&s, 10).unwrap());
+    topp.set_discretization(Discretization::Interpolation);
+    topp.add_acceleration_limits(&amax).unwrap();
+    let p = topp.solve().unwrap();
+    let g = topp.grid();
+    let mut worst_collocation_end: f64 = 0.0;
+    for i in 0..g.intervals() {
+        let u = p.sdd()[i];
+        for k in [i, i + 1] {
+            for j in 0..6 {
+                let qdd = g.dq(k)[j] * u + g.ddq(k)[j] * p.x()[k];
+                assert!(
+                    qdd.abs() <= amax[j] * (1.0 + 1e-7),
+                    "interval {i} end {k} joint {j}"
+                );
+            }
+        }
+    }
+    // Collocation alone leaves the right ends unchecked: there the limit is exceeded.
+    let mut col = Topp::new(PathGrid::from_spline(&s, 10).unwrap());
+    col.add_acceleration_limits(&amax).unwrap();
+    let pc = col.solve().unwrap();
+    for i in 0..g.intervals() {
+        for j in 0..6 {
+            let qdd = g.dq(i + 1)[j] * pc.sdd()[i] + g.ddq(i + 1)[j] * pc.x()[i + 1];
+            worst_collocation_end = worst_collocation_end.max(qdd.abs() / amax[j]);
+        }
+    }
+    assert!(worst_collocation_end > 1.0 + 1e-6);
+}
+
+#[test]
+fn topp_schemes_converge_together_on_spline_path() {
+    // The spline-time parameterisation is singular at the ends (q' = 0, q'' != 0), where the
+    // greedy pass is not exactly optimal on coarse grids; refinement closes the gap.
+    let s = ClampedSpline::new(&table_3_7(), &H_3_7).unwrap();
+    let amax: Vec<f64> = [45., 40., 75., 70., 90., 80.]
+        .iter()
+        .map(|v| v * DEG)
+        .collect();
+    let mut gaps = Vec::new();
+    for per in [20, 80, 320] {
+        let mut t = [0.0; 2];
+        for (k, d) in [Discretization::Collocation, Discretization::Interpolation]
+            .into_iter()
+            .enumerate()
+        {
+            let mut topp = Topp::new(PathGrid::from_spline(&s, per).unwrap());
+            topp.set_discretization(d);
+            topp.add_acceleration_limits(&amax).unwrap();
+            t[k] = topp.solve().unwrap().duration();
+        }
+        gaps.push((t[0] - t[1]).abs() / t[1]);
+    }
+    assert!(gaps[2] < gaps[0] && gaps[2] < 2e-3, "{gaps:?}");
+}

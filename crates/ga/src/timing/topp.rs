@@ -20,20 +20,36 @@
 //! that polygon on the x axis, which this module computes exactly by Fourier–Motzkin
 //! elimination of `u` (every pair of half-planes with opposite `u` coefficients gives one bound
 //! on `x`) — an exact 2-variable LP without an LP dependency. The forward pass starts at
-//! `x_0 = 0` (rest) and takes the greedy maximal `u_i` keeping `x_{i+1} ∈ K_{i+1}`; Pham & Pham
-//! (Theorem 1) show this is time-optimal for the discretised problem. Time stamps are
-//! `t_{i+1} = t_i + 2 Δ_i / (ṡ_i + ṡ_{i+1})`.
+//! `x_0 = 0` (rest) and takes the greedy maximal `u_i` keeping `x_{i+1} ∈ K_{i+1}`. Time stamps
+//! are `t_{i+1} = t_i + 2 Δ_i / (ṡ_i + ṡ_{i+1})`.
+//!
+//! # Optimality of the greedy pass
+//! Let `M_i(x_i)` be the largest `x_{i+1}` reachable from `x_i` (concave in `x_i`). Where every
+//! `M_i` is nondecreasing — always when `2Δ_i b < a` for the binding rows, i.e. on fine enough
+//! grids and on regular paths — the greedy sequence is pointwise maximal and so time-optimal
+//! for the discretised problem. Where `q'` vanishes while `q''` does not (e.g. a spline
+//! parameterised by its own time, at its rest ends) an `M_i` can decrease above a peak: a
+//! larger `x_i` then forces a smaller `x_{i+1}`, and the plain greedy choice is feasible but
+//! not optimal. There this implementation picks `x_{i+1}` between the peak and the greedy
+//! value by a one-step look-ahead (minimising the time of the next two intervals, a convex
+//! 1-D problem); the result stays feasible, is exactly the greedy one wherever the maps are
+//! monotone, and the remaining sub-optimality vanishes with grid refinement (tested). For
+//! such paths prefer a regular parameter (e.g. joint-space arc length) if exactness matters.
 //!
 //! # What the grid can miss
 //! With [`Discretization::Collocation`] (the default) the constraints are enforced only at the
 //! grid points `(u_i, x_i)`. Between grid points the motion is the constant-`u` profile
-//! (`s(t)` quadratic, `x` linear in `s`), and the constraint functions `a(s) u + b(s) x(s) + c(s)`
-//! vary with `s`: a violation between samples is bounded by `Δ · max|d/ds (a u + b x + c)|`
-//! (first order in the grid step), so it vanishes as the grid is refined. The result converges
-//! to the continuous optimum as `O(Δ)` (refinement is tested in `tests/timing.rs`).
+//! (`s(t)` quadratic, `x` linear in `s`), and a constraint value
+//! `g(s) = a(s) u_i + b(s) x(s) + c(s)` varies with `s`: it is within its bounds at `s_i`, so
+//! on `[s_i, s_{i+1}]` it can leave them by at most `Δ_i · max |g'|` — first order in the grid
+//! step; the minimum time converges as `O(Δ)` (the refinement study in `tests/timing.rs`
+//! shows the error halving with the step).
 //! [`Discretization::Interpolation`] (Pham & Pham's first-order interpolation) also enforces
-//! the constraints of grid point `i+1` on `(u_i, x_i + 2Δ_i u_i)`, so each interval's constant
-//! `u` is feasible at both of its ends: stricter (slightly slower), same cost order.
+//! the constraints of grid point `i+1` on `(u_i, x_i + 2Δ_i u_i)`, i.e. `g(s_{i+1})` with the
+//! same `u_i`: `g` is then within bounds at both ends of each interval and in between can
+//! leave them by at most the linear-interpolation error `Δ_i² / 8 · max |g''|` — second order,
+//! at the price of a slightly longer time. Constraints are never checked off the grid: for a
+//! guarantee, verify the sampled trajectory ([`Parameterization::joint_state`]) or refine.
 
 use pumaga_core::{Error, Result};
 
@@ -356,7 +372,10 @@ pub struct Topp {
     rows: Vec<Vec<Row>>,
     k_lo: Vec<f64>,
     k_hi: Vec<f64>,
+    /// Largest x_i at which max x_{i+1} over stage i is attained (see `peak_of`).
+    peak: Vec<f64>,
     planes: Vec<[f64; 3]>,
+    planes_xy: Vec<[f64; 3]>,
 }
 
 /// Adds the normalised half-plane `α u + β x ≤ γ`.
@@ -418,6 +437,36 @@ fn project(planes: &[[f64; 3]], mut xl: f64, mut xh: f64) -> Option<(f64, f64)> 
     }
 }
 
+/// Stage `i` maps `x_i` to the largest reachable `x_{i+1}`, `M(x_i) = max {x_i + 2Δu}`; over
+/// the polygon `planes` (in (u, x), including the `K_{i+1}` rows) `M` is concave. Returns the
+/// largest `x_i ∈ [k_lo, k_hi]` at which `M` attains its maximum (`k_hi` when `M` is
+/// nondecreasing, the usual case), computed by eliminating `x` from the half-planes written in
+/// `(x, y = x + 2Δu)`.
+fn peak_of(planes: &[[f64; 3]], two_d: f64, k_lo: f64, k_hi: f64, xy: &mut Vec<[f64; 3]>) -> f64 {
+    xy.clear();
+    for p in planes {
+        let ey = p[0] / two_d;
+        push_plane(xy, p[1] - ey, ey, p[2]);
+    }
+    push_plane(xy, -1.0, 0.0, -k_lo);
+    push_plane(xy, 1.0, 0.0, k_hi);
+    let y_hi = match project(xy, f64::NEG_INFINITY, f64::INFINITY) {
+        Some((_, y)) if y.is_finite() => y,
+        _ => return k_hi,
+    };
+    let mut xb = k_hi;
+    for p in xy.iter() {
+        if p[0] > EPS_A {
+            xb = xb.min((p[2] - p[1] * y_hi) / p[0]);
+        }
+    }
+    if xb.is_finite() {
+        xb.clamp(k_lo, k_hi)
+    } else {
+        k_hi
+    }
+}
+
 impl Topp {
     /// A problem on `grid` with no constraints yet.
     pub fn new(grid: PathGrid) -> Self {
@@ -429,7 +478,9 @@ impl Topp {
             rows: vec![Vec::new(); n],
             k_lo: vec![0.0; n],
             k_hi: vec![0.0; n],
+            peak: vec![0.0; n],
             planes: Vec::new(),
+            planes_xy: Vec::new(),
         }
     }
 
@@ -679,6 +730,71 @@ impl Topp {
         res
     }
 
+    /// Largest `x_{i+2}` reachable from `x_{i+1} = y` (stage i+1 half-planes in `planes`).
+    fn next_max(&self, i1: usize, y: f64, planes: &[[f64; 3]]) -> f64 {
+        let two_d = 2.0 * (self.grid.s[i1 + 1] - self.grid.s[i1]);
+        let mut u_hi = f64::INFINITY;
+        for p in planes {
+            if p[0] > EPS_A {
+                u_hi = u_hi.min((p[2] - p[1] * y) / p[0]);
+            }
+        }
+        (y + two_d * u_hi).clamp(self.k_lo[i1 + 1], self.k_hi[i1 + 1])
+    }
+
+    /// One-step look-ahead for `x_{i+1} ∈ [from, to]` (both reachable from `x_i = x`): minimises
+    /// the time of intervals i and i+1, `f(x, y) + f(y, M_{i+1}(y))` with
+    /// `f(a, b) = 2Δ/(√a + √b)`, convex in `y` since `f` is convex and decreasing in each
+    /// argument and `M_{i+1}` is concave; golden-section search. Reuses `planes` as scratch.
+    fn look_ahead(&self, i: usize, x: f64, from: f64, to: f64, planes: &mut Vec<[f64; 3]>) -> f64 {
+        let i1 = i + 1;
+        let d0 = self.grid.s[i1] - self.grid.s[i];
+        let d1 = self.grid.s[i1 + 1] - self.grid.s[i1];
+        let two_d1 = 2.0 * d1;
+        self.stage_planes(i1, planes);
+        push_plane(planes, two_d1, 1.0, self.k_hi[i1 + 1]);
+        push_plane(planes, -two_d1, -1.0, -self.k_lo[i1 + 1]);
+        let f = |a: f64, b: f64, d: f64| {
+            let den = a.max(0.0).sqrt() + b.max(0.0).sqrt();
+            if den > 0.0 {
+                2.0 * d / den
+            } else {
+                f64::INFINITY
+            }
+        };
+        let cost = |y: f64| f(x, y, d0) + f(y, self.next_max(i1, y, planes), d1);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut a, mut b) = (from, to);
+        let mut c = b - g * (b - a);
+        let mut d = a + g * (b - a);
+        let (mut fc, mut fd) = (cost(c), cost(d));
+        for _ in 0..60 {
+            if b - a <= 1e-12 * b.abs().max(1e-300) {
+                break;
+            }
+            if fc < fd {
+                b = d;
+                d = c;
+                fd = fc;
+                c = b - g * (b - a);
+                fc = cost(c);
+            } else {
+                a = c;
+                c = d;
+                fc = fd;
+                d = a + g * (b - a);
+                fd = cost(d);
+            }
+        }
+        // Keep the greedy end when it is no worse (exactly greedy where M is flat).
+        let best = 0.5 * (a + b);
+        if cost(to) <= cost(best) {
+            to
+        } else {
+            best
+        }
+    }
+
     fn infeasible(&self, index: usize, reason: &'static str) -> Infeasible {
         Infeasible {
             index,
@@ -700,6 +816,8 @@ impl Topp {
         }
         self.k_lo[n] = 0.0;
         self.k_hi[n] = 0.0;
+        self.peak[n] = 0.0;
+        let mut xy = std::mem::take(&mut self.planes_xy);
         // Backward pass.
         for i in (0..n).rev() {
             let two_d = 2.0 * (self.grid.s[i + 1] - self.grid.s[i]);
@@ -710,14 +828,21 @@ impl Topp {
                 Some((lo, hi)) => {
                     self.k_lo[i] = lo;
                     self.k_hi[i] = hi;
+                    self.peak[i] = peak_of(planes, two_d, lo, hi, &mut xy);
                 }
-                None => return Err(self.infeasible(i, "empty controllable set")),
+                None => {
+                    self.planes_xy = xy;
+                    return Err(self.infeasible(i, "empty controllable set"));
+                }
             }
         }
+        self.planes_xy = xy;
         if self.k_lo[0] > TOL * self.k_hi[0].max(1.0) {
             return Err(self.infeasible(0, "the controllable set at s = 0 excludes rest"));
         }
-        // Forward pass, greedy maximal u.
+        // Forward pass: greedy maximal u. Where the next stage's map M_{i+1} decreases above
+        // its peak (a larger x_{i+1} lowers the reachable x_{i+2}), x_{i+1} is chosen in
+        // [peak, greedy] by a one-step look-ahead (see `Topp::look_ahead`).
         for v in [&mut out.s, &mut out.x, &mut out.sd, &mut out.u, &mut out.t] {
             v.clear();
         }
@@ -746,9 +871,14 @@ impl Topp {
             } else {
                 return Err(self.infeasible(i, "no admissible s̈ in the forward pass"));
             };
-            let x_next = (x + two_d * u)
-                .clamp(self.k_lo[i + 1], self.k_hi[i + 1])
-                .max(0.0);
+            let (k_lo, k_hi) = (self.k_lo[i + 1], self.k_hi[i + 1]);
+            let mut target = (x + two_d * u).clamp(k_lo, k_hi);
+            if i + 1 < n && u_lo.is_finite() && self.peak[i + 1] < target {
+                let lowest = (x + two_d * u_lo.min(u)).clamp(k_lo, k_hi);
+                let from = self.peak[i + 1].max(lowest);
+                target = self.look_ahead(i, x, from, target, planes);
+            }
+            let x_next = target.clamp(k_lo, k_hi).max(0.0);
             // Store the u consistent with the clamped x so that x_{i+1} = x_i + 2Δu holds.
             out.u.push((x_next - x) / two_d);
             out.x.push(x_next);
