@@ -3,6 +3,25 @@
 //! analysis (TOPP-RA, Pham & Pham 2018) used as a reference for what the actuators allow.
 //!
 //! Neither kernel knows about robots: TOPP takes the robot dynamics as a closure.
+//!
+//! ```
+//! use pumaga_ga::timing::{ClampedSpline, PathGrid, Topp};
+//! // Three configurations of a 2-joint arm, 1 s apart, at rest at both ends (eq. 3.19).
+//! let knots = [[0.0, 0.5], [0.4, 0.2], [1.0, -0.3]];
+//! let mut spline = ClampedSpline::new(&knots, &[1.0, 1.0]).unwrap();
+//! spline.refit(&[0.8, 1.3]).unwrap(); // new intervals, no allocation
+//! let (mut v, mut a, mut j) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+//! spline.max_abs(&mut v, &mut a, &mut j); // exact max |q̇|, |q̈|, |q⃛| per joint
+//!
+//! // Time-optimal retiming of the same geometric path under joint limits.
+//! let mut topp = Topp::new(PathGrid::from_spline(&spline, 50).unwrap());
+//! topp.add_velocity_limits(&[1.0, 1.0]).unwrap();
+//! topp.add_acceleration_limits(&[2.0, 2.0]).unwrap();
+//! let p = topp.solve().unwrap();
+//! assert!(p.duration() > 0.0);
+//! let (s, sd, sdd) = p.eval(0.5 * p.duration()); // path parameter, its rate and acceleration
+//! # let _ = (s, sd, sdd);
+//! ```
 
 pub mod spline;
 pub mod topp;

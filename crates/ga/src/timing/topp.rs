@@ -25,16 +25,17 @@
 //!
 //! # Optimality of the greedy pass
 //! Let `M_i(x_i)` be the largest `x_{i+1}` reachable from `x_i` (concave in `x_i`). Where every
-//! `M_i` is nondecreasing — always when `2Δ_i b < a` for the binding rows, i.e. on fine enough
-//! grids and on regular paths — the greedy sequence is pointwise maximal and so time-optimal
-//! for the discretised problem. Where `q'` vanishes while `q''` does not (e.g. a spline
-//! parameterised by its own time, at its rest ends) an `M_i` can decrease above a peak: a
-//! larger `x_i` then forces a smaller `x_{i+1}`, and the plain greedy choice is feasible but
-//! not optimal. There this implementation picks `x_{i+1}` between the peak and the greedy
-//! value by a one-step look-ahead (minimising the time of the next two intervals, a convex
-//! 1-D problem); the result stays feasible, is exactly the greedy one wherever the maps are
-//! monotone, and the remaining sub-optimality vanishes with grid refinement (tested). For
-//! such paths prefer a regular parameter (e.g. joint-space arc length) if exactness matters.
+//! `M_i` is nondecreasing — when `2Δ_i β ≤ α` for each binding half-plane `α u + β x ≤ γ`
+//! with `α > 0`, i.e. on fine enough grids away from zero-inertia points — the greedy sequence
+//! is pointwise maximal and so time-optimal for the discretised problem. Near points where a
+//! row's `u` coefficient vanishes while its `x` coefficient does not (a torque's `a_j`
+//! crossing zero, or `q'_j → 0` with `q''_j ≠ 0` as for a spline parameterised by its own time
+//! at its rest ends) an `M_i` can decrease above a peak: a larger `x_i` then forces a smaller
+//! `x_{i+1}`, and the plain greedy choice is feasible but not optimal. There this
+//! implementation picks `x_{i+1}` between the peak and the greedy value by a one-step
+//! look-ahead (minimising the time of the next two intervals, a convex 1-D problem); the
+//! result stays feasible, equals the greedy one wherever the maps are monotone, and the
+//! remaining sub-optimality shrinks with grid refinement (tested on the spline path).
 //!
 //! # What the grid can miss
 //! With [`Discretization::Collocation`] (the default) the constraints are enforced only at the
