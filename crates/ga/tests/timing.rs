@@ -1058,3 +1058,34 @@ fn topp_schemes_converge_together_on_spline_path() {
     }
     assert!(gaps[2] < gaps[0] && gaps[2] < 2e-3, "{gaps:?}");
 }
+
+#[test]
+fn topp_look_ahead_only_acts_where_greedy_is_suboptimal() {
+    let time = |grid: PathGrid, la: bool, acc: &[f64]| {
+        let mut topp = Topp::new(grid);
+        topp.set_look_ahead(la);
+        topp.add_acceleration_limits(acc).unwrap();
+        topp.solve().unwrap().duration()
+    };
+    // Regular path: identical results.
+    let a = time(line_grid(0.0, 1.0, 100), true, &[2.0]);
+    let b = time(line_grid(0.0, 1.0, 100), false, &[2.0]);
+    assert_eq!(a, b);
+    let mut t1 = Topp::new(line_grid(-0.3, 2.0, 200));
+    t1.add_torque_limits(&[-3.0], &[3.0], pendulum).unwrap();
+    let mut t2 = t1.clone();
+    t2.set_look_ahead(false);
+    assert_eq!(
+        t1.solve().unwrap().duration(),
+        t2.solve().unwrap().duration()
+    );
+    // Spline-time path (singular rest ends): the look-ahead is faster than plain greedy.
+    let s = ClampedSpline::new(&table_3_7(), &H_3_7).unwrap();
+    let amax: Vec<f64> = [45., 40., 75., 70., 90., 80.]
+        .iter()
+        .map(|v| v * DEG)
+        .collect();
+    let with = time(PathGrid::from_spline(&s, 10).unwrap(), true, &amax);
+    let without = time(PathGrid::from_spline(&s, 10).unwrap(), false, &amax);
+    assert!(with < without, "{with} vs {without}");
+}

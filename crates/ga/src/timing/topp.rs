@@ -368,6 +368,7 @@ const EPS_A: f64 = 1e-12;
 pub struct Topp {
     grid: PathGrid,
     discretization: Discretization,
+    look_ahead: bool,
     /// First-order bound x̄_i on x = ṡ² (+∞ if none).
     xmax: Vec<f64>,
     rows: Vec<Vec<Row>>,
@@ -475,6 +476,7 @@ impl Topp {
         Topp {
             grid,
             discretization: Discretization::Collocation,
+            look_ahead: true,
             xmax: vec![f64::INFINITY; n],
             rows: vec![Vec::new(); n],
             k_lo: vec![0.0; n],
@@ -503,6 +505,13 @@ impl Topp {
     /// Sets the discretisation scheme (default [`Discretization::Collocation`]).
     pub fn set_discretization(&mut self, d: Discretization) {
         self.discretization = d;
+    }
+
+    /// Enables (default) or disables the look-ahead of the forward pass where a stage map is
+    /// non-monotone (module docs, "Optimality"); disabled, the forward pass is the plain
+    /// greedy TOPP-RA of Pham & Pham.
+    pub fn set_look_ahead(&mut self, on: bool) {
+        self.look_ahead = on;
     }
 
     /// Removes all constraints (keeps buffers).
@@ -874,7 +883,7 @@ impl Topp {
             };
             let (k_lo, k_hi) = (self.k_lo[i + 1], self.k_hi[i + 1]);
             let mut target = (x + two_d * u).clamp(k_lo, k_hi);
-            if i + 1 < n && u_lo.is_finite() && self.peak[i + 1] < target {
+            if self.look_ahead && i + 1 < n && u_lo.is_finite() && self.peak[i + 1] < target {
                 let lowest = (x + two_d * u_lo.min(u)).clamp(k_lo, k_hi);
                 let from = self.peak[i + 1].max(lowest);
                 target = self.look_ahead(i, x, from, target, planes);
