@@ -440,7 +440,8 @@ impl ClampedSpline {
         }
     }
 
-    /// Position, velocity and acceleration at time `t` (clamped to `[0, t_n]`).
+    /// Position, velocity and acceleration at time `t` (clamped to `[0, t_n]`); buffers as in
+    /// [`ClampedSpline::evaluate`].
     #[inline]
     pub fn evaluate_qva(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
         let (j, tau) = self.locate(t);
@@ -491,7 +492,7 @@ impl ClampedSpline {
 
     /// Exact extreme values of joint `i` on segment `j`: max |q̇| (ends and the interior
     /// stationary point τ* = −c/(3d) where q̈ = 0), max |q̈| (end values, q̈ is linear) and the
-    /// constant |q⃛| = 6|d|.
+    /// constant |q⃛| = 6|d|. Indices must be in range (`j < segments()`, `i < dof()`).
     #[inline]
     pub fn segment_maxima(&self, j: usize, i: usize) -> SegmentMaxima {
         let [_, b, c, d] = self.coef[j * self.dof + i];
@@ -514,7 +515,8 @@ impl ClampedSpline {
     }
 
     /// Per-joint maxima over the whole spline into caller buffers (each length `dof`):
-    /// max |q̇|, max |q̈|, max |q⃛|. Allocation-free.
+    /// max |q̇|, max |q̈|, max |q⃛| (unchecked lengths, as [`ClampedSpline::evaluate`]).
+    /// Allocation-free.
     pub fn max_abs(&self, vel: &mut [f64], acc: &mut [f64], jerk: &mut [f64]) {
         for i in 0..self.dof {
             vel[i] = 0.0;
