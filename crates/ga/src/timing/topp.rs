@@ -58,10 +58,15 @@ use pumaga_core::{Error, Result};
 /// `x = ṡ²`. `lo` may be `−∞`, `hi` may be `+∞`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Row {
+    /// Coefficient of `u = s̈`.
     pub a: f64,
+    /// Coefficient of `x = ṡ²`.
     pub b: f64,
+    /// Constant term.
     pub c: f64,
+    /// Lower bound (may be −∞).
     pub lo: f64,
+    /// Upper bound (may be +∞).
     pub hi: f64,
 }
 
