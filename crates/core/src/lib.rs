@@ -5,7 +5,9 @@
 //! workspaces (`kinematics::Data`, `dynamics::Data`); algorithms are functions of
 //! (model, workspace, inputs) and allocate nothing.
 
+pub mod collision;
 pub mod error;
+pub mod geometry;
 pub mod kinematics;
 pub mod model;
 pub mod robots;
