@@ -1,1 +1,349 @@
-//! placeholder
+//! Collision checks of the robot's capsule model against a [`Scene`] (thesis §2.5) and a
+//! conservative check of joint-linear motions.
+//!
+//! The robot is the set of capsules [`Model::segments`] (the wired model of §2.1); after
+//! [`crate::kinematics::forward`] their axes are the segments between the world positions of
+//! their endpoints. Clearance = distance between axis and obstacle surface minus the capsule
+//! radius (thesis: the link shrunk to its segment, the obstacle grown by the link radius).
+
+use crate::error::{check_vector, Error, Result};
+use crate::geometry::{closest_segment_segment, Scene};
+use crate::kinematics::{forward_unchecked, Data};
+use crate::model::{JointKind, Model};
+use nalgebra::Point3;
+
+/// The smallest clearance found, and where.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// Surface-to-surface distance, metres; negative = penetration; `+∞` when nothing was
+    /// checked (empty scene or no self-collision pairs).
+    pub distance: f64,
+    /// Index of the robot segment ([`Model::segments`]); `usize::MAX` when nothing was checked.
+    pub segment: usize,
+    /// Index of the obstacle in [`Scene::obstacles`] (for [`self_clearance`]: the index of the
+    /// other segment); `usize::MAX` when nothing was checked.
+    pub obstacle: usize,
+    /// Witness point on the robot segment's axis.
+    pub on_robot: Point3<f64>,
+    /// Witness point on the obstacle surface (for [`self_clearance`]: on the other axis).
+    pub on_obstacle: Point3<f64>,
+}
+
+impl Clearance {
+    fn none() -> Clearance {
+        Clearance {
+            distance: f64::INFINITY,
+            segment: usize::MAX,
+            obstacle: usize::MAX,
+            on_robot: Point3::origin(),
+            on_obstacle: Point3::origin(),
+        }
+    }
+}
+
+/// Minimum over (robot capsule, obstacle) of the proximity distance minus the capsule radius,
+/// for the configuration last passed to `forward`. Allocation-free; far pairs are pruned by
+/// bounding spheres ([`Scene::closest`]).
+#[inline]
+pub fn clearance(model: &Model, kdata: &Data, scene: &Scene) -> Clearance {
+    let mut best = Clearance::none();
+    for (i, seg) in model.segments.iter().enumerate() {
+        let a = &kdata.points[seg.a];
+        let b = &kdata.points[seg.b];
+        if let Some((k, p)) = scene.closest(a, b, best.distance + seg.radius) {
+            let d = p.distance - seg.radius;
+            if d < best.distance {
+                best = Clearance {
+                    distance: d,
+                    segment: i,
+                    obstacle: k,
+                    on_robot: p.on_segment,
+                    on_obstacle: p.on_obstacle,
+                };
+            }
+        }
+    }
+    best
+}
+
+/// Minimum over [`Model::self_collision_pairs`] of the axis–axis distance minus both radii
+/// (`obstacle` is the second segment of the pair). Allocation-free.
+#[inline]
+pub fn self_clearance(model: &Model, kdata: &Data) -> Clearance {
+    let mut best = Clearance::none();
+    for &(i, j) in &model.self_collision_pairs {
+        let (d, p1, p2) = pair_distance(model, kdata, i, j);
+        if d < best.distance {
+            best = Clearance {
+                distance: d,
+                segment: i,
+                obstacle: j,
+                on_robot: p1,
+                on_obstacle: p2,
+            };
+        }
+    }
+    best
+}
+
+#[inline]
+fn pair_distance(
+    model: &Model,
+    kdata: &Data,
+    i: usize,
+    j: usize,
+) -> (f64, Point3<f64>, Point3<f64>) {
+    let (s1, s2) = (&model.segments[i], &model.segments[j]);
+    let (_, _, p1, p2) = closest_segment_segment(
+        &kdata.points[s1.a],
+        &kdata.points[s1.b],
+        &kdata.points[s2.a],
+        &kdata.points[s2.b],
+    );
+    ((p1 - p2).norm() - s1.radius - s2.radius, p1, p2)
+}
+
+/// Per-model bounds on how fast the capsule axes can move: `rate(s, j)` bounds the speed of
+/// every point of segment s's axis per unit rate of joint j (m/rad for a revolute joint,
+/// m/m for a prismatic one), valid in every configuration (prismatic joints: within their
+/// position limits).
+///
+/// For a revolute joint j and an endpoint p in frame f > j, the speed is |z_j × (p − o_j)|
+/// ≤ |p − o_j| ≤ Σ_{k=j+1}^{f−1} (|origin_k translation| + max |d_k| of a prismatic joint k)
+/// + |p_local|: a bound by the triangle inequality along the chain. A point of the axis is a
+/// convex combination of the endpoints, so its speed is bounded by the larger endpoint bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotionBound {
+    dof: usize,
+    /// rates[s * dof + j]
+    rates: Vec<f64>,
+}
+
+impl MotionBound {
+    /// Computes the bounds for `model` (validated first).
+    pub fn new(model: &Model) -> Result<MotionBound> {
+        model.validate()?;
+        let n = model.dof();
+        // Reach of joint k's own fixed part: |origin translation| + prismatic extent.
+        let link_reach: Vec<f64> = model
+            .joints
+            .iter()
+            .map(|j| {
+                let mut r = j.origin.translation.vector.norm();
+                if j.kind == JointKind::Prismatic {
+                    r += (j.limits.min + j.offset)
+                        .abs()
+                        .max((j.limits.max + j.offset).abs());
+                }
+                r
+            })
+            .collect();
+        let point_rate = |point: usize, j: usize| -> f64 {
+            let p = &model.points[point];
+            if p.frame <= j {
+                return 0.0; // joint j (0-based) moves frames j+1..=dof only
+            }
+            match model.joints[j].kind {
+                JointKind::Prismatic => 1.0,
+                JointKind::Revolute => {
+                    // Frame j+1's origin lies on joint j's axis.
+                    let chain: f64 = link_reach[j + 1..p.frame].iter().sum();
+                    (chain + p.local.norm()) * (1.0 + 1e-12)
+                }
+            }
+        };
+        let mut rates = Vec::with_capacity(model.segments.len() * n);
+        for s in &model.segments {
+            for j in 0..n {
+                rates.push(point_rate(s.a, j).max(point_rate(s.b, j)));
+            }
+        }
+        Ok(MotionBound { dof: n, rates })
+    }
+
+    /// Bound on the speed of segment `s` per unit rate of joint `j`.
+    pub fn rate(&self, s: usize, j: usize) -> f64 {
+        self.rates[s * self.dof + j]
+    }
+
+    /// Bound on how far any point of segment `s` moves per unit of path parameter along the
+    /// joint-linear motion with joint displacement `dq`: Σ_j rate(s, j) |dq_j|.
+    #[inline]
+    pub fn segment_speed(&self, s: usize, dq: &[f64]) -> f64 {
+        self.rates[s * self.dof..(s + 1) * self.dof]
+            .iter()
+            .zip(dq)
+            .map(|(r, d)| r * d.abs())
+            .sum()
+    }
+}
+
+/// Options of [`motion_is_free`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionOptions {
+    /// A configuration with clearance ≤ `tolerance` (metres) blocks the motion.
+    pub tolerance: f64,
+    /// Also check [`Model::self_collision_pairs`].
+    pub self_collision: bool,
+    /// Give up (report not free) after this many evaluated configurations.
+    pub max_steps: usize,
+}
+
+impl Default for MotionOptions {
+    fn default() -> Self {
+        MotionOptions {
+            tolerance: 1e-6,
+            self_collision: true,
+            max_steps: 100_000,
+        }
+    }
+}
+
+/// Outcome of [`motion_is_free`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionCheck {
+    /// True when the whole motion is guaranteed collision-free.
+    pub free: bool,
+    /// Number of configurations evaluated.
+    pub steps: usize,
+    /// Smallest clearance among the evaluated configurations (obstacles and, when enabled,
+    /// self-collision pairs), metres.
+    pub min_clearance: f64,
+    /// Path parameter s ∈ [0, 1] where the check stopped when not free (a configuration
+    /// with clearance ≤ tolerance, or the step limit).
+    pub blocked_at: Option<f64>,
+    /// True when the check gave up because of `max_steps`.
+    pub step_limit: bool,
+}
+
+const STACK_DOF: usize = 16;
+
+/// Conservative check of the joint-linear motion q(s) = qa + s (qb − qa), s ∈ [0, 1]:
+/// `free` guarantees that no capsule touches an obstacle (or, with `self_collision`, another
+/// capsule of a listed pair) anywhere along the motion, not only at the evaluated samples.
+///
+/// Method (conservative advancement): at s the clearance c_i of each segment i is computed;
+/// along the motion every point of segment i moves at most v_i Δs with
+/// v_i = Σ_j r_ij |Δq_j| ([`MotionBound`]), and the clearance is 1-Lipschitz in the axis
+/// displacement, so s can advance by Δs = min_i c_i / v_i (pairs: c_ij / (v_i + v_j)) without
+/// contact. The check fails at the first configuration with clearance ≤ `opts.tolerance`.
+/// `kdata` is left at the last evaluated configuration. Allocation-free for dof ≤ 16.
+pub fn motion_is_free(
+    model: &Model,
+    kdata: &mut Data,
+    scene: &Scene,
+    bound: &MotionBound,
+    qa: &[f64],
+    qb: &[f64],
+    opts: &MotionOptions,
+) -> Result<MotionCheck> {
+    let n = model.dof();
+    check_vector("qa", qa, n)?;
+    check_vector("qb", qb, n)?;
+    if bound.dof != n || bound.rates.len() != n * model.segments.len() {
+        return Err(Error::invalid(
+            "bound",
+            format!("{} joints, {} rates", bound.dof, bound.rates.len()),
+            format!(
+                "built for another model ({} joints, {} segments)",
+                n,
+                model.segments.len()
+            ),
+        ));
+    }
+    if !(opts.tolerance.is_finite() && opts.tolerance >= 0.0) {
+        return Err(Error::invalid(
+            "opts.tolerance",
+            opts.tolerance,
+            "must be a finite number ≥ 0",
+        ));
+    }
+    for (j, joint) in model.joints.iter().enumerate() {
+        if joint.kind == JointKind::Prismatic {
+            for (name, q) in [("qa", qa), ("qb", qb)] {
+                if !joint.limits.contains(q[j]) {
+                    return Err(Error::invalid(
+                        format!("{name}[{j}]"),
+                        q[j],
+                        "a prismatic joint must lie within its limits for the motion bound",
+                    ));
+                }
+            }
+        }
+    }
+    let mut stack = [0.0f64; STACK_DOF];
+    let mut heap = Vec::new();
+    let (dq, q): (&mut [f64], &mut [f64]) = if 2 * n <= STACK_DOF {
+        stack[..2 * n].split_at_mut(n)
+    } else {
+        heap.resize(2 * n, 0.0);
+        heap.split_at_mut(n)
+    };
+    for j in 0..n {
+        dq[j] = qb[j] - qa[j];
+    }
+    let mut s = 0.0f64;
+    let mut steps = 0usize;
+    let mut min_c = f64::INFINITY;
+    loop {
+        for j in 0..n {
+            q[j] = if s >= 1.0 { qb[j] } else { qa[j] + s * dq[j] };
+        }
+        forward_unchecked(model, kdata, q);
+        steps += 1;
+        let mut c_all = f64::INFINITY;
+        let mut step = f64::INFINITY;
+        for (i, seg) in model.segments.iter().enumerate() {
+            let a = &kdata.points[seg.a];
+            let b = &kdata.points[seg.b];
+            let c = match scene.closest(a, b, f64::INFINITY) {
+                Some((_, p)) => p.distance - seg.radius,
+                None => f64::INFINITY,
+            };
+            c_all = c_all.min(c);
+            let v = bound.segment_speed(i, dq);
+            if v > 0.0 {
+                step = step.min(c / v);
+            }
+        }
+        if opts.self_collision {
+            for &(i, j) in &model.self_collision_pairs {
+                let (c, _, _) = pair_distance(model, kdata, i, j);
+                c_all = c_all.min(c);
+                let v = bound.segment_speed(i, dq) + bound.segment_speed(j, dq);
+                if v > 0.0 {
+                    step = step.min(c / v);
+                }
+            }
+        }
+        min_c = min_c.min(c_all);
+        if !(c_all > opts.tolerance) {
+            return Ok(MotionCheck {
+                free: false,
+                steps,
+                min_clearance: min_c,
+                blocked_at: Some(s),
+                step_limit: false,
+            });
+        }
+        if s >= 1.0 {
+            return Ok(MotionCheck {
+                free: true,
+                steps,
+                min_clearance: min_c,
+                blocked_at: None,
+                step_limit: false,
+            });
+        }
+        if steps >= opts.max_steps {
+            return Ok(MotionCheck {
+                free: false,
+                steps,
+                min_clearance: min_c,
+                blocked_at: Some(s),
+                step_limit: true,
+            });
+        }
+        s = (s + step).min(1.0);
+    }
+}
