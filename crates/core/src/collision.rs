@@ -50,7 +50,8 @@ pub fn clearance(model: &Model, kdata: &Data, scene: &Scene) -> Clearance {
     for (i, seg) in model.segments.iter().enumerate() {
         let a = &kdata.points[seg.a];
         let b = &kdata.points[seg.b];
-        if let Some((k, p)) = scene.closest(a, b, best.distance + seg.radius) {
+        // (Slack: round-off in `best + radius` must not hide a pair that is better by an ulp.)
+        if let Some((k, p)) = scene.closest(a, b, best.distance + seg.radius + 1e-9) {
             let d = p.distance - seg.radius;
             if d < best.distance {
                 best = Clearance {
@@ -326,7 +327,8 @@ pub fn motion_is_free(
                 step_limit: false,
             });
         }
-        if s >= 1.0 {
+        if s >= 1.0 || s + step > 1.0 {
+            // The rest of the motion, qb included, lies within the safe advance.
             return Ok(MotionCheck {
                 free: true,
                 steps,

@@ -89,6 +89,12 @@ pub struct Plate {
     /// Dual basis: for w in the plane, w = (w·du) u + (w·dv) v.
     du: V3,
     dv: V3,
+    /// Bounding box of the slab (for pruning): centre, in-plane axes, half extents along
+    /// (e1, e2) including the rim; the extent along the normal is `half_thickness`.
+    obb_center: P3,
+    e1: V3,
+    e2: V3,
+    obb_half: [f64; 2],
 }
 
 /// A box obstacle: a cuboid with half extents along the axes of `pose`.
@@ -122,6 +128,10 @@ pub enum Obstacle {
     ConvexHull(ConvexHull),
     Mesh(Mesh),
 }
+
+/// Slack (metres) added to every pruning lower bound so that round-off never prunes the
+/// true minimiser: pruning gives the same minimum as a brute-force loop.
+const PRUNE_SLACK: f64 = 1e-9;
 
 /// A sphere containing a whole obstacle (or a robot segment), used to prune far pairs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -294,7 +304,24 @@ impl Plate {
         let det = uu * vv - uv * uv;
         let du = (u * vv - v * uv) / det;
         let dv = (v * uu - u * uv) / det;
+        let obb_center = origin + (u + v) * 0.5;
+        let e1 = u / u.norm();
+        let e2 = normal.cross(&e1);
+        let mut obb_half = [0.0f64; 2];
+        for c in [origin, origin + u, origin + u + v, origin + v] {
+            let w = c - obb_center;
+            obb_half[0] = obb_half[0].max(w.dot(&e1).abs());
+            obb_half[1] = obb_half[1].max(w.dot(&e2).abs());
+        }
+        // The rounded rim reaches e_p beyond the edges; plus a round-off margin: the box
+        // must contain the whole slab.
+        let margin = half_thickness + 1e-12 * scale;
+        obb_half = obb_half.map(|x| x + margin);
         Ok(Plate {
+            obb_center,
+            e1,
+            e2,
+            obb_half,
             corners,
             half_thickness,
             origin,
@@ -543,6 +570,52 @@ impl Obstacle {
         }
     }
 
+    /// [`Obstacle::proximity`] if its distance is below `cutoff`, else `None`; a plate is
+    /// first rejected by its plane-distance lower bound (distance to the plane ≤ distance to
+    /// the parallelogram) without the edge tests.
+    #[inline]
+    pub fn proximity_below(&self, a: &P3, b: &P3, cutoff: f64) -> Option<Proximity> {
+        let m = nalgebra::center(a, b);
+        let h = 0.5 * (b - a).norm();
+        self.proximity_below_mh(a, b, &m, h, cutoff)
+    }
+
+    /// As [`Obstacle::proximity_below`] with the segment's midpoint `m` and half length `h`
+    /// precomputed; cheap shape-specific lower bounds reject far obstacles first: the
+    /// midpoint-to-axis distance minus h for a capsule, the midpoint-to-bounding-box distance
+    /// minus h and the plane distance of the endpoints for a plate.
+    #[inline]
+    fn proximity_below_mh(&self, a: &P3, b: &P3, m: &P3, h: f64, cutoff: f64) -> Option<Proximity> {
+        match self {
+            Obstacle::Plate(p) => {
+                let w = m - p.obb_center;
+                let ex = (w.dot(&p.e1).abs() - p.obb_half[0]).max(0.0);
+                let ey = (w.dot(&p.e2).abs() - p.obb_half[1]).max(0.0);
+                let ez = (w.dot(&p.normal).abs() - p.half_thickness).max(0.0);
+                let lb = (ex * ex + ey * ey + ez * ez).sqrt() - h;
+                if lb >= cutoff + PRUNE_SLACK {
+                    return None;
+                }
+                let da = p.normal.dot(&(a - p.origin));
+                let db = p.normal.dot(&(b - p.origin));
+                if da * db > 0.0
+                    && da.abs().min(db.abs()) - p.half_thickness >= cutoff + PRUNE_SLACK
+                {
+                    return None;
+                }
+            }
+            Obstacle::Capsule(c) => {
+                let (_, q) = closest_on_segment(&c.a, &c.b, m);
+                if (q - m).norm() - h - c.radius >= cutoff + PRUNE_SLACK {
+                    return None;
+                }
+            }
+            _ => {}
+        }
+        let prox = self.proximity(a, b);
+        (prox.distance < cutoff).then_some(prox)
+    }
+
     /// Closest approach between the segment [a, b] and this obstacle.
     #[inline]
     pub fn proximity(&self, a: &P3, b: &P3) -> Proximity {
@@ -633,12 +706,11 @@ impl Scene {
         let mut best = cutoff;
         let mut found = None;
         for (i, (o, bs)) in self.obstacles.iter().zip(&self.bounds).enumerate() {
-            let reach = best + h + bs.radius;
+            let reach = best + h + bs.radius + PRUNE_SLACK;
             if reach <= 0.0 || (m - bs.center).norm_squared() >= reach * reach {
                 continue;
             }
-            let p = o.proximity(a, b);
-            if p.distance < best {
+            if let Some(p) = o.proximity_below_mh(a, b, &m, h, best) {
                 best = p.distance;
                 found = Some((i, p));
             }
@@ -799,11 +871,17 @@ pub fn segment_plate(a: &P3, b: &P3, p: &Plate) -> Proximity {
     }
     // (squared distance, t, point on segment, point on core)
     let mut best = (f64::INFINITY, 0.0, *a, *a);
-    if inside(&wa) {
+    let (ia, ib) = (inside(&wa), inside(&wb));
+    if ia {
         best = (da * da, 0.0, *a, a - n * da);
     }
-    if inside(&wb) && db * db < best.0 {
+    if ib && db * db < best.0 {
         best = (db * db, 1.0, *b, b - n * db);
+    }
+    if ia && ib && da * db > 0.0 {
+        // The whole segment projects inside (convexity) on one side of the plane: the
+        // distance to the parallelogram is the plane distance, least at an endpoint.
+        return grown(best.2, best.1, best.3, p.half_thickness);
     }
     for (e0, e1) in p.edges() {
         let (t, _, c1, c2) = closest_segment_segment(a, b, &e0, &e1);

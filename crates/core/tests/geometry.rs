@@ -96,9 +96,11 @@ proptest! {
         prop_assert!((p2 - (c + (d - c) * t)).norm() < 1e-12);
         let reference = parry_seg_seg(&a, &b, &c, &d);
         let ours = (p1 - p2).norm();
-        if kind == 3 {
-            // parry snaps a segment of length ~1e-9 to a point, so it can be off by about that
-            // length; ours is a genuine pair of points, so it can only be closer to the truth.
+        if kind >= 3 {
+            // parry snaps a segment of length ~1e-9 to a point and treats nearly parallel
+            // segments (1e-9 off) as parallel, so it can be off by about 1e-9; ours is a
+            // genuine pair of points, hence never below the true minimum, and the KKT check
+            // below certifies it as the minimum.
             prop_assert!(ours <= reference + 1e-12, "{} vs {}", ours, reference);
         } else {
             prop_assert!((ours - reference).abs() < 1e-9, "{} vs {}", ours, reference);

@@ -1,0 +1,345 @@
+//! Clearance against a brute-force minimum, self-collision pairs of the built-in Puma, and the
+//! conservative motion check against dense sampling.
+
+use proptest::prelude::*;
+use pumaga_core::collision::*;
+use pumaga_core::geometry::*;
+use pumaga_core::kinematics::{self, Data};
+use pumaga_core::nalgebra::{Point3, Rotation3, Translation3, Vector3};
+use pumaga_core::robots::puma560;
+use pumaga_core::{Model, Pose};
+
+type P3 = Point3<f64>;
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+fn example1_start() -> [f64; 6] {
+    [59.09, -145.38, 13.03, 1.13, 31.68, 0.0].map(|d| d * DEG)
+}
+
+fn brute_clearance(m: &Model, d: &Data, scene: &Scene) -> (f64, usize, usize) {
+    let mut best = (f64::INFINITY, usize::MAX, usize::MAX);
+    for (i, s) in m.segments.iter().enumerate() {
+        for (k, o) in scene.obstacles().iter().enumerate() {
+            let c = o.proximity(&d.points[s.a], &d.points[s.b]).distance - s.radius;
+            if c < best.0 {
+                best = (c, i, k);
+            }
+        }
+    }
+    best
+}
+
+fn brute_self(m: &Model, d: &Data) -> f64 {
+    m.self_collision_pairs
+        .iter()
+        .map(|&(i, j)| {
+            let (s1, s2) = (m.segments[i], m.segments[j]);
+            let (_, _, p1, p2) = closest_segment_segment(
+                &d.points[s1.a],
+                &d.points[s1.b],
+                &d.points[s2.a],
+                &d.points[s2.b],
+            );
+            (p1 - p2).norm() - s1.radius - s2.radius
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn pt() -> impl Strategy<Value = P3> {
+    (-0.9..0.9f64, -0.9..0.9f64, -0.6..1.2f64).prop_map(|(x, y, z)| P3::new(x, y, z))
+}
+
+fn primitive() -> impl Strategy<Value = Obstacle> {
+    prop_oneof![
+        (pt(), 0.03..0.15f64).prop_map(|(c, r)| Obstacle::sphere(c, r).unwrap()),
+        (pt(), pt(), 0.03..0.15f64).prop_map(|(a, b, r)| Obstacle::capsule(a, b, r).unwrap()),
+        (pt(), pt(), pt())
+            .prop_filter("non-degenerate", |(a, b, c)| (b - a).cross(&(c - a)).norm()
+                > 0.02)
+            .prop_map(|(a, b, c)| Obstacle::plate_from_three_points(a, b, c, 0.01).unwrap()),
+        (pt(), 0.03..0.2f64).prop_map(|(c, h)| Obstacle::cuboid(
+            Pose::from_parts(
+                Translation3::from(c.coords),
+                Rotation3::from_euler_angles(0.1, 0.7, -0.4)
+            ),
+            Vector3::new(h, h * 0.6, h * 1.3)
+        )
+        .unwrap()),
+    ]
+}
+
+fn q_strategy() -> impl Strategy<Value = [f64; 6]> {
+    proptest::array::uniform6(-160.0..160.0f64).prop_map(|a| a.map(|d| d * DEG))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn clearance_equals_brute_force(q in q_strategy(), obs in proptest::collection::vec(primitive(), 0..12)) {
+        let m = puma560();
+        let mut d = Data::new(&m);
+        kinematics::forward(&m, &mut d, &q).unwrap();
+        let scene = Scene::new(obs).unwrap();
+        let c = clearance(&m, &d, &scene);
+        let (bd, bi, bk) = brute_clearance(&m, &d, &scene);
+        prop_assert_eq!(c.distance, bd);
+        if scene.is_empty() {
+            prop_assert_eq!(c.segment, usize::MAX);
+        } else {
+            // Same value; the pair may differ only on an exact tie.
+            let s = m.segments[c.segment];
+            let p = scene.obstacles()[c.obstacle].proximity(&d.points[s.a], &d.points[s.b]);
+            prop_assert_eq!(p.distance - s.radius, bd);
+            prop_assert!(c.segment == bi && c.obstacle == bk || p.distance - s.radius == bd);
+            prop_assert_eq!(p.on_segment, c.on_robot);
+        }
+        prop_assert_eq!(self_clearance(&m, &d).distance, brute_self(&m, &d));
+    }
+}
+
+/// Distances of every non-adjacent pair of Puma capsules at q = 0, at Example 1's start, and
+/// the minimum over random configurations: the built-in pairs must be apart at both reference
+/// configurations. Run with `--nocapture` to see the table.
+#[test]
+fn puma_self_collision_pairs() {
+    use rand::{Rng, SeedableRng};
+    let m = puma560();
+    let mut d = Data::new(&m);
+    let n = m.segments.len();
+    let pair = |d: &Data, i: usize, j: usize| {
+        let (s1, s2) = (m.segments[i], m.segments[j]);
+        let (_, _, p1, p2) = closest_segment_segment(
+            &d.points[s1.a],
+            &d.points[s1.b],
+            &d.points[s2.a],
+            &d.points[s2.b],
+        );
+        (p1 - p2).norm() - s1.radius - s2.radius
+    };
+    let mut at0 = vec![vec![0.0; n]; n];
+    let mut at1 = vec![vec![0.0; n]; n];
+    kinematics::forward(&m, &mut d, &[0.0; 6]).unwrap();
+    for i in 0..n {
+        for j in i + 2..n {
+            at0[i][j] = pair(&d, i, j);
+        }
+    }
+    kinematics::forward(&m, &mut d, &example1_start()).unwrap();
+    for i in 0..n {
+        for j in i + 2..n {
+            at1[i][j] = pair(&d, i, j);
+        }
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let (lo, hi) = m.position_limits();
+    let mut minr = vec![vec![f64::INFINITY; n]; n];
+    let mut q = [0.0; 6];
+    for _ in 0..20000 {
+        for k in 0..6 {
+            q[k] = rng.random_range(lo[k]..hi[k]);
+        }
+        kinematics::forward(&m, &mut d, &q).unwrap();
+        for i in 0..n {
+            for j in i + 2..n {
+                minr[i][j] = minr[i][j].min(pair(&d, i, j));
+            }
+        }
+    }
+    for i in 0..n {
+        for j in i + 2..n {
+            println!(
+                "pair ({i},{j}): q=0 {:+.4}  example1 {:+.4}  min over limits {:+.4}{}",
+                at0[i][j],
+                at1[i][j],
+                minr[i][j],
+                if m.self_collision_pairs.contains(&(i, j)) {
+                    "  [built-in]"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+    for &(i, j) in &m.self_collision_pairs {
+        assert!(j > i + 1, "adjacent pair ({i},{j})");
+        assert!(at0[i][j] > 0.0 && at1[i][j] > 0.0, "pair ({i},{j}) touches");
+    }
+}
+
+fn sphere_scene(c: P3, r: f64) -> Scene {
+    Scene::new(vec![Obstacle::sphere(c, r).unwrap()]).unwrap()
+}
+
+/// A sphere straddling the straight-line path of the tool: both ends are free, the motion is
+/// not. A far sphere: free.
+#[test]
+fn motion_through_a_sphere_is_rejected() {
+    let m = puma560();
+    let bound = MotionBound::new(&m).unwrap();
+    let mut d = Data::new(&m);
+    let qa = example1_start();
+    let qb = [-34.65, -169.14, 58.56, 0.0, 15.78, 0.0].map(|x| x * DEG);
+    // Put a small sphere on the tool point at the middle of the motion.
+    let mid: Vec<f64> = (0..6).map(|k| 0.5 * (qa[k] + qb[k])).collect();
+    kinematics::forward(&m, &mut d, &mid).unwrap();
+    let g4 = d.points[m.point_index("g4").unwrap()];
+    let scene = sphere_scene(g4, 0.03);
+    for q in [&qa[..], &qb[..]] {
+        kinematics::forward(&m, &mut d, q).unwrap();
+        assert!(
+            clearance(&m, &d, &scene).distance > 0.05,
+            "ends must be free"
+        );
+    }
+    let opts = MotionOptions::default();
+    let r = motion_is_free(&m, &mut d, &scene, &bound, &qa, &qb, &opts).unwrap();
+    assert!(!r.free, "{r:?}");
+    assert!(!r.step_limit);
+    assert!(r.min_clearance <= opts.tolerance);
+    let s = r.blocked_at.unwrap();
+    assert!(s > 0.0 && s < 0.5 + 1e-9, "{s}");
+    // The configuration where it stopped does touch (within tolerance).
+    assert!(clearance(&m, &d, &scene).distance <= opts.tolerance);
+
+    // Far away: free, with a handful of steps.
+    let far = sphere_scene(P3::new(3.0, 3.0, 3.0), 0.2);
+    let r = motion_is_free(&m, &mut d, &far, &bound, &qa, &qb, &opts).unwrap();
+    assert!(r.free, "{r:?}");
+    assert!(r.steps >= 1 && r.steps < 100, "{r:?}");
+    // Same ends: one evaluation.
+    let r = motion_is_free(&m, &mut d, &far, &bound, &qa, &qa, &opts).unwrap();
+    assert!(r.free && r.steps == 1, "{r:?}");
+    // A start in collision is rejected at s = 0.
+    kinematics::forward(&m, &mut d, &qa).unwrap();
+    let at_start = sphere_scene(d.points[m.point_index("g2").unwrap()], 0.1);
+    let r = motion_is_free(&m, &mut d, &at_start, &bound, &qa, &qb, &opts).unwrap();
+    assert!(!r.free && r.blocked_at == Some(0.0));
+    // Bad input.
+    assert!(motion_is_free(&m, &mut d, &far, &bound, &qa[..5], &qb, &opts).is_err());
+    let mut nan = qb;
+    nan[2] = f64::NAN;
+    assert!(motion_is_free(&m, &mut d, &far, &bound, &qa, &nan, &opts).is_err());
+}
+
+/// The motion bound really bounds the endpoint speeds: |J_p · dq| ≤ Σ r_j |dq_j|.
+#[test]
+fn motion_bound_bounds_point_speeds() {
+    use rand::{Rng, SeedableRng};
+    let m = puma560();
+    let bound = MotionBound::new(&m).unwrap();
+    let mut d = Data::new(&m);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut ja = [Vector3::zeros(); 6];
+    let mut q = [0.0; 6];
+    for _ in 0..2000 {
+        for k in 0..6 {
+            q[k] = rng.random_range(-3.0..3.0);
+        }
+        kinematics::forward(&m, &mut d, &q).unwrap();
+        for (i, s) in m.segments.iter().enumerate() {
+            for p in [s.a, s.b] {
+                kinematics::point_jacobian(&m, &d, p, &mut ja);
+                for j in 0..6 {
+                    assert!(
+                        ja[j].norm() <= bound.rate(i, j) + 1e-12,
+                        "segment {i} joint {j}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(60))]
+
+    /// If the conservative check says free, 1000 samples along the motion find no contact
+    /// (obstacles and self-collision pairs).
+    #[test]
+    fn free_motion_has_no_sampled_contact(qa in q_strategy(), qb in q_strategy(),
+                                          obs in proptest::collection::vec(primitive(), 1..6)) {
+        let m = puma560();
+        let bound = MotionBound::new(&m).unwrap();
+        let mut d = Data::new(&m);
+        let scene = Scene::new(obs).unwrap();
+        let opts = MotionOptions::default();
+        let r = motion_is_free(&m, &mut d, &scene, &bound, &qa, &qb, &opts).unwrap();
+        let mut q = [0.0; 6];
+        let mut min_sampled = f64::INFINITY;
+        for k in 0..=1000 {
+            let s = k as f64 / 1000.0;
+            for j in 0..6 {
+                q[j] = qa[j] + s * (qb[j] - qa[j]);
+            }
+            kinematics::forward(&m, &mut d, &q).unwrap();
+            let c = clearance(&m, &d, &scene).distance.min(self_clearance(&m, &d).distance);
+            min_sampled = min_sampled.min(c);
+        }
+        if r.free {
+            prop_assert!(min_sampled >= 0.0, "free but sampled clearance {min_sampled}");
+            prop_assert!(r.min_clearance >= min_sampled - 1e-12 || r.min_clearance > 0.0);
+        }
+        // And if sampling finds a real contact, the check must not say free.
+        if min_sampled < 0.0 {
+            prop_assert!(!r.free);
+        }
+    }
+}
+
+/// Timing of `clearance` (Puma's 7 capsules, 10 primitives); printed, not asserted (the
+/// machine is shared). Run with `--nocapture`.
+#[test]
+fn clearance_timing() {
+    use rand::{Rng, SeedableRng};
+    let m = puma560();
+    let mut d = Data::new(&m);
+    let q = example1_start();
+    let pl = |y: f64| {
+        Obstacle::plate_from_corners(
+            [
+                P3::new(-0.5, y, 0.0),
+                P3::new(-0.5, y, 2.0),
+                P3::new(-1.3, y, 2.0),
+                P3::new(-1.3, y, 0.0),
+            ],
+            0.01,
+        )
+        .unwrap()
+    };
+    let scene = Scene::new(vec![
+        Obstacle::sphere(P3::new(-0.85, -0.40, 0.50), 0.15).unwrap(),
+        Obstacle::sphere(P3::new(-0.75, 0.00, 0.50), 0.15).unwrap(),
+        Obstacle::sphere(P3::new(-0.60, 0.20, 0.30), 0.15).unwrap(),
+        Obstacle::capsule(P3::new(-0.85, -0.5, 0.0), P3::new(-0.85, -0.5, 2.0), 0.15).unwrap(),
+        Obstacle::capsule(P3::new(-0.75, 0.0, 0.0), P3::new(-0.75, 0.0, 2.0), 0.15).unwrap(),
+        Obstacle::capsule(P3::new(-0.7, 0.2, 0.0), P3::new(-0.7, 0.2, 2.0), 0.15).unwrap(),
+        pl(-0.35),
+        pl(0.0),
+        pl(0.3),
+        Obstacle::sphere(P3::new(0.5, 0.5, 0.5), 0.1).unwrap(),
+    ])
+    .unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let configs: Vec<[f64; 6]> = (0..64)
+        .map(|_| std::array::from_fn(|k| q[k] + rng.random_range(-0.5..0.5)))
+        .collect();
+    let mut datas: Vec<Data> = configs
+        .iter()
+        .map(|c| {
+            let mut dd = Data::new(&m);
+            kinematics::forward(&m, &mut dd, c).unwrap();
+            dd
+        })
+        .collect();
+    kinematics::forward(&m, &mut d, &q).unwrap();
+    let iters = 20000;
+    let t0 = std::time::Instant::now();
+    let mut acc = 0.0;
+    for k in 0..iters {
+        acc += clearance(&m, &datas[k % datas.len()], &scene).distance;
+    }
+    let dt = t0.elapsed().as_secs_f64() / iters as f64;
+    datas.clear();
+    println!("clearance: {:.3} µs per call (checksum {acc:.3})", dt * 1e6);
+}
