@@ -1,4 +1,15 @@
-//! pumaga-ga: the island-model genetic algorithm engine and the planners built on it.
+//! pumaga-ga: the island-model genetic algorithm engine and the planners built on it
+//! (Abu-Dakka 2011, chapters 3 and 4).
+//!
+//! - [`engine`]: the robot-agnostic GA (steady-state GA, island model).
+//! - [`problem`]: a planning problem (robot, scene, start, goal, limits).
+//! - [`result`]: the result type every planner returns, its metrics and verification.
+//! - [`timing`]: clamped cubic splines and time-optimal path parameterisation.
 
 pub mod engine;
+pub mod problem;
+pub mod result;
 pub mod timing;
+
+pub use problem::{Limits, PlanningProblem};
+pub use result::{Metrics, PlanResult, Verification};

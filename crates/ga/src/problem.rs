@@ -1,0 +1,183 @@
+//! A planning problem (OMPL style): robot + scene + start + goal + limits, apart from the
+//! planner that solves it and its termination condition.
+
+use pumaga_core::collision::{self, MotionBound};
+use pumaga_core::error::check_vector;
+use pumaga_core::geometry::Scene;
+use pumaga_core::kinematics::{self, Data};
+use pumaga_core::{Error, Model, Result};
+use serde::{Deserialize, Serialize};
+
+/// Kinematic and dynamic limits a timed result must satisfy (SI units, per joint).
+/// `None` = not limited. Defaults come from the robot model ([`Limits::from_model`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    pub velocity: Option<Vec<f64>>,
+    pub acceleration: Option<Vec<f64>>,
+    pub jerk: Option<Vec<f64>>,
+    pub torque: Option<Vec<f64>>,
+    pub power: Option<Vec<f64>>,
+    /// Energy limit, J: ∫ Σ_i |τ_i q̇_i| dt over the whole motion.
+    pub energy: Option<f64>,
+}
+
+impl Limits {
+    /// The limits stored in the robot model's joints (a vector is present only when every
+    /// joint has that limit).
+    pub fn from_model(model: &Model) -> Limits {
+        let all = |f: fn(&pumaga_core::JointLimits) -> Option<f64>| -> Option<Vec<f64>> {
+            model.joints.iter().map(|j| f(&j.limits)).collect()
+        };
+        Limits {
+            velocity: all(|l| l.velocity),
+            acceleration: all(|l| l.acceleration),
+            jerk: all(|l| l.jerk),
+            torque: all(|l| l.torque),
+            power: all(|l| l.power),
+            energy: None,
+        }
+    }
+
+    /// True when no limit is set.
+    pub fn is_empty(&self) -> bool {
+        self.velocity.is_none()
+            && self.acceleration.is_none()
+            && self.jerk.is_none()
+            && self.torque.is_none()
+            && self.power.is_none()
+            && self.energy.is_none()
+    }
+
+    /// Checks lengths and that every limit is positive and finite.
+    pub fn validate(&self, dof: usize) -> Result<()> {
+        for (name, v) in [
+            ("limits.velocity", &self.velocity),
+            ("limits.acceleration", &self.acceleration),
+            ("limits.jerk", &self.jerk),
+            ("limits.torque", &self.torque),
+            ("limits.power", &self.power),
+        ] {
+            if let Some(v) = v {
+                check_vector(name, v, dof)?;
+                if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| **x <= 0.0) {
+                    return Err(Error::invalid(
+                        format!("{name}[{i}]"),
+                        x,
+                        "must be positive",
+                    ));
+                }
+            }
+        }
+        if let Some(e) = self.energy {
+            if !(e.is_finite() && e > 0.0) {
+                return Err(Error::invalid(
+                    "limits.energy",
+                    e,
+                    "must be a positive finite number",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Robot, scene, start and goal configurations and limits. Built by [`PlanningProblem::new`],
+/// which validates everything: lengths, finite values, joint limits, and that start and goal
+/// are collision-free.
+#[derive(Debug, Clone)]
+pub struct PlanningProblem {
+    pub model: Model,
+    pub scene: Scene,
+    /// Initial configuration C^i, radians (metres for prismatic joints).
+    pub start: Vec<f64>,
+    /// Final configuration C^f.
+    pub goal: Vec<f64>,
+    pub limits: Limits,
+    /// Check the model's self-collision pairs too.
+    pub self_collision: bool,
+    /// Conservative-advancement bound of the model (precomputed once).
+    pub motion_bound: MotionBound,
+}
+
+impl PlanningProblem {
+    /// Validates and assembles a problem.
+    pub fn new(
+        model: Model,
+        scene: Scene,
+        start: Vec<f64>,
+        goal: Vec<f64>,
+        limits: Limits,
+    ) -> Result<PlanningProblem> {
+        model.validate()?;
+        let n = model.dof();
+        limits.validate(n)?;
+        let motion_bound = MotionBound::new(&model)?;
+        let mut p = PlanningProblem {
+            model,
+            scene,
+            start,
+            goal,
+            limits,
+            self_collision: true,
+            motion_bound,
+        };
+        p.check_configuration("start", &p.start.clone())?;
+        p.check_configuration("goal", &p.goal.clone())?;
+        if p.model.self_collision_pairs.is_empty() {
+            p.self_collision = false;
+        }
+        Ok(p)
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    /// Checks that `q` (named `field` in errors) has the right length, finite values, lies
+    /// within the joint limits and is collision-free.
+    pub fn check_configuration(&self, field: &str, q: &[f64]) -> Result<()> {
+        let n = self.dof();
+        check_vector(field, q, n)?;
+        for (i, (j, &v)) in self.model.joints.iter().zip(q).enumerate() {
+            if !j.limits.contains(v) {
+                return Err(Error::invalid(
+                    format!("{field}[{i}]"),
+                    v,
+                    format!(
+                        "outside the limits [{}, {}] of joint {}",
+                        j.limits.min, j.limits.max, j.name
+                    ),
+                ));
+            }
+        }
+        let mut d = Data::new(&self.model);
+        kinematics::forward_unchecked(&self.model, &mut d, q);
+        let c = collision::clearance(&self.model, &d, &self.scene);
+        if c.distance <= 0.0 {
+            return Err(Error::invalid(
+                field,
+                format!("{q:?}"),
+                format!(
+                    "in collision: segment {} meets obstacle {} (clearance {:.4} m)",
+                    c.segment, c.obstacle, c.distance
+                ),
+            ));
+        }
+        if self.self_collision {
+            let s = collision::self_clearance(&self.model, &d);
+            if s.distance <= 0.0 {
+                return Err(Error::invalid(
+                    field,
+                    format!("{q:?}"),
+                    format!(
+                        "in self-collision: segments {} and {} (clearance {:.4} m)",
+                        s.segment, s.obstacle, s.distance
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
