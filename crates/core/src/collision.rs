@@ -46,25 +46,20 @@ impl Clearance {
 /// bounding spheres ([`Scene::closest`]).
 #[inline]
 pub fn clearance(model: &Model, kdata: &Data, scene: &Scene) -> Clearance {
-    let mut best = Clearance::none();
-    for (i, seg) in model.segments.iter().enumerate() {
-        let a = &kdata.points[seg.a];
-        let b = &kdata.points[seg.b];
-        // (Slack: round-off in `best + radius` must not hide a pair that is better by an ulp.)
-        if let Some((k, p)) = scene.closest(a, b, best.distance + seg.radius + 1e-9) {
-            let d = p.distance - seg.radius;
-            if d < best.distance {
-                best = Clearance {
-                    distance: d,
-                    segment: i,
-                    obstacle: k,
-                    on_robot: p.on_segment,
-                    on_obstacle: p.on_obstacle,
-                };
-            }
-        }
+    let found = scene.closest_of_segments(model.segments.len(), |i| {
+        let s = &model.segments[i];
+        (kdata.points[s.a], kdata.points[s.b], s.radius)
+    });
+    match found {
+        Some((i, k, p)) => Clearance {
+            distance: p.distance - model.segments[i].radius,
+            segment: i,
+            obstacle: k,
+            on_robot: p.on_segment,
+            on_obstacle: p.on_obstacle,
+        },
+        None => Clearance::none(),
     }
-    best
 }
 
 /// Minimum over [`Model::self_collision_pairs`] of the axis–axis distance minus both radii

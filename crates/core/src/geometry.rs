@@ -23,8 +23,9 @@
 //!
 //! [`Proximity::distance`] is the distance from the segment to the core minus the obstacle's
 //! radius: the clearance between the robot *axis* and the obstacle surface, negative when the
-//! axis penetrates. For boxes and convex hulls parry's contact query gives the signed
-//! distance (negative = penetration depth). A [`Mesh`] is a surface: its distance is
+//! axis penetrates. For a box the negative value is the exact penetration depth (separating
+//! axes); for a convex hull it is parry's EPA estimate (exact sign, approximate depth). A
+//! [`Mesh`] is a surface: its distance is
 //! unsigned outside and negative only while the axis crosses a triangle; an axis wholly
 //! enclosed by a closed mesh is *not* reported as colliding.
 //!
@@ -719,6 +720,91 @@ impl Scene {
     }
 }
 
+const MAX_STACK_SEGMENTS: usize = 16;
+const MAX_STACK_PAIRS: usize = 256;
+
+impl Scene {
+    /// The pair (segment i, obstacle k) minimising `proximity.distance − radius_i` over `n`
+    /// segments given by `segment(i) = (a, b, radius)` (robot capsules); `None` for an empty
+    /// scene or no segments. Two passes: bounding-sphere lower bounds of every pair first
+    /// (kept on the stack), the pair with the least bound evaluated exactly, then only the
+    /// pairs whose bound lies below the best distance so far. Allocation-free.
+    #[inline]
+    pub fn closest_of_segments<F>(&self, n: usize, segment: F) -> Option<(usize, usize, Proximity)>
+    where
+        F: Fn(usize) -> (P3, P3, f64),
+    {
+        let no = self.obstacles.len();
+        if no == 0 || n == 0 {
+            return None;
+        }
+        let mut best: Option<(usize, usize, Proximity)> = None;
+        let mut best_d = f64::INFINITY;
+        if n > MAX_STACK_SEGMENTS || n * no > MAX_STACK_PAIRS {
+            for i in 0..n {
+                let (a, b, r) = segment(i);
+                if let Some((k, p)) = self.closest(&a, &b, best_d + r + PRUNE_SLACK) {
+                    if p.distance - r < best_d {
+                        best_d = p.distance - r;
+                        best = Some((i, k, p));
+                    }
+                }
+            }
+            return best;
+        }
+        let mut segs =
+            [(P3::origin(), P3::origin(), P3::origin(), 0.0f64, 0.0f64); MAX_STACK_SEGMENTS];
+        // Squared centre distances (no square roots in the first pass); the lower bound of a
+        // pair is |m − c| − (h + R + r).
+        let mut d2s = [0.0f64; MAX_STACK_PAIRS];
+        let (mut amin, mut kmin) = (0usize, f64::INFINITY);
+        for i in 0..n {
+            let (a, b, r) = segment(i);
+            let m = nalgebra::center(&a, &b);
+            let h = 0.5 * (b - a).norm();
+            segs[i] = (a, b, m, h, r);
+            for (k, bs) in self.bounds.iter().enumerate() {
+                let d2 = (m - bs.center).norm_squared();
+                d2s[i * no + k] = d2;
+                // Heuristic order for the first exact query: d² − (h + R + r)².
+                let sum = h + bs.radius + r;
+                let key = d2 - sum * sum;
+                if key < kmin {
+                    kmin = key;
+                    amin = i * no + k;
+                }
+            }
+        }
+        {
+            let (i, k) = (amin / no, amin % no);
+            let (a, b, _, _, r) = segs[i];
+            let p = self.obstacles[k].proximity(&a, &b);
+            best_d = p.distance - r;
+            best = Some((i, k, p));
+        }
+        for i in 0..n {
+            let (a, b, m, h, r) = segs[i];
+            for (k, bs) in self.bounds.iter().enumerate() {
+                let idx = i * no + k;
+                // Prune when |m − c| − (h + R + r) ≥ best.
+                let reach = best_d + PRUNE_SLACK + h + bs.radius + r;
+                if idx == amin || reach <= 0.0 || d2s[idx] >= reach * reach {
+                    continue;
+                }
+                if let Some(p) =
+                    self.obstacles[k].proximity_below_mh(&a, &b, &m, h, best_d + r + PRUNE_SLACK)
+                {
+                    if p.distance - r < best_d {
+                        best_d = p.distance - r;
+                        best = Some((i, k, p));
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
 /// Parameter and point of the closest point of segment [a, b] to `p` (t = 0 when a = b).
 #[inline]
 pub fn closest_on_segment(a: &P3, b: &P3, p: &P3) -> (f64, P3) {
@@ -883,7 +969,23 @@ pub fn segment_plate(a: &P3, b: &P3, p: &Plate) -> Proximity {
         // distance to the parallelogram is the plane distance, least at an endpoint.
         return grown(best.2, best.1, best.3, p.half_thickness);
     }
-    for (e0, e1) in p.edges() {
+    // An edge can hold the closest point only if some point of the segment lies beyond it
+    // in plate coordinates (α, β) (the outward normal cone of an edge point; a corner is
+    // covered by one of its two edges since du·dv < |du||dv|). α and β are linear along the
+    // segment, so the endpoints decide.
+    let (aa, ab) = (wa.dot(&p.du), wb.dot(&p.du));
+    let (ba, bb) = (wa.dot(&p.dv), wb.dot(&p.dv));
+    const EDGE_SLACK: f64 = 1e-9;
+    let beyond = [
+        ba.min(bb) <= EDGE_SLACK,       // edge (c0, c1): β = 0
+        aa.max(ab) >= 1.0 - EDGE_SLACK, // edge (c1, c2): α = 1
+        ba.max(bb) >= 1.0 - EDGE_SLACK, // edge (c2, c3): β = 1
+        aa.min(ab) <= EDGE_SLACK,       // edge (c3, c0): α = 0
+    ];
+    for ((e0, e1), go) in p.edges().into_iter().zip(beyond) {
+        if !go {
+            continue;
+        }
         let (t, _, c1, c2) = closest_segment_segment(a, b, &e0, &e1);
         let d = (c1 - c2).norm_squared();
         if d < best.0 {
@@ -925,15 +1027,71 @@ fn parry_proximity(
     }
 }
 
-/// Segment–box signed distance (parry contact query in the box frame; negative = depth).
+/// Segment–box signed distance. Apart: parry's closest points (GJK) in the box frame.
+/// Overlapping: minus the exact penetration depth by the separating-axis theorem, i.e. the
+/// least translation that separates the segment from the box, min over the candidate axes
+/// (the three box axes and the cross products of each with the segment direction) of
+/// h_box(n) − min_{s ∈ segment} n·s. parry's EPA is not used for the depth: for a segment it
+/// can be far off.
 pub fn segment_box(a: &P3, b: &P3, x: &BoxObstacle) -> Proximity {
     let pa = x.pose.inverse_transform_point(a);
     let pb = x.pose.inverse_transform_point(b);
-    let cub = Cuboid::new(x.half_extents);
-    parry_proximity(a, b, &pa, &pb, &cub, Some(&x.pose))
+    let he = &x.half_extents;
+    let d = pb - pa;
+    let dn = d.norm();
+    // (overlap, unit axis pointing from the box towards the segment's deepest point, t of it)
+    let mut best = (f64::INFINITY, V3::zeros(), 0.0);
+    let mut separated = false;
+    let mut axis = |n: V3| {
+        let hb = n.x.abs() * he.x + n.y.abs() * he.y + n.z.abs() * he.z;
+        // Both orientations of the axis.
+        for n in [n, -n] {
+            let (sa, sb) = (n.dot(&pa.coords), n.dot(&pb.coords));
+            let (smin, t) = if sa <= sb { (sa, 0.0) } else { (sb, 1.0) };
+            // Moving the segment along +n by `overlap` separates it (its lowest point along n
+            // clears the box's highest).
+            let overlap = hb - smin;
+            if overlap < 0.0 {
+                separated = true;
+            }
+            if overlap < best.0 {
+                best = (overlap, n, t);
+            }
+        }
+    };
+    let e = [V3::x(), V3::y(), V3::z()];
+    for k in 0..3 {
+        axis(e[k]);
+    }
+    if dn > 0.0 {
+        for k in 0..3 {
+            let c = e[k].cross(&d);
+            let cn = c.norm();
+            if cn > 1e-9 * dn {
+                axis(c / cn);
+            }
+        }
+    }
+    if separated {
+        let cub = Cuboid::new(x.half_extents);
+        return parry_proximity(a, b, &pa, &pb, &cub, Some(&x.pose));
+    }
+    let (depth, n, t) = best;
+    // The witness on the segment: its extreme point along −n (an endpoint; for an axis
+    // orthogonal to the segment every point is extreme and t = 0 is used).
+    let on_segment = a + (b - a) * t;
+    let n_world = x.pose.rotation * n;
+    Proximity {
+        distance: -depth,
+        on_segment,
+        on_obstacle: on_segment + n_world * depth,
+        t,
+        normal: n_world,
+    }
 }
 
-/// Segment–convex-hull signed distance (parry contact query; negative = depth).
+/// Segment–convex-hull signed distance (parry contact query; negative = parry's EPA
+/// estimate of the depth, exact in sign only).
 pub fn segment_convex_hull(a: &P3, b: &P3, h: &ConvexHull) -> Proximity {
     parry_proximity(a, b, a, b, &h.shape, None)
 }

@@ -177,7 +177,12 @@ proptest! {
         let pb = segment_box(&a, &b, &bx);
         let ph = segment_convex_hull(&a, &b, &hull);
         check_witness(&pb, &a, &b);
-        prop_assert!((pb.distance - ph.distance).abs() < 1e-6, "{} vs {}", pb.distance, ph.distance);
+        if pb.distance > 1e-6 {
+            prop_assert!((pb.distance - ph.distance).abs() < 1e-6, "{} vs {}", pb.distance, ph.distance);
+        } else {
+            prop_assert!(ph.distance <= 1e-6, "{} vs {}", pb.distance, ph.distance);
+            check_box_depth(&a, &b, c, h, &pb);
+        }
         if pb.distance > 1e-3 {
             let faces: Vec<[u32; 3]> = vec![
                 [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
@@ -189,6 +194,52 @@ proptest! {
         // Degenerate segment at the centre: depth h.
         let pc = segment_box(&c, &c, &bx);
         prop_assert!((pc.distance + h).abs() < 1e-6, "{}", pc.distance);
+    }
+}
+
+/// The SAT depth of an axis-aligned cube at `c` with half side `h` is the least separating
+/// translation: moving the segment along `normal` by slightly more separates it (parry GJK
+/// distance > 0), by slightly less does not, and no sampled direction separates it with a
+/// shorter move (overlap along n = h_box(n) − min over the segment of n·s).
+fn check_box_depth(a: &P3, b: &P3, c: P3, h: f64, p: &Proximity) {
+    use rand::{Rng, SeedableRng};
+    let depth = -p.distance;
+    let n = p.normal;
+    assert!((n.norm() - 1.0).abs() < 1e-12);
+    let cub = parry3d_f64::shape::Cuboid::new(Vector3::repeat(h));
+    let iso = Isometry3::translation(c.x, c.y, c.z);
+    let dist_moved = |delta: f64| {
+        let s = PSegment::new(a + n * delta, b + n * delta);
+        query::distance(&id(), &s, &iso, &cub).unwrap()
+    };
+    assert!(
+        dist_moved(depth + 1e-6) > 0.0,
+        "depth {depth} does not separate"
+    );
+    if depth > 2e-6 {
+        assert!(
+            dist_moved(depth - 1e-6) == 0.0,
+            "depth {depth} is not minimal along n"
+        );
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for _ in 0..3000 {
+        let m: Vector3<f64> = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        if m.norm() < 1e-3 {
+            continue;
+        }
+        let m = m.normalize();
+        let hb = h * (m.x.abs() + m.y.abs() + m.z.abs()) + m.dot(&c.coords);
+        let smin = m.dot(&a.coords).min(m.dot(&b.coords));
+        assert!(
+            hb - smin >= depth - 1e-9,
+            "direction {m:?} separates with {} < {depth}",
+            hb - smin
+        );
     }
 }
 
