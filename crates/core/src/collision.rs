@@ -105,8 +105,8 @@ fn pair_distance(
 /// position limits).
 ///
 /// For a revolute joint j and an endpoint p in frame f > j, the speed is |z_j × (p − o_j)|
-/// ≤ |p − o_j| ≤ Σ_{k=j+1}^{f−1} (|origin_k translation| + max |d_k| of a prismatic joint k)
-/// + |p_local|: a bound by the triangle inequality along the chain. A point of the axis is a
+/// ≤ |p − o_j| ≤ |p_local| + Σ_{k=j+1}^{f−1} (|origin_k translation| + max |d_k| of a
+/// prismatic joint k): a bound by the triangle inequality along the chain. A point of the axis is a
 /// convex combination of the endpoints, so its speed is bounded by the larger endpoint bound.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MotionBound {

@@ -1060,12 +1060,12 @@ pub fn segment_box(a: &P3, b: &P3, x: &BoxObstacle) -> Proximity {
         }
     };
     let e = [V3::x(), V3::y(), V3::z()];
-    for k in 0..3 {
-        axis(e[k]);
+    for ek in e {
+        axis(ek);
     }
     if dn > 0.0 {
-        for k in 0..3 {
-            let c = e[k].cross(&d);
+        for ek in e {
+            let c = ek.cross(&d);
             let cn = c.norm();
             if cn > 1e-9 * dn {
                 axis(c / cn);
