@@ -1005,10 +1005,20 @@ fn parry_proximity(
 ) -> Proximity {
     let seg = parry3d_f64::shape::Segment::new(*pa, *pb);
     let id = Isometry3::identity();
-    let c = query::contact(&id, &seg, &id, shape, f64::MAX)
+    let Some(c) = query::contact(&id, &seg, &id, shape, f64::MAX)
         .ok()
         .flatten()
-        .expect("parry contact between a segment and a convex shape or mesh");
+    else {
+        // parry answers every segment–convex and segment–mesh query; should it ever not,
+        // report a collision (conservative) rather than panic.
+        return Proximity {
+            distance: f64::NEG_INFINITY,
+            on_segment: *a,
+            on_obstacle: *a,
+            t: 0.0,
+            normal: V3::zeros(),
+        };
+    };
     let (p1, p2, n) = match to_world {
         Some(pose) => (
             pose * c.point1,
