@@ -113,6 +113,8 @@ pub struct MotionBound {
     dof: usize,
     /// rates[s * dof + j]
     rates: Vec<f64>,
+    /// Lowest frame index among each segment's two endpoints.
+    min_frame: Vec<usize>,
 }
 
 impl MotionBound {
@@ -154,7 +156,28 @@ impl MotionBound {
                 rates.push(point_rate(s.a, j).max(point_rate(s.b, j)));
             }
         }
-        Ok(MotionBound { dof: n, rates })
+        let min_frame = model
+            .segments
+            .iter()
+            .map(|s| model.points[s.a].frame.min(model.points[s.b].frame))
+            .collect();
+        Ok(MotionBound {
+            dof: n,
+            rates,
+            min_frame,
+        })
+    }
+
+    /// Bound on how fast the distance between segments `s1` and `s2` can change per unit of
+    /// path parameter: Σ_j (rate(s1, j) + rate(s2, j)) |dq_j| over the joints j that do not
+    /// move both segments rigidly together (a joint j below every endpoint's frame moves
+    /// both alike and leaves their distance unchanged).
+    #[inline]
+    pub fn pair_speed(&self, s1: usize, s2: usize, dq: &[f64]) -> f64 {
+        let j0 = self.min_frame[s1].min(self.min_frame[s2]).min(self.dof);
+        let r1 = &self.rates[s1 * self.dof..(s1 + 1) * self.dof];
+        let r2 = &self.rates[s2 * self.dof..(s2 + 1) * self.dof];
+        (j0..self.dof).map(|j| (r1[j] + r2[j]) * dq[j].abs()).sum()
     }
 
     /// Bound on the speed of segment `s` per unit rate of joint `j`.
@@ -221,7 +244,8 @@ const STACK_DOF: usize = 16;
 /// Method (conservative advancement): at s the clearance c_i of each segment i is computed;
 /// along the motion every point of segment i moves at most v_i Δs with
 /// v_i = Σ_j r_ij |Δq_j| ([`MotionBound`]), and the clearance is 1-Lipschitz in the axis
-/// displacement, so s can advance by Δs = min_i c_i / v_i (pairs: c_ij / (v_i + v_j)) without
+/// displacement, so s can advance by Δs = min_i c_i / v_i (pairs: c_ij over
+/// [`MotionBound::pair_speed`], the summed bounds of the joints that move them apart) without
 /// contact. The check fails at the first configuration with clearance ≤ `opts.tolerance`.
 /// `kdata` is left at the last evaluated configuration. Allocation-free for dof ≤ 16.
 pub fn motion_is_free(
@@ -306,7 +330,7 @@ pub fn motion_is_free(
             for &(i, j) in &model.self_collision_pairs {
                 let (c, _, _) = pair_distance(model, kdata, i, j);
                 c_all = c_all.min(c);
-                let v = bound.segment_speed(i, dq) + bound.segment_speed(j, dq);
+                let v = bound.pair_speed(i, j, dq);
                 if v > 0.0 {
                     step = step.min(c / v);
                 }

@@ -343,3 +343,47 @@ fn clearance_timing() {
     datas.clear();
     println!("clearance: {:.3} µs per call (checksum {acc:.3})", dt * 1e6);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Along a joint-linear motion, the distance between any two capsule axes changes no
+    /// faster than `pair_speed`, and a segment's clearance to a fixed obstacle no faster than
+    /// `segment_speed` (finite differences in the path parameter).
+    #[test]
+    fn speed_bounds_hold(qa in q_strategy(), qb in q_strategy(), s in 0.0..0.999f64,
+                         obs in primitive()) {
+        let m = puma560();
+        let bound = MotionBound::new(&m).unwrap();
+        let mut d = Data::new(&m);
+        let dq: Vec<f64> = (0..6).map(|j| qb[j] - qa[j]).collect();
+        let at = |d: &mut Data, s: f64| {
+            let q: Vec<f64> = (0..6).map(|j| qa[j] + s * dq[j]).collect();
+            kinematics::forward(&m, d, &q).unwrap();
+        };
+        let ds = 1e-6;
+        let n = m.segments.len();
+        let pair = |d: &Data, i: usize, j: usize| {
+            let (s1, s2) = (m.segments[i], m.segments[j]);
+            let (_, _, p1, p2) = closest_segment_segment(
+                &d.points[s1.a], &d.points[s1.b], &d.points[s2.a], &d.points[s2.b]);
+            (p1 - p2).norm()
+        };
+        at(&mut d, s);
+        let d0: Vec<f64> = (0..n * n).map(|k| pair(&d, k / n, k % n)).collect();
+        let o0: Vec<f64> = m.segments.iter().map(|sg| obs.proximity(&d.points[sg.a], &d.points[sg.b]).distance).collect();
+        at(&mut d, s + ds);
+        for i in 0..n {
+            for j in 0..n {
+                if i == j { continue; }
+                let rate = (pair(&d, i, j) - d0[i * n + j]).abs() / ds;
+                prop_assert!(rate <= bound.pair_speed(i, j, &dq) * (1.0 + 1e-6) + 1e-6,
+                    "pair ({i},{j}): {rate} > {}", bound.pair_speed(i, j, &dq));
+            }
+            let sg = m.segments[i];
+            let rate = (obs.proximity(&d.points[sg.a], &d.points[sg.b]).distance - o0[i]).abs() / ds;
+            prop_assert!(rate <= bound.segment_speed(i, &dq) * (1.0 + 1e-6) + 1e-6,
+                "segment {i}: {rate} > {}", bound.segment_speed(i, &dq));
+        }
+    }
+}
