@@ -235,7 +235,7 @@ pub struct MotionCheck {
     pub step_limit: bool,
 }
 
-const STACK_DOF: usize = 16;
+const STACK_DOF: usize = 32; // holds dq and q: dof ≤ 16 stays on the stack
 
 /// Conservative check of the joint-linear motion q(s) = qa + s (qb − qa), s ∈ [0, 1]:
 /// `free` guarantees that no capsule touches an obstacle (or, with `self_collision`, another
