@@ -70,3 +70,62 @@ fn point_jacobians_allocate_nothing() {
     });
     assert_eq!(n, 0);
 }
+
+#[test]
+fn rnea_and_mass_matrix_allocate_nothing() {
+    use pumaga_core::dynamics;
+    let m = puma560();
+    let mut d = dynamics::Data::new(&m);
+    let (qd, qdd) = (
+        [0.3, -0.2, 0.5, 0.1, -0.4, 0.2],
+        [1.0, 0.5, -0.7, 0.2, 0.3, -0.1],
+    );
+    let mut tau = [0.0; 6];
+    let mut mm = [0.0; 36];
+    let n = allocations_of(|| {
+        for _ in 0..100 {
+            dynamics::rnea(&m, &mut d, &Q, &qd, &qdd, &mut tau).unwrap();
+            dynamics::mass_matrix_unchecked(&m, &mut d, &Q, &mut mm);
+        }
+    });
+    assert_eq!(n, 0);
+    assert!(tau.iter().any(|t| *t != 0.0));
+}
+
+#[test]
+fn clearance_and_motion_check_allocate_nothing() {
+    use pumaga_core::collision::{self, MotionBound, MotionOptions};
+    let m = puma560();
+    let scene = pumaga_bench::ten_primitives();
+    let scene3 = pumaga_bench::three_spheres();
+    let bound = MotionBound::new(&m).unwrap();
+    let opts = MotionOptions::default();
+    let mut d = Data::new(&m);
+    let qa = pumaga_bench::example1_start();
+    let qb = pumaga_bench::example1_goal();
+    let mut total = 0.0;
+    let n = allocations_of(|| {
+        kinematics::forward_unchecked(&m, &mut d, &Q);
+        total += collision::clearance(&m, &d, &scene).distance;
+        let c = collision::motion_is_free(&m, &mut d, &scene3, &bound, &qa, &qb, &opts).unwrap();
+        total += c.min_clearance;
+    });
+    assert_eq!(n, 0);
+    assert!(total.is_finite());
+}
+
+#[test]
+fn closed_form_ik_allocates_nothing() {
+    use pumaga_core::ik::PumaIk;
+    let m = puma560();
+    let ik = PumaIk::new(&m).unwrap();
+    let mut d = Data::new(&m);
+    kinematics::forward_unchecked(&m, &mut d, &Q);
+    let target = d.tool;
+    let mut count = 0;
+    let n = allocations_of(|| {
+        count += ik.solve(&target, &Q).unwrap().len();
+    });
+    assert_eq!(n, 0);
+    assert!(count >= 1);
+}
