@@ -8,6 +8,7 @@
 pub mod collision;
 pub mod error;
 pub mod geometry;
+pub mod ik;
 pub mod kinematics;
 pub mod model;
 pub mod robots;
