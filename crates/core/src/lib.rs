@@ -6,12 +6,15 @@
 //! (model, workspace, inputs) and allocate nothing.
 
 pub mod collision;
+pub mod dynamics;
 pub mod error;
 pub mod geometry;
 pub mod ik;
 pub mod kinematics;
 pub mod model;
+pub mod robot_file;
 pub mod robots;
+pub mod urdf;
 
 pub use error::{Error, Result};
 pub use model::{Joint, JointKind, JointLimits, Link, Mdh, Model, NamedPoint, Pose, Segment};
