@@ -4,11 +4,13 @@
 //! - [`engine`]: the robot-agnostic GA (steady-state GA, island model).
 //! - [`problem`]: a planning problem (robot, scene, start, goal, limits).
 //! - [`result`]: the result type every planner returns, its metrics and verification.
+//! - [`scenario`]: scenario files (TOML): robot, obstacles, start, goal, limits, method.
 //! - [`timing`]: clamped cubic splines and time-optimal path parameterisation.
 
 pub mod engine;
 pub mod problem;
 pub mod result;
+pub mod scenario;
 pub mod timing;
 
 pub use problem::{Limits, PlanningProblem};
