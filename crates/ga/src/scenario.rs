@@ -147,8 +147,9 @@ struct FileSpec {
     robot: RobotSpec,
     start: Option<ConfigSpec>,
     goal: Option<ConfigSpec>,
+    /// Deserialized one by one so that errors name `obstacles[i]`.
     #[serde(default)]
-    obstacles: Vec<ObstacleSpec>,
+    obstacles: Vec<toml::Value>,
     limits: Option<LimitsSpec>,
     planner: Option<toml::Table>,
     timing: Option<TimingSpec>,
@@ -606,9 +607,13 @@ fn config(key: &str, c: &ConfigSpec, model: &Model, u: &Units) -> Result<Vec<f64
                 ),
             })
         }
-        _ => Err(Error::invalid(
+        (q, p) => Err(Error::invalid(
             key,
-            "",
+            if q.is_some() && p.is_some() {
+                "both `q` and `position`"
+            } else {
+                "neither `q` nor `position`"
+            },
             "give exactly one of `q` (joint values) or `position` + `rpy` (tool pose)",
         )),
     }
@@ -625,8 +630,16 @@ fn build(spec: FileSpec, echo: toml::Table, file: &str, base_dir: &Path) -> Resu
     let u = Units::from_spec(&spec.units)?;
     let model = load_robot(&spec.robot, base_dir)?;
     let mut scene = Vec::with_capacity(spec.obstacles.len());
-    for (i, o) in spec.obstacles.iter().enumerate() {
-        scene.push(obstacle(&format!("obstacles[{i}]"), o, &u)?);
+    for (i, v) in spec.obstacles.iter().enumerate() {
+        let key = format!("obstacles[{i}]");
+        let o: ObstacleSpec = v
+            .clone()
+            .try_into()
+            .map_err(|e: toml::de::Error| Error::Parse {
+                file: String::new(),
+                message: format!("{key}: {}", e.message().trim_end()),
+            })?;
+        scene.push(obstacle(&key, &o, &u)?);
     }
     let scene = Scene::new(scene)?;
     let limits = limits(&spec.limits, &model, &u)?;

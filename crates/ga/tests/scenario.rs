@@ -158,6 +158,11 @@ fn example1_files_match_tables_3_1_and_3_2() {
 
 /// The plates of a scenario, their corner bounding box, and a check that every plate lies in
 /// one face of that box.
+/// Rounds to 1e-9 m (the tables give centimetres; P4 = P2 + P3 − P1 carries round-off).
+fn round(x: f64) -> f64 {
+    (x * 1e9).round() / 1e9
+}
+
 fn plate_box(s: &Scenario) -> ([f64; 3], [f64; 3], Vec<(usize, f64)>) {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
@@ -188,7 +193,10 @@ fn plate_box(s: &Scenario) -> ([f64; 3], [f64; 3], Vec<(usize, f64)>) {
             .find(|&k| c.iter().all(|q| (q[k] - c[0][k]).abs() < 1e-12))
             .expect("plate in an axis-aligned plane");
         let v = c[0][axis];
-        assert!(v == lo[axis] || v == hi[axis], "plate not on a box face");
+        assert!(
+            (v - lo[axis]).abs() < 1e-12 || (v - hi[axis]).abs() < 1e-12,
+            "plate not on a box face"
+        );
         // The plate covers the whole face.
         for k in (0..3).filter(|&k| k != axis) {
             let (a, b) = c
@@ -196,11 +204,11 @@ fn plate_box(s: &Scenario) -> ([f64; 3], [f64; 3], Vec<(usize, f64)>) {
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
                     (a.min(q[k]), b.max(q[k]))
                 });
-            assert_eq!((a, b), (lo[k], hi[k]));
+            assert!((a - lo[k]).abs() < 1e-12 && (b - hi[k]).abs() < 1e-12);
         }
-        faces.push((axis, v));
+        faces.push((axis, round(v)));
     }
-    (lo, hi, faces)
+    (lo.map(round), hi.map(round), faces)
 }
 
 #[test]
@@ -212,7 +220,8 @@ fn example3_plates_bound_the_box_of_design_md() {
     assert_eq!(faces, vec![(0, 0.31), (2, 1.42), (0, -0.03), (2, 0.97)]);
     // First plate in three-point form: P4 = P2 + P3 − P1 is Table 3.5's P14.
     if let Obstacle::Plate(p) = &s.problem.scene.obstacles()[4] {
-        assert!(p.corners().contains(&Point3::new(0.31, 0.99, 0.97)));
+        let p14 = Point3::new(0.31, 0.99, 0.97);
+        assert!(p.corners().iter().any(|c| (c - p14).norm() < 1e-12));
     } else {
         panic!("obstacle 4 is not a plate");
     }
@@ -457,6 +466,9 @@ fn fails(text: &str, needles: &[&str]) {
         Ok(_) => panic!("parsed, expected an error with {needles:?}"),
         Err(e) => {
             let m = e.to_string();
+            if std::env::var_os("SHOW_ERRORS").is_some() {
+                println!("---\n{m}");
+            }
             assert!(m.contains("test.toml"), "{m}");
             for n in needles {
                 assert!(m.contains(n), "`{n}` not in: {m}");
@@ -511,11 +523,11 @@ fn malformed_scenarios_name_the_key_and_value() {
     );
     fails(
         &format!("{BASE}\n[[obstacles]]\ntype = \"torus\"\ncenter = [0, 0, 0]\n"),
-        &["torus"],
+        &["obstacles[1]", "torus"],
     );
     fails(
         &format!("{BASE}\n[[obstacles]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\n"),
-        &["radius"],
+        &["obstacles[1]", "missing field `radius`"],
     );
     // Start inside the sphere: centred on the tool point γ4 of the start.
     fails(
@@ -617,5 +629,56 @@ intervals = [1.5, 2.0]
     fails(
         &t.replace("[10, 15, 45, 5, 10, 6]", "[10, 15, 45]"),
         &["timing.knots[0]", "3 entries"],
+    );
+}
+
+#[test]
+fn every_obstacle_type_parses() {
+    let text = format!(
+        r#"{BASE}
+[[obstacles]]
+type = "capsule"
+a = [1, 1, 0]
+b = [1, 1, 1]
+radius = 0.1
+[[obstacles]]
+type = "box"
+center = [1.5, 0, 0]
+half_extents = [0.1, 0.2, 0.3]
+rpy = [0, 0, 90]
+[[obstacles]]
+type = "convex_hull"
+points = [[2, 0, 0], [2.2, 0, 0], [2, 0.2, 0], [2, 0, 0.2]]
+[[obstacles]]
+type = "mesh"
+vertices = [[0, 2, 0], [1, 2, 0], [0, 2, 1]]
+triangles = [[0, 1, 2]]
+"#
+    );
+    let s = parse(&text).unwrap();
+    let o = s.problem.scene.obstacles();
+    assert_eq!(o.len(), 5);
+    assert!(matches!(o[1], Obstacle::Capsule(_)));
+    match &o[2] {
+        Obstacle::Box(b) => {
+            assert_eq!(b.half_extents, Vector3::new(0.1, 0.2, 0.3));
+            // rpy in degrees: yaw 90° turns the box x axis onto the world y axis.
+            let x = b.pose.rotation * Vector3::x();
+            assert!((x - Vector3::y()).norm() < 1e-12);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(o[3], Obstacle::ConvexHull(_)));
+    assert!(matches!(o[4], Obstacle::Mesh(_)));
+    fails(
+        &text.replace(
+            "half_extents = [0.1, 0.2, 0.3]",
+            "half_extents = [0.1, 0.2]",
+        ),
+        &["obstacles[2].half_extents", "2 entries"],
+    );
+    fails(
+        &text.replace("triangles = [[0, 1, 2]]", "triangles = [[0, 1, 7]]"),
+        &["obstacles[4]", "mesh"],
     );
 }
