@@ -1,5 +1,6 @@
 //! Scenario files: every file in `scenarios/` loads and matches the thesis tables; malformed
 //! scenarios give errors naming the key and the value.
+#![allow(clippy::needless_range_loop)] // element-wise comparisons of two vectors
 
 use pumaga_core::collision;
 use pumaga_core::geometry::Obstacle;
@@ -681,4 +682,31 @@ triangles = [[0, 1, 2]]
         &text.replace("triangles = [[0, 1, 2]]", "triangles = [[0, 1, 7]]"),
         &["obstacles[4]", "mesh"],
     );
+}
+
+#[test]
+fn readme_example_parses() {
+    let readme = std::fs::read_to_string(root().join("scenarios/README.md")).unwrap();
+    let start = readme.find("```toml\n").unwrap() + 8;
+    let end = start + readme[start..].find("```").unwrap();
+    let b = parse(BASE).unwrap();
+    let m = b.model();
+    let mut d = Data::new(m);
+    forward(m, &mut d, &b.problem.goal).unwrap();
+    if std::env::var_os("SHOW_ERRORS").is_some() {
+        println!(
+            "{:?} {:?}",
+            d.tool.translation.vector,
+            rpy_from_rotation(&d.tool.rotation) / DEG
+        );
+    }
+    let s = parse(&readme[start..end]).unwrap();
+    assert_eq!(s.planner["population_size"].as_integer(), Some(30));
+    let mut d2 = Data::new(m);
+    forward(m, &mut d2, &s.problem.goal).unwrap();
+    assert!((d2.tool.translation.vector - d.tool.translation.vector).norm() < 1e-4);
+    // The branch nearest to q_ref is Table 3.1's final configuration.
+    for (x, y) in s.problem.goal.iter().zip(&b.problem.goal) {
+        assert!((x - y).abs() < 1e-3, "{:?}", s.problem.goal);
+    }
 }
