@@ -62,6 +62,9 @@ fn assert_valid(s: &Scenario, q: &[f64], what: &str) {
     assert!(c.distance > 0.0, "{what}: clearance {}", c.distance);
     let sc = collision::self_clearance(m, &d);
     assert!(sc.distance > 0.0, "{what}: self clearance {}", sc.distance);
+    if std::env::var_os("SHOW_ERRORS").is_some() {
+        println!("{what}: clearance {:.4} m, self {:.4} m", c.distance, sc.distance);
+    }
 }
 
 #[test]
@@ -256,7 +259,11 @@ fn example4_plates_bound_the_box_and_the_chosen_goal_matches_table_4_7() {
     let a = point_at(&s, &s.problem.start, "g4");
     let b = point_at(&s, &s.problem.goal, "g4");
     let chord = (b - a).norm();
-    assert!((chord - 1.7106).abs() < 1e-3, "chord {chord}");
+    if std::env::var_os("SHOW_ERRORS").is_some() {
+        println!("example 4 chord {chord:.5} m");
+    }
+    // No path is shorter than the chord; the thesis' nearly straight path is 0.4 mm longer.
+    assert!(chord < 1.7106 && chord > 1.7096, "chord {chord}");
 }
 
 #[test]
