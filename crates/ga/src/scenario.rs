@@ -70,7 +70,7 @@ pub struct Scenario {
     /// Random seed of the planner.
     pub seed: u64,
     /// Robot, scene, start, goal and limits (validated by [`PlanningProblem::new`]). For a
-    /// `timing` scenario without `[start]`/`[goal]` they are the first and last knots.
+    /// `timing` scenario, start and goal are the first and last knots.
     pub problem: PlanningProblem,
     /// `timing.knots`: configurations (radians / metres) the time optimizer passes through.
     pub knots: Option<Vec<Vec<f64>>>,
@@ -692,12 +692,14 @@ fn build(spec: FileSpec, echo: toml::Table, file: &str, base_dir: &Path) -> Resu
         }
     };
     let start = match (&spec.start, &knots) {
-        (Some(c), _) => config("start", c, &model, &u)?,
+        (Some(_), Some(_)) => return Err(not_with_knots("start")),
+        (Some(c), None) => config("start", c, &model, &u)?,
         (None, Some(k)) => k[0].clone(),
         (None, None) => return Err(missing("start")),
     };
     let goal = match (&spec.goal, &knots) {
-        (Some(c), _) => config("goal", c, &model, &u)?,
+        (Some(_), Some(_)) => return Err(not_with_knots("goal")),
+        (Some(c), None) => config("goal", c, &model, &u)?,
         (None, Some(k)) => k[k.len() - 1].clone(),
         (None, None) => return Err(missing("goal")),
     };
@@ -714,6 +716,14 @@ fn build(spec: FileSpec, echo: toml::Table, file: &str, base_dir: &Path) -> Resu
         planner: spec.planner.unwrap_or_default(),
         echo,
     })
+}
+
+fn not_with_knots(key: &str) -> Error {
+    Error::invalid(
+        key,
+        "given",
+        "a timing scenario starts and ends at its first and last `timing.knots`",
+    )
 }
 
 fn missing(key: &str) -> Error {

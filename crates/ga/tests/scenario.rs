@@ -63,7 +63,10 @@ fn assert_valid(s: &Scenario, q: &[f64], what: &str) {
     let sc = collision::self_clearance(m, &d);
     assert!(sc.distance > 0.0, "{what}: self clearance {}", sc.distance);
     if std::env::var_os("SHOW_ERRORS").is_some() {
-        println!("{what}: clearance {:.4} m, self {:.4} m", c.distance, sc.distance);
+        println!(
+            "{what}: clearance {:.4} m, self {:.4} m",
+            c.distance, sc.distance
+        );
     }
 }
 
