@@ -23,8 +23,16 @@
 //! # let _ = (s, sd, sdd);
 //! ```
 
+pub mod limits;
+pub mod optimizer;
+pub mod robot;
 pub mod spline;
 pub mod topp;
 
+pub use limits::{verify_timing, LimitCheck, LimitEvaluator, LimitWorkspace};
+pub use optimizer::{
+    optimize_timing, EndConditions, TimeOptimizer, TimeOptimizerParams, TimeWorkspace, TimingResult,
+};
+pub use robot::{topp_time, PathParameter, ToppOptions, ToppTiming};
 pub use spline::{ClampedSpline, SegmentMaxima, SplineEnds};
 pub use topp::{Discretization, Infeasible, Parameterization, PathGrid, Row, Topp};

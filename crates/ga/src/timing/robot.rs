@@ -1,0 +1,355 @@
+//! TOPP of a robot path: the time-optimal parameterisation (TOPP-RA, [`Topp`]) of the
+//! geometric path of a clamped spline under the joint velocity, acceleration and torque
+//! limits, with the torques from `pumaga_core::dynamics` (issue #4, item 4).
+//!
+//! The path is the spline through the given configurations with the given interval shape
+//! (the same geometric curve the time optimizer retimes), parameterised either by the
+//! spline's own time ([`PathParameter::SplineTime`]) or by its joint-space arc length
+//! ([`PathParameter::ArcLength`], the default). The arc-length parameter keeps `|q'| = 1`,
+//! which avoids the vanishing `q'` of the spline-time parameter at the rest ends (where the
+//! greedy forward pass of TOPP-RA needs its look-ahead, see [`super::topp`]).
+//!
+//! The result ([`ToppTiming`]) has discontinuous accelerations (bang–bang `s̈`); it serves as
+//! the bound `t_TOPP` every timed result is compared with (`t_e / t_TOPP`), and as a timing
+//! method of its own. Jerk, power and energy limits are not handled by TOPP here (they are
+//! ignored; TOPP's jerk is unbounded). The returned parameterisation is verified by sampling
+//! the joint velocities, accelerations and RNEA torques on a dense time grid.
+
+use crate::problem::Limits;
+use crate::timing::limits::{LimitCheck, LIMIT_TOL};
+use crate::timing::{ClampedSpline, Discretization, Parameterization, PathGrid, SplineEnds, Topp};
+use pumaga_core::dynamics::{self, Data};
+use pumaga_core::nalgebra::Vector3;
+use pumaga_core::{Error, Model, Result};
+use serde::{Deserialize, Serialize};
+
+/// Parameter of the geometric path given to TOPP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PathParameter {
+    /// The spline's own time (`q' = q̇`, `q'' = q̈`).
+    SplineTime,
+    /// Joint-space arc length `s = ∫ |q̇| dt` (`|q'| = 1`).
+    #[default]
+    ArcLength,
+}
+
+/// Options of [`topp_time`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToppOptions {
+    /// Number of grid intervals over the whole path (uniform in the path parameter).
+    pub grid_intervals: usize,
+    /// Path parameter.
+    pub parameter: PathParameter,
+    /// Constraint discretisation of TOPP-RA.
+    pub discretization: Discretization,
+    /// Number of time samples of the verification.
+    pub verify_samples: usize,
+    /// End conditions of the spline through the knots.
+    pub ends: SplineEnds,
+}
+
+impl Default for ToppOptions {
+    fn default() -> Self {
+        ToppOptions {
+            grid_intervals: 1000,
+            parameter: PathParameter::ArcLength,
+            discretization: Discretization::Collocation,
+            verify_samples: 4000,
+            ends: SplineEnds::ZeroVelocity,
+        }
+    }
+}
+
+/// The geometric path of a spline under a chosen parameter (arc-length table included).
+#[derive(Debug, Clone)]
+pub struct SplinePath {
+    spline: ClampedSpline,
+    parameter: PathParameter,
+    /// Arc-length table: times and cumulative lengths.
+    tt: Vec<f64>,
+    ll: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+const GAUSS: [(f64, f64); 3] = [
+    (-0.774_596_669_241_483_4, 5.0 / 9.0),
+    (0.0, 8.0 / 9.0),
+    (0.774_596_669_241_483_4, 5.0 / 9.0),
+];
+
+impl SplinePath {
+    /// The path of `spline` parameterised by `parameter`.
+    pub fn new(spline: ClampedSpline, parameter: PathParameter) -> Self {
+        let dof = spline.dof();
+        let mut p = SplinePath {
+            spline,
+            parameter,
+            tt: Vec::new(),
+            ll: Vec::new(),
+            qd: vec![0.0; dof],
+            qdd: vec![0.0; dof],
+        };
+        if parameter == PathParameter::ArcLength {
+            let per = 64;
+            let t = p.spline.knot_times().to_vec();
+            p.tt.push(0.0);
+            p.ll.push(0.0);
+            for j in 0..p.spline.segments() {
+                for k in 1..=per {
+                    let tb = t[j] + (t[j + 1] - t[j]) * k as f64 / per as f64;
+                    let ta = *p.tt.last().unwrap();
+                    let l = p.length(ta, tb);
+                    p.ll.push(p.ll.last().unwrap() + l);
+                    p.tt.push(tb);
+                }
+            }
+        }
+        p
+    }
+
+    fn speed(&mut self, t: f64) -> f64 {
+        let dof = self.spline.dof();
+        let mut q = [0.0; 64];
+        let (q, qd, qdd) = (&mut q[..dof], &mut self.qd, &mut self.qdd);
+        self.spline.evaluate_qva(t, q, qd, qdd);
+        qd.iter().map(|v| v * v).sum::<f64>().sqrt()
+    }
+
+    /// ∫_a^b |q̇| dt by 3-point Gauss–Legendre (a, b within one spline segment).
+    fn length(&mut self, a: f64, b: f64) -> f64 {
+        let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
+        GAUSS
+            .iter()
+            .map(|&(x, w)| w * self.speed(m + r * x))
+            .sum::<f64>()
+            * r
+    }
+
+    /// End of the path parameter (duration or arc length).
+    pub fn end(&self) -> f64 {
+        match self.parameter {
+            PathParameter::SplineTime => self.spline.duration(),
+            PathParameter::ArcLength => *self.ll.last().unwrap_or(&0.0),
+        }
+    }
+
+    /// Spline time at path parameter `s`.
+    pub fn time_at(&mut self, s: f64) -> f64 {
+        match self.parameter {
+            PathParameter::SplineTime => s,
+            PathParameter::ArcLength => {
+                let s = s.clamp(0.0, self.end());
+                let m = self.ll[1..]
+                    .partition_point(|&l| l < s)
+                    .min(self.ll.len() - 2);
+                let (t0, t1, l0, l1) = (self.tt[m], self.tt[m + 1], self.ll[m], self.ll[m + 1]);
+                let mut t = if l1 > l0 {
+                    t0 + (t1 - t0) * (s - l0) / (l1 - l0)
+                } else {
+                    t0
+                };
+                for _ in 0..6 {
+                    let err = l0 + self.length(t0, t) - s;
+                    let v = self.speed(t);
+                    if v <= 1e-12 {
+                        break;
+                    }
+                    t = (t - err / v).clamp(t0, t1);
+                }
+                t
+            }
+        }
+    }
+
+    /// `q(s)`, `q'(s)`, `q''(s)` into the buffers.
+    pub fn eval(&mut self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+        let t = self.time_at(s);
+        match self.parameter {
+            PathParameter::SplineTime => self.spline.evaluate_qva(t, q, dq, ddq),
+            PathParameter::ArcLength => {
+                self.spline.position(t, q);
+                // At the rest ends |q̇| = 0: take the derivatives just inside.
+                let tn = self.spline.duration();
+                let te = t.clamp(1e-7 * tn, tn * (1.0 - 1e-7));
+                let mut qq = [0.0; 64];
+                let dof = q.len();
+                self.spline.evaluate_qva(te, &mut qq[..dof], dq, ddq);
+                let v2: f64 = dq.iter().map(|v| v * v).sum();
+                if v2 <= 0.0 {
+                    dq.fill(0.0);
+                    ddq.fill(0.0);
+                    return;
+                }
+                let proj: f64 = dq.iter().zip(ddq.iter()).map(|(a, b)| a * b).sum::<f64>() / v2;
+                let v = v2.sqrt();
+                for i in 0..dof {
+                    let (d1, d2) = (dq[i], ddq[i]);
+                    ddq[i] = (d2 - proj * d1) / v2;
+                    dq[i] = d1 / v;
+                }
+            }
+        }
+    }
+}
+
+/// A TOPP timing of a robot path.
+#[derive(Debug, Clone)]
+pub struct ToppTiming {
+    /// `t_TOPP`, seconds.
+    pub duration: f64,
+    /// `s(t)` on the grid.
+    pub parameterization: Parameterization,
+    /// The geometric path (to evaluate joint states with [`ToppTiming::joint_state`]).
+    pub path: SplinePath,
+    /// Velocity, acceleration and torque peak ratios of the timed motion, sampled on
+    /// `verify_samples` equal time steps.
+    pub limits: Vec<LimitCheck>,
+}
+
+impl ToppTiming {
+    /// Joint position, velocity and acceleration at time `t`.
+    pub fn joint_state(&mut self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        let path = &mut self.path;
+        self.parameterization
+            .joint_state(t, |s, a, b, c| path.eval(s, a, b, c), q, qd, qdd);
+    }
+}
+
+/// Time-optimal parameterisation (TOPP-RA) of the geometric path of the clamped spline through
+/// `knots` with interval shape `intervals`, under the velocity, acceleration and (with `model`)
+/// torque limits of `limits` (symmetric, `|τ_i| ≤ τ_max,i`, torques from
+/// `dynamics::rnea_with_gravity` with a per-call dynamics workspace). Jerk, power and energy
+/// limits are ignored (see the module docs). Fails when no limit TOPP handles is set, or when
+/// the path cannot be followed (e.g. gravity exceeds a torque limit).
+pub fn topp_time(
+    knots: &[Vec<f64>],
+    intervals: &[f64],
+    model: Option<&Model>,
+    limits: &Limits,
+    opts: &ToppOptions,
+) -> Result<ToppTiming> {
+    let spline = ClampedSpline::with_ends(knots, intervals, opts.ends)?;
+    let dof = spline.dof();
+    limits.validate(dof)?;
+    if limits.velocity.is_none() && limits.acceleration.is_none() && limits.torque.is_none() {
+        return Err(Error::invalid(
+            "limits",
+            "none",
+            "TOPP needs a velocity, acceleration or torque limit",
+        ));
+    }
+    if opts.grid_intervals == 0 {
+        return Err(Error::invalid("grid_intervals", 0, "must be at least 1"));
+    }
+    if dof > 64 {
+        return Err(Error::invalid("dof", dof, "at most 64 joints"));
+    }
+    let torque = match (&limits.torque, model) {
+        (Some(t), Some(m)) => {
+            if m.dof() != dof {
+                return Err(Error::WrongLength {
+                    field: "model.joints".into(),
+                    expected: dof,
+                    got: m.dof(),
+                });
+            }
+            Some((t.clone(), m))
+        }
+        (Some(_), None) => {
+            return Err(Error::invalid(
+                "model",
+                "None",
+                "torque limits need a robot model",
+            ))
+        }
+        _ => None,
+    };
+    let mut path = SplinePath::new(spline, opts.parameter);
+    let send = path.end();
+    if !(send > 0.0) {
+        return Err(Error::invalid(
+            "knots",
+            "identical",
+            "the path has zero length",
+        ));
+    }
+    let grid = PathGrid::uniform(dof, send, opts.grid_intervals, |s, q, a, b| {
+        path.eval(s, q, a, b)
+    })?;
+    let mut topp = Topp::new(grid);
+    topp.set_discretization(opts.discretization);
+    if let Some(v) = &limits.velocity {
+        topp.add_velocity_limits(v)?;
+    }
+    if let Some(a) = &limits.acceleration {
+        topp.add_acceleration_limits(a)?;
+    }
+    if let Some((tl, m)) = &torque {
+        let mut data = Data::new(m);
+        let zero = Vector3::zeros();
+        let lo: Vec<f64> = tl.iter().map(|t| -t).collect();
+        topp.add_torque_limits(&lo, tl, |q, qd, qdd, grav, out| {
+            let g = if grav { &m.gravity } else { &zero };
+            dynamics::rnea_with_gravity_unchecked(m, &mut data, q, qd, qdd, g, out)
+        })?;
+    }
+    let p = topp.solve()?;
+    let duration = p.duration();
+    // Verification by sampling.
+    let ns = opts.verify_samples.max(2);
+    let (mut q, mut qd, mut qdd, mut tau) = (
+        vec![0.0; dof],
+        vec![0.0; dof],
+        vec![0.0; dof],
+        vec![0.0; dof],
+    );
+    let mut peaks = [0.0f64; 3];
+    let mut data = torque.as_ref().map(|(_, m)| Data::new(m));
+    for k in 0..=ns {
+        let t = duration * k as f64 / ns as f64;
+        p.joint_state(
+            t,
+            |s, a, b, c| path.eval(s, a, b, c),
+            &mut q,
+            &mut qd,
+            &mut qdd,
+        );
+        for i in 0..dof {
+            if let Some(v) = &limits.velocity {
+                peaks[0] = peaks[0].max(qd[i].abs() / v[i]);
+            }
+            if let Some(a) = &limits.acceleration {
+                peaks[1] = peaks[1].max(qdd[i].abs() / a[i]);
+            }
+        }
+        if let (Some((tl, m)), Some(d)) = (&torque, data.as_mut()) {
+            dynamics::rnea_unchecked(m, d, &q, &qd, &qdd, &mut tau);
+            for i in 0..dof {
+                peaks[2] = peaks[2].max(tau[i].abs() / tl[i]);
+            }
+        }
+    }
+    let mut checks = Vec::new();
+    for (name, present, r) in [
+        ("velocity", limits.velocity.is_some(), peaks[0]),
+        ("acceleration", limits.acceleration.is_some(), peaks[1]),
+        ("torque", torque.is_some(), peaks[2]),
+    ] {
+        if present {
+            checks.push(LimitCheck {
+                name: name.into(),
+                ok: r <= 1.0 + LIMIT_TOL,
+                peak_ratio: r,
+                between_samples_bound: 0.0,
+            });
+        }
+    }
+    Ok(ToppTiming {
+        duration,
+        parameterization: p,
+        path,
+        limits: checks,
+    })
+}
