@@ -58,9 +58,11 @@ fn main() {
         let r = optimize_timing(&knots, None, &limits, &params, seed, None).unwrap();
         let ok = r.verified();
         println!(
-            "seed {seed}: t_e = {:.6} s (GA alone {:.4} s), t_c = {:.3} s, limits ok = {ok} {:?}",
+            "seed {seed}: t_e = {:.6} s (GA alone {:.4} s), t_e/t_TOPP(v,a) = {:.4}, t_c = {:.3} s, \
+             limits ok = {ok} {:?}",
             r.total_time,
             r.ga_time,
+            r.te_over_ttopp.unwrap_or(f64::NAN),
             r.t_c,
             r.limits
                 .iter()
@@ -75,13 +77,19 @@ fn main() {
     let mean = times.iter().sum::<f64>() / times.len() as f64;
     println!("spread over 10 seeds: min {mn:.6}  mean {mean:.6}  max {mx:.6}");
     let thesis = TimeOptimizerParams::thesis();
-    let t0 = Instant::now();
-    let r = optimize_timing(&knots, None, &limits, &thesis, 0, None).unwrap();
+    let mut ga_only = Vec::new();
+    for seed in 0..10 {
+        let r = optimize_timing(&knots, None, &limits, &thesis, seed, None).unwrap();
+        assert!(r.verified());
+        ga_only.push(r.total_time);
+    }
     println!(
-        "thesis preset (GA only), seed 0: t_e = {:.4} s, t_c = {:.3} s, ok = {}",
-        r.total_time,
-        t0.elapsed().as_secs_f64(),
-        r.verified()
+        "thesis preset (Table 3.9 GA alone, no refinement), seeds 0-9: {:?}, mean {:.4}",
+        ga_only
+            .iter()
+            .map(|t| format!("{t:.4}"))
+            .collect::<Vec<_>>(),
+        ga_only.iter().sum::<f64>() / 10.0
     );
 
     println!("== Example 1 straight line, torque limits (140, 180, 140, 80, 80, 40) N·m");
@@ -124,10 +132,12 @@ fn main() {
             .collect();
         let r = optimize_timing(&knots, Some(&model), &torque, &params, 0, None).unwrap();
         println!(
-            "spline GA, {segments} segments along the line: t_e = {:.4} s, t_e/t_TOPP = {:.4}, \
-             t_c = {:.3} s, ok = {} (torque peak {:.6}, between-samples bound {:.2e})",
+            "spline GA, {segments} segments along the line: t_e = {:.4} s, t_e/t_TOPP(line) = {:.4} \
+             (own path TOPP {:.4}), t_c = {:.3} s, ok = {} (torque peak {:.6}, \
+             between-samples bound {:.2e})",
             r.total_time,
             r.total_time / topp.duration,
+            r.te_over_ttopp.unwrap_or(f64::NAN),
             r.t_c,
             r.verified(),
             r.limits[0].peak_ratio,

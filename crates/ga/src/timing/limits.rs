@@ -29,6 +29,8 @@
 //! `λ` in general; they are handled by a bisection on `λ` (assuming feasibility persists for
 //! larger `λ`, which the final verification checks).
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the per-joint formulas
+
 use crate::problem::Limits;
 use crate::timing::ClampedSpline;
 use pumaga_core::dynamics::{self, Data};
@@ -261,10 +263,6 @@ impl<'m> LimitEvaluator<'m> {
         }
         if self.limits.power.is_some() || self.limits.energy.is_some() {
             lam = self.power_energy_scale(spline, ws, lam);
-        }
-        if lam == 0.0 {
-            // No active term (e.g. all knots equal): nothing to scale.
-            lam = 0.0;
         }
         lam
     }

@@ -14,7 +14,8 @@
 //! * **Selection**: roulette wheel (the engine's default, §3.4.2 "Selection").
 //! * **Crossover** (eq. 3.37–3.39): `arr_j = RV(0, c)·[RV(0, c) − RV(0, c)]` with
 //!   `c = crossover_spread` (the thesis' `t_j,max`, dimensionless here because the genes are
-//!   normalised), `Bro_j = arr_j Dad_j + (1 − arr_j) Mom_j`, `Sis_j = arr_j Mom_j +
+//!   normalised; default 3, from a 10-seed comparison on the Tse & Wang data with the GA
+//!   alone: mean 17.48 s with c = 3, 17.87 s with c = 2, 20.9 s with c = 1), `Bro_j = arr_j Dad_j + (1 − arr_j) Mom_j`, `Sis_j = arr_j Mom_j +
 //!   (1 − arr_j) Dad_j`; genes are kept above `min_interval_fraction / n`.
 //! * **Mutation** (§3.4.2): one random gene `j`,
 //!   `gene_j += RV(0, m)·[RV(0, m) − RV(0, m)]`, with `m = mutation_spread · t_j,max` and
@@ -28,6 +29,8 @@
 //!   upper bound of `log T` within `μ log K`), with `μ` decreasing from 3·10⁻² to 10⁻⁵;
 //!   gradients by central differences. Every candidate is scored by its exact scaled time
 //!   and the best exact one is kept, so refinement never makes the GA's result worse.
+//! * `t_TOPP` of the returned path is computed ([`topp_time`]) and reported with
+//!   `t_e / t_TOPP`.
 //! * The returned timing is scaled to feasibility on a grid `verify_factor` times finer than
 //!   the optimisation grid and verified by dense sampling ([`verify_timing`]).
 //!
@@ -37,6 +40,7 @@
 use crate::engine::{GaParams, GaRng, IslandGa, Offspring, Problem};
 use crate::problem::Limits;
 use crate::timing::limits::{verify_timing, LimitCheck, LimitEvaluator, LimitWorkspace};
+use crate::timing::robot::{topp_time, ToppOptions};
 use crate::timing::{ClampedSpline, SplineEnds};
 use pumaga_core::{Error, Model, Result};
 use rand::Rng;
@@ -93,6 +97,12 @@ pub struct TimeOptimizerParams {
     pub samples_per_segment: usize,
     /// The final feasibility scaling and the verification use a grid this many times finer.
     pub verify_factor: usize,
+    /// Also compute the TOPP bound `t_TOPP` of the returned path ([`topp_time`] under the
+    /// velocity, acceleration and torque limits; jerk, power and energy only lengthen the
+    /// optimum, so it stays a lower bound).
+    pub topp_bound: bool,
+    /// Grid intervals of that TOPP.
+    pub topp_grid_intervals: usize,
 }
 
 impl Default for TimeOptimizerParams {
@@ -101,7 +111,7 @@ impl Default for TimeOptimizerParams {
             preset: None,
             ga: GaParams::default(),
             ends: EndConditions::ZeroVelocity,
-            crossover_spread: 1.0,
+            crossover_spread: 3.0,
             mutation_spread: 0.5,
             min_interval_fraction: 1e-3,
             refine: true,
@@ -109,6 +119,8 @@ impl Default for TimeOptimizerParams {
             refine_evaluations: 20_000,
             samples_per_segment: 16,
             verify_factor: 8,
+            topp_bound: true,
+            topp_grid_intervals: 2000,
         }
     }
 }
@@ -162,6 +174,7 @@ impl TimeOptimizerParams {
         for (name, v) in [
             ("samples_per_segment", p.samples_per_segment),
             ("verify_factor", p.verify_factor),
+            ("topp_grid_intervals", p.topp_grid_intervals),
         ] {
             if v == 0 {
                 return Err(Error::invalid(name, 0, "must be at least 1"));
@@ -186,6 +199,11 @@ pub struct TimingResult {
     pub spline: ClampedSpline,
     /// Dense-sampling verification of every limit.
     pub limits: Vec<LimitCheck>,
+    /// TOPP bound of the same geometric path (`None` when not requested or when no
+    /// velocity, acceleration or torque limit is set).
+    pub t_topp: Option<f64>,
+    /// `t_e / t_TOPP`.
+    pub te_over_ttopp: Option<f64>,
     /// Per generation, each island's best scaled total time (Graph 3.8).
     pub history: Vec<Vec<f64>>,
     /// GA generations run.
@@ -450,7 +468,7 @@ impl<'m> TimeOptimizer<'m> {
                     }
                     step *= 0.5;
                 }
-                if !(f_new <= f + 1e-4 * step * slope) {
+                if f_new.is_nan() || f_new > f + 1e-4 * step * slope {
                     break;
                 }
                 grad(self, ws, &mut y_new, mu, &mut g_new);
@@ -638,7 +656,23 @@ pub fn optimize_timing(
         limits,
         prm.samples_per_segment * prm.verify_factor,
     )?;
+    let t_topp = if prm.topp_bound
+        && (limits.velocity.is_some() || limits.acceleration.is_some() || limits.torque.is_some())
+    {
+        let opts = ToppOptions {
+            grid_intervals: prm.topp_grid_intervals,
+            ends: prm.ends.into(),
+            ..ToppOptions::default()
+        };
+        topp_time(knots, &intervals, model, limits, &opts)
+            .ok()
+            .map(|t| t.duration)
+    } else {
+        None
+    };
     Ok(TimingResult {
+        t_topp,
+        te_over_ttopp: t_topp.map(|t| ws.spline.duration() / t),
         knot_times: ws.spline.knot_times().to_vec(),
         total_time: ws.spline.duration(),
         intervals,

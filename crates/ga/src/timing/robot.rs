@@ -41,7 +41,10 @@ pub struct ToppOptions {
     pub grid_intervals: usize,
     /// Path parameter.
     pub parameter: PathParameter,
-    /// Constraint discretisation of TOPP-RA.
+    /// Constraint discretisation of TOPP-RA (default: first-order interpolation, whose
+    /// between-grid-point violations are second order in the step; on the Tse & Wang spline
+    /// under velocity and acceleration limits the sampled peak ratio is ≈ 1.03 with
+    /// collocation's ≈ 1.17 at 1000 intervals).
     pub discretization: Discretization,
     /// Number of time samples of the verification.
     pub verify_samples: usize,
@@ -52,9 +55,9 @@ pub struct ToppOptions {
 impl Default for ToppOptions {
     fn default() -> Self {
         ToppOptions {
-            grid_intervals: 1000,
+            grid_intervals: 2000,
             parameter: PathParameter::ArcLength,
-            discretization: Discretization::Collocation,
+            discretization: Discretization::Interpolation,
             verify_samples: 4000,
             ends: SplineEnds::ZeroVelocity,
         }
@@ -268,7 +271,7 @@ pub fn topp_time(
     };
     let mut path = SplinePath::new(spline, opts.parameter);
     let send = path.end();
-    if !(send > 0.0) {
+    if send.is_nan() || send <= 0.0 {
         return Err(Error::invalid(
             "knots",
             "identical",
