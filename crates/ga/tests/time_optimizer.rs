@@ -541,3 +541,23 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn cancelled_run_returns_a_feasible_timing() {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    let flag = Arc::new(AtomicBool::new(true));
+    let r = optimize_timing(
+        &table_3_7(),
+        None,
+        &table_3_8(),
+        &TimeOptimizerParams::default(),
+        0,
+        Some(flag),
+    )
+    .unwrap();
+    assert!(r.interrupted);
+    assert_eq!(r.generations, 0);
+    assert!(r.verified(), "{:?}", r.limits);
+    assert!((r.total_time - r.ga_time).abs() < 1e-9 * r.total_time);
+}

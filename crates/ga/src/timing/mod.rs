@@ -4,6 +4,13 @@
 //!
 //! Neither kernel knows about robots: TOPP takes the robot dynamics as a closure.
 //!
+//! On top of them:
+//! * [`limits`]: exact kinematic and RNEA-sampled dynamic limit checks of a timed spline and
+//!   its minimal feasible uniform time scale;
+//! * [`optimizer`]: the GA time optimizer of §3.4.2 ([`optimize_timing`]);
+//! * [`robot`]: TOPP of a robot path under velocity, acceleration and torque limits
+//!   ([`topp_time`]), the `t_TOPP` bound of every timed result.
+//!
 //! ```
 //! use pumaga_ga::timing::{ClampedSpline, PathGrid, Topp};
 //! // Three configurations of a 2-joint arm, 1 s apart, at rest at both ends (eq. 3.19).
