@@ -40,6 +40,6 @@ pub use limits::{verify_timing, LimitCheck, LimitEvaluator, LimitWorkspace};
 pub use optimizer::{
     optimize_timing, EndConditions, TimeOptimizer, TimeOptimizerParams, TimeWorkspace, TimingResult,
 };
-pub use robot::{topp_time, PathParameter, ToppOptions, ToppTiming};
+pub use robot::{topp_time, PathParameter, SplinePath, ToppOptions, ToppTiming};
 pub use spline::{ClampedSpline, SegmentMaxima, SplineEnds};
 pub use topp::{Discretization, Infeasible, Parameterization, PathGrid, Row, Topp};

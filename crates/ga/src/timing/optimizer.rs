@@ -408,6 +408,8 @@ impl<'m> TimeOptimizer<'m> {
         let mut y_new = vec![0.0; n];
         let mut p = vec![0.0; n];
         let mut hinv = vec![0.0; n * n];
+        let (mut sv, mut dv, mut hd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut h = vec![0.0; n];
         let eps = 1e-7;
         let grad = |this: &Self, ws: &mut TimeWorkspace, y: &mut [f64], mu: f64, g: &mut [f64]| {
             for k in 0..n {
@@ -474,19 +476,21 @@ impl<'m> TimeOptimizer<'m> {
                 grad(self, ws, &mut y_new, mu, &mut g_new);
                 *evals += 2 * n as u64;
                 // BFGS update of the inverse Hessian.
-                let s: Vec<f64> = (0..n).map(|k| y_new[k] - y[k]).collect();
-                let d: Vec<f64> = (0..n).map(|k| g_new[k] - g[k]).collect();
-                let sd: f64 = s.iter().zip(&d).map(|(a, b)| a * b).sum();
+                for k in 0..n {
+                    sv[k] = y_new[k] - y[k];
+                    dv[k] = g_new[k] - g[k];
+                }
+                let sd: f64 = sv.iter().zip(&dv).map(|(a, b)| a * b).sum();
                 if sd > 1e-18 {
-                    let hd: Vec<f64> = (0..n)
-                        .map(|r| (0..n).map(|c| hinv[r * n + c] * d[c]).sum())
-                        .collect();
-                    let dhd: f64 = d.iter().zip(&hd).map(|(a, b)| a * b).sum();
+                    for r in 0..n {
+                        hd[r] = (0..n).map(|c| hinv[r * n + c] * dv[c]).sum();
+                    }
+                    let dhd: f64 = dv.iter().zip(&hd).map(|(a, b)| a * b).sum();
                     let rho = 1.0 / sd;
                     for r in 0..n {
                         for c in 0..n {
-                            hinv[r * n + c] += (1.0 + dhd * rho) * rho * s[r] * s[c]
-                                - rho * (hd[r] * s[c] + s[r] * hd[c]);
+                            hinv[r * n + c] += (1.0 + dhd * rho) * rho * sv[r] * sv[c]
+                                - rho * (hd[r] * sv[c] + sv[r] * hd[c]);
                         }
                     }
                 }
@@ -499,10 +503,9 @@ impl<'m> TimeOptimizer<'m> {
                 }
             }
             // Exact score of this level's point.
-            for (b, &v) in ws.buf.iter_mut().zip(&y) {
+            for (b, &v) in h.iter_mut().zip(&y) {
                 *b = v.exp();
             }
-            let h = ws.buf.clone();
             let t = self.scaled_time(ws, &h);
             *evals += 1;
             if t < best_t {
@@ -656,6 +659,16 @@ pub fn optimize_timing(
         limits,
         prm.samples_per_segment * prm.verify_factor,
     )?;
+    if let Some(bad) = checks.iter().find(|c| !c.ok) {
+        // Cannot happen by construction (the scale was computed on the verification grid);
+        // never return an infeasible timing.
+        return Err(Error::OutsideLimits {
+            reason: format!(
+                "best timing fails the {} limit on dense sampling (peak ratio {})",
+                bad.name, bad.peak_ratio
+            ),
+        });
+    }
     let t_topp = if prm.topp_bound
         && (limits.velocity.is_some() || limits.acceleration.is_some() || limits.torque.is_some())
     {

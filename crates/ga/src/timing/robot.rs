@@ -83,9 +83,12 @@ const GAUSS: [(f64, f64); 3] = [
 ];
 
 impl SplinePath {
-    /// The path of `spline` parameterised by `parameter`.
-    pub fn new(spline: ClampedSpline, parameter: PathParameter) -> Self {
+    /// The path of `spline` parameterised by `parameter` (at most 64 joints).
+    pub fn new(spline: ClampedSpline, parameter: PathParameter) -> Result<Self> {
         let dof = spline.dof();
+        if dof > 64 {
+            return Err(Error::invalid("dof", dof, "at most 64 joints"));
+        }
         let mut p = SplinePath {
             spline,
             parameter,
@@ -109,7 +112,7 @@ impl SplinePath {
                 }
             }
         }
-        p
+        Ok(p)
     }
 
     fn speed(&mut self, t: f64) -> f64 {
@@ -166,7 +169,10 @@ impl SplinePath {
         }
     }
 
-    /// `q(s)`, `q'(s)`, `q''(s)` into the buffers.
+    /// `q(s)`, `q'(s)`, `q''(s)` into the buffers (each of length `dof`). With the arc-length
+    /// parameter `q' = q̇/|q̇|` and `q'' = (q̈ − (q̇·q̈/|q̇|²) q̇)/|q̇|²`; at the rest ends, where
+    /// `|q̇| = 0`, the derivatives are taken `10⁻⁷ T` inside (the curvature of a general
+    /// spline grows like `s^{-1/2}` there, but it enters TOPP multiplied by `ṡ² → 0`).
     pub fn eval(&mut self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
         let t = self.time_at(s);
         match self.parameter {
@@ -269,7 +275,7 @@ pub fn topp_time(
         }
         _ => None,
     };
-    let mut path = SplinePath::new(spline, opts.parameter);
+    let mut path = SplinePath::new(spline, opts.parameter)?;
     let send = path.end();
     if send.is_nan() || send <= 0.0 {
         return Err(Error::invalid(
