@@ -4,6 +4,13 @@
 //!
 //! Neither kernel knows about robots: TOPP takes the robot dynamics as a closure.
 //!
+//! On top of them:
+//! * [`limits`]: exact kinematic and RNEA-sampled dynamic limit checks of a timed spline and
+//!   its minimal feasible uniform time scale;
+//! * [`optimizer`]: the GA time optimizer of §3.4.2 ([`optimize_timing`]);
+//! * [`robot`]: TOPP of a robot path under velocity, acceleration and torque limits
+//!   ([`topp_time`]), the `t_TOPP` bound of every timed result.
+//!
 //! ```
 //! use pumaga_ga::timing::{ClampedSpline, PathGrid, Topp};
 //! // Three configurations of a 2-joint arm, 1 s apart, at rest at both ends (eq. 3.19).
@@ -23,8 +30,16 @@
 //! # let _ = (s, sd, sdd);
 //! ```
 
+pub mod limits;
+pub mod optimizer;
+pub mod robot;
 pub mod spline;
 pub mod topp;
 
+pub use limits::{verify_timing, LimitCheck, LimitEvaluator, LimitWorkspace};
+pub use optimizer::{
+    optimize_timing, EndConditions, TimeOptimizer, TimeOptimizerParams, TimeWorkspace, TimingResult,
+};
+pub use robot::{topp_time, PathParameter, SplinePath, ToppOptions, ToppTiming};
 pub use spline::{ClampedSpline, SegmentMaxima, SplineEnds};
 pub use topp::{Discretization, Infeasible, Parameterization, PathGrid, Row, Topp};
