@@ -10,6 +10,8 @@
 pub mod engine;
 pub mod problem;
 pub mod result;
+pub mod sampling;
+pub mod timed;
 pub mod scenario;
 pub mod timing;
 
