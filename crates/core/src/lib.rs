@@ -5,8 +5,10 @@
 //! workspaces (`kinematics::Data`, `dynamics::Data`); algorithms are functions of
 //! (model, workspace, inputs) and allocate nothing.
 
+pub mod collision;
 pub mod dynamics;
 pub mod error;
+pub mod geometry;
 pub mod ik;
 pub mod kinematics;
 pub mod model;
