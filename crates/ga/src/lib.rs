@@ -6,10 +6,13 @@
 //! - [`result`]: the result type every planner returns, its metrics and verification.
 //! - [`timing`]: clamped cubic splines and time-optimal path parameterisation.
 
+pub mod adjacency;
 pub mod engine;
+pub mod path;
 pub mod problem;
 pub mod result;
 pub mod timing;
+pub mod workspace;
 
 pub use problem::{Limits, PlanningProblem};
 pub use result::{Metrics, PlanResult, Verification};
