@@ -145,6 +145,9 @@ pub struct AdjWorkspace {
     q: Vec<f64>,
 }
 
+/// Debug counters: IK successes, GA successes, failures.
+pub static STATS: [std::sync::atomic::AtomicUsize; 3] = [const { std::sync::atomic::AtomicUsize::new(0) }; 3];
+
 type Key = (u32, u32, u64);
 
 /// Solver of adjacent configurations on a grid, with a thread-safe cache.
@@ -372,6 +375,7 @@ impl<'p> Adjacency<'p> {
                 if let Ok(sols) = puma.solve(&target, &prev.q) {
                     for q in sols.iter() {
                         if let Some(n) = self.check(ws, prev, q) {
+                            STATS[0].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                             return Some(n);
                         }
                     }
@@ -401,7 +405,9 @@ impl<'p> Adjacency<'p> {
             }
         }
         if self.params.ga_fallback {
-            return self.solve_ga(ws, prev, &target, key);
+            let r = self.solve_ga(ws, prev, &target, key);
+            STATS[if r.is_some() { 1 } else { 2 }].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            return r;
         }
         None
     }

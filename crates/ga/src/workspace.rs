@@ -119,7 +119,7 @@ pub fn increment_for(model: &Model, scene: &Scene, factor: f64) -> f64 {
 /// The discretised workspace: the prism of eq. 2.39–2.41 plus margin cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
-    /// World position of cell (0, 0, 0) = γ4^i.
+    /// World position of cell (0, 0, 0) = γ4^i (on a flat axis, midway to γ4^f).
     origin: Point3<f64>,
     /// Signed increments Δ (eq. 2.39–2.41); D for a flat axis.
     delta: [f64; 3],
@@ -154,19 +154,24 @@ impl Grid {
         }
         let mut delta = [0.0; 3];
         let mut pts = [1usize; 3];
+        let mut origin = start;
         for a in 0..3 {
             let span = goal[a] - start[a];
-            // Below a micrometre the axis counts as flat.
-            if span.abs() < 1e-6 {
+            // An axis spanning less than D/2 is flat: eq. 2.39 would give two layers closer
+            // than D (Example 1: 1.75 mm apart). It gets a single layer midway between the
+            // two tool points, spaced by D into the margins; C^i and C^f themselves sit
+            // within D/4 of that layer (they are the exact end configurations).
+            if span.abs() < 0.5 * d {
                 pts[a] = 1;
                 delta[a] = d;
+                origin[a] = 0.5 * (start[a] + goal[a]);
             } else {
                 pts[a] = 1 + (span.abs() / d).ceil() as usize;
                 delta[a] = span / (pts[a] - 1) as f64;
             }
         }
         let g = Grid {
-            origin: start,
+            origin,
             delta,
             pts,
             margin: [margin; 3],
@@ -293,23 +298,18 @@ impl Grid {
         self.id(self.goal_cell()).expect("goal inside")
     }
 
-    /// Progress of cell `c` along the start→goal diagonal in index space, in [0, 1]
-    /// (0 at the start, 1 at the goal): used to interpolate the tool orientation.
+    /// Progress of cell `c` along the prism diagonal: the projection of its position onto
+    /// the segment from the start to the goal grid point, in [0, 1] (0 at the start, 1 at the
+    /// goal); used to interpolate the tool orientation.
     pub fn progress(&self, c: [i32; 3]) -> f64 {
-        let g = self.goal_cell();
-        let (mut num, mut den) = (0.0, 0.0);
-        for a in 0..3 {
-            if g[a] > 0 {
-                // Normalised per axis so that every axis counts equally.
-                num += c[a] as f64 / g[a] as f64;
-                den += 1.0;
-            }
+        let a = self.position_of_cell([0, 0, 0]);
+        let b = self.position_of_cell(self.goal_cell());
+        let ab = b - a;
+        let l2 = ab.norm_squared();
+        if l2 == 0.0 {
+            return 1.0;
         }
-        if den == 0.0 {
-            1.0
-        } else {
-            (num / den).clamp(0.0, 1.0)
-        }
+        ((self.position_of_cell(c) - a).dot(&ab) / l2).clamp(0.0, 1.0)
     }
 
     /// Pushes the neighbours of grid point `id` (the 26-neighbourhood, one increment along
