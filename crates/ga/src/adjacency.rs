@@ -146,7 +146,8 @@ pub struct AdjWorkspace {
 }
 
 /// Debug counters: IK successes, GA successes, failures.
-pub static STATS: [std::sync::atomic::AtomicUsize; 3] = [const { std::sync::atomic::AtomicUsize::new(0) }; 3];
+pub(crate) static STATS: [std::sync::atomic::AtomicUsize; 3] =
+    [const { std::sync::atomic::AtomicUsize::new(0) }; 3];
 
 type Key = (u32, u32, u64);
 
@@ -184,7 +185,11 @@ impl<'p> Adjacency<'p> {
             kinematics::forward(model, d, q)?;
             Ok(Node {
                 q: q.to_vec(),
-                points: model.significant_points.iter().map(|&i| d.points[i]).collect(),
+                points: model
+                    .significant_points
+                    .iter()
+                    .map(|&i| d.points[i])
+                    .collect(),
                 clearance: collision::clearance(model, d, &problem.scene).distance,
             })
         };
@@ -300,8 +305,7 @@ impl<'p> Adjacency<'p> {
         if !model.within_limits(q) {
             return None;
         }
-        if q
-            .iter()
+        if q.iter()
             .zip(&prev.q)
             .any(|(a, b)| (a - b).abs() > self.params.max_joint_step)
         {
@@ -406,14 +410,21 @@ impl<'p> Adjacency<'p> {
         }
         if self.params.ga_fallback {
             let r = self.solve_ga(ws, prev, &target, key);
-            STATS[if r.is_some() { 1 } else { 2 }].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            STATS[if r.is_some() { 1 } else { 2 }]
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             return r;
         }
         None
     }
 
     /// The steady-state GA of §3.1.3, then the numerical point IK onto the grid point.
-    fn solve_ga(&self, ws: &mut AdjWorkspace, prev: &Node, target: &Pose, key: Key) -> Option<Node> {
+    fn solve_ga(
+        &self,
+        ws: &mut AdjWorkspace,
+        prev: &Node,
+        target: &Pose,
+        key: Key,
+    ) -> Option<Node> {
         let model = &self.problem.model;
         let n = model.dof();
         let (lo, hi): (Vec<f64>, Vec<f64>) = model

@@ -37,6 +37,7 @@ use crate::problem::PlanningProblem;
 use crate::result::{path_lengths, verify_path, Metrics, PlanResult, METRIC_RESOLUTION};
 use crate::workspace::{increment_for, Grid, WorkspaceParams};
 use pumaga_core::kinematics::{self, Data};
+use pumaga_core::nalgebra::Point3;
 use pumaga_core::{Error, Result};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -109,7 +110,7 @@ impl Default for PathParams {
             max_create_steps: 2000,
             deletion_probability: 0.2,
             refine: true,
-            refine_sweeps: 30,
+            refine_sweeps: 300,
         }
     }
 }
@@ -309,8 +310,7 @@ impl PathProblem<'_, '_> {
             // Common grid point with the same configuration: continue after it.
             if ws.pos_stamp[c as usize] == stamp {
                 let i = (ws.pos[c as usize] - 1) as usize;
-                if i >= 1 && i + 1 < a.len() && j + 1 < b.len() && a.nodes[i].q == b.nodes[j].q
-                {
+                if i >= 1 && i + 1 < a.len() && j + 1 < b.len() && a.nodes[i].q == b.nodes[j].q {
                     ws.cands.push((i, j + 1));
                 }
             }
@@ -605,53 +605,192 @@ pub fn refine_path(
         }
         i += 1;
     }
-    // Relaxation.
-    let n = model.dof();
-    let mut q = vec![0.0; n];
-    let mut d = Data::new(model);
-    for _ in 0..sweeps {
-        if stop() {
-            break;
-        }
-        let mut improved = false;
-        for k in 1..configs.len().saturating_sub(1) {
-            let local = len(&configs[k - 1..=k + 1]);
-            for alpha in [0.5, 0.25] {
-                for j in 0..n {
-                    let mid = 0.5 * (configs[k - 1][j] + configs[k + 1][j]);
-                    q[j] = configs[k][j] + alpha * (mid - configs[k][j]);
-                }
-                if !model.within_limits(&q) {
-                    continue;
-                }
-                let trial = len(&[configs[k - 1].clone(), q.clone(), configs[k + 1].clone()]);
-                if trial >= local - 1e-9 {
-                    continue;
-                }
-                kinematics::forward_unchecked(model, &mut d, &q);
-                if adj.motion_free(&mut ws, &configs[k - 1], &q)
-                    && adj.motion_free(&mut ws, &q, &configs[k + 1])
-                {
-                    configs[k].copy_from_slice(&q);
-                    improved = true;
-                    break;
-                }
-            }
-        }
-        if !improved {
-            break;
-        }
+    if stop() || sweeps == 0 {
+        return;
+    }
+    let before = len(configs);
+    let mut relaxed = configs.clone();
+    relax(adj, &mut ws, &mut relaxed, sweeps, cancel);
+    if len(&relaxed) < before {
+        *configs = relaxed;
     }
 }
 
+/// Significant points of `q` into `out`.
+fn sig_points(model: &pumaga_core::Model, d: &mut Data, q: &[f64], out: &mut [Point3<f64>]) {
+    kinematics::forward_unchecked(model, d, q);
+    for (o, &i) in out.iter_mut().zip(&model.significant_points) {
+        *o = d.points[i];
+    }
+}
+
+/// Joint-space relaxation of eq. 3.6 off the grid: the path is first densified (joint-linear
+/// interpolants so that no significant point moves more than `RELAX_STEP` between
+/// consecutive configurations), then each intermediate configuration takes normalised
+/// finite-difference descent steps on its two chords (adaptive step per configuration). A
+/// step is accepted only if it stays within the joint limits, keeps a clearance of at least
+/// `RELAX_CLEARANCE` and both adjacent motions pass the conservative motion check.
+fn relax(
+    adj: &Adjacency,
+    ws: &mut AdjWorkspace,
+    configs: &mut Vec<Vec<f64>>,
+    sweeps: usize,
+    cancel: Option<&AtomicBool>,
+) {
+    const RELAX_STEP: f64 = 0.03;
+    const RELAX_CLEARANCE: f64 = 0.002;
+    let problem = adj.problem();
+    let model = &problem.model;
+    let n = model.dof();
+    let m = model.significant_points.len();
+    let mut d = Data::new(model);
+    // Densify.
+    let mut pa = vec![Point3::origin(); m];
+    let mut pb = vec![Point3::origin(); m];
+    let mut dense: Vec<Vec<f64>> = vec![configs[0].clone()];
+    for w in configs.windows(2) {
+        sig_points(model, &mut d, &w[0], &mut pa);
+        sig_points(model, &mut d, &w[1], &mut pb);
+        let longest = pa
+            .iter()
+            .zip(&pb)
+            .map(|(a, b)| (b - a).norm())
+            .fold(0.0, f64::max);
+        let k = ((longest / RELAX_STEP).ceil() as usize).max(1);
+        for s in 1..=k {
+            let t = s as f64 / k as f64;
+            if s == k {
+                dense.push(w[1].clone());
+            } else {
+                dense.push(
+                    w[0].iter()
+                        .zip(&w[1])
+                        .map(|(a, b)| a + t * (b - a))
+                        .collect(),
+                );
+            }
+        }
+    }
+    let kn = dense.len();
+    if kn < 3 {
+        return;
+    }
+    let mut pts: Vec<Vec<Point3<f64>>> = dense
+        .iter()
+        .map(|q| {
+            let mut p = vec![Point3::origin(); m];
+            sig_points(model, &mut d, q, &mut p);
+            p
+        })
+        .collect();
+    // Local cost of configuration k at `qk` (points `pk`): the chords of its two motions,
+    // each through its joint-space midpoint (so that curved point motions are not cut short).
+    let mut qm = vec![0.0; n];
+    let mut pm = vec![Point3::origin(); m];
+    let mut local = |d: &mut Data,
+                     qa: &[f64],
+                     a: &[Point3<f64>],
+                     qk: &[f64],
+                     pk: &[Point3<f64>],
+                     qb: &[f64],
+                     b: &[Point3<f64>]|
+     -> f64 {
+        let mut f = 0.0;
+        for (qo, po) in [(qa, a), (qb, b)] {
+            for j in 0..n {
+                qm[j] = 0.5 * (qo[j] + qk[j]);
+            }
+            sig_points(model, d, &qm, &mut pm);
+            for j in 0..m {
+                f += (pm[j] - po[j]).norm() + (pk[j] - pm[j]).norm();
+            }
+        }
+        f
+    };
+    let mut h = vec![0.05; kn];
+    let mut q = vec![0.0; n];
+    let mut g = vec![0.0; n];
+    let mut p = vec![Point3::origin(); m];
+    let eps = 1e-7;
+    let mut quiet = 0;
+    for sweep in 0..sweeps {
+        if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            break;
+        }
+        let mut gain = 0.0;
+        for k in 1..kn - 1 {
+            if h[k] < 1e-5 && sweep % 2 == 0 {
+                continue;
+            }
+            let (qa, qb) = (dense[k - 1].clone(), dense[k + 1].clone());
+            let f0 = local(
+                &mut d,
+                &qa,
+                &pts[k - 1],
+                &dense[k],
+                &pts[k],
+                &qb,
+                &pts[k + 1],
+            );
+            q.copy_from_slice(&dense[k]);
+            for j in 0..n {
+                q[j] += eps;
+                sig_points(model, &mut d, &q, &mut p);
+                g[j] = (local(&mut d, &qa, &pts[k - 1], &q, &p, &qb, &pts[k + 1]) - f0) / eps;
+                q[j] -= eps;
+            }
+            let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if gn < 1e-12 {
+                h[k] = 0.0;
+                continue;
+            }
+            // Alternate sweeps: descent step, or a smoothing step toward the joint-space
+            // midpoint of the neighbours (escapes the wrist's shallow valleys).
+            if sweep % 2 == 1 {
+                for j in 0..n {
+                    q[j] = dense[k][j] + 0.5 * (0.5 * (qa[j] + qb[j]) - dense[k][j]);
+                }
+            } else {
+                for j in 0..n {
+                    q[j] = dense[k][j] - h[k] * g[j] / gn;
+                }
+            }
+            let mut ok = model.within_limits(&q);
+            let mut f1 = f0;
+            if ok {
+                sig_points(model, &mut d, &q, &mut p);
+                f1 = local(&mut d, &qa, &pts[k - 1], &q, &p, &qb, &pts[k + 1]);
+                ok = f1 < f0 - 1e-12;
+            }
+            if ok {
+                kinematics::forward_unchecked(model, &mut d, &q);
+                ok = pumaga_core::collision::clearance(model, &d, &problem.scene).distance
+                    >= RELAX_CLEARANCE
+                    && adj.motion_free(ws, &qa, &q)
+                    && adj.motion_free(ws, &q, &qb);
+            }
+            if ok {
+                gain += f0 - f1;
+                dense[k].copy_from_slice(&q);
+                pts[k].copy_from_slice(&p);
+                h[k] = (h[k] * 1.5).min(0.2);
+            } else if sweep % 2 == 0 {
+                h[k] *= 0.5;
+            }
+        }
+        quiet = if gain < 1e-6 { quiet + 1 } else { 0 };
+        if quiet >= 2 {
+            break;
+        }
+    }
+    *configs = dense;
+}
+
 /// Tool point of `q`.
-fn tool_point(
-    problem: &PlanningProblem,
-    q: &[f64],
-) -> Result<pumaga_core::nalgebra::Point3<f64>> {
+fn tool_point(problem: &PlanningProblem, q: &[f64]) -> Result<Point3<f64>> {
     let mut d = Data::new(&problem.model);
     kinematics::forward(&problem.model, &mut d, q)?;
-    Ok(pumaga_core::nalgebra::Point3::from(d.tool.translation.vector))
+    Ok(Point3::from(d.tool.translation.vector))
 }
 
 /// Plans a collision-free path from C^i to C^f with the GA of §3.2 (see the module doc).
@@ -676,10 +815,13 @@ pub fn plan_path(
     };
     let p_start = tool_point(problem, &problem.start)?;
     let p_goal = tool_point(problem, &problem.goal)?;
-    let d = params
-        .workspace
-        .increment
-        .unwrap_or_else(|| increment_for(&problem.model, &problem.scene, params.workspace.increment_factor));
+    let d = params.workspace.increment.unwrap_or_else(|| {
+        increment_for(
+            &problem.model,
+            &problem.scene,
+            params.workspace.increment_factor,
+        )
+    });
     let mut grid = Grid::new(
         p_start,
         p_goal,
@@ -716,14 +858,18 @@ pub fn plan_path(
         if adj.motion_free(&mut ws, &problem.start, &problem.goal) {
             return finish(result, vec![problem.start.clone(), problem.goal.clone()]);
         }
-        result.reason = Some("start and goal share their tool point and the direct motion collides".into());
+        result.reason =
+            Some("start and goal share their tool point and the direct motion collides".into());
         result.metrics.t_c = t0.elapsed().as_secs_f64();
         return Ok(result);
     }
     let mut last_reason = String::new();
     for ext in 0..=params.workspace.max_extensions {
         if ext > 0 {
-            grid = grid.extended(params.workspace.extension_cells.max(1), params.workspace.max_points)?;
+            grid = grid.extended(
+                params.workspace.extension_cells.max(1),
+                params.workspace.max_points,
+            )?;
         }
         let adj = Adjacency::new(problem, grid.clone(), params.adjacency)?;
         let pp = PathProblem {
@@ -762,7 +908,12 @@ pub fn plan_path(
                     eprintln!("stats {:?}", crate::adjacency::STATS);
                 }
                 if params.refine && !result.interrupted {
-                    refine_path(&adj, &mut configs, params.refine_sweeps, control.cancel.as_deref());
+                    refine_path(
+                        &adj,
+                        &mut configs,
+                        params.refine_sweeps,
+                        control.cancel.as_deref(),
+                    );
                 }
                 let out = finish(result.clone(), configs)?;
                 if out.solved || !params.refine {

@@ -57,11 +57,7 @@ impl WorkspaceParams {
     pub fn validate(&self) -> Result<()> {
         if let Some(d) = self.increment {
             if !(d.is_finite() && d > 0.0) {
-                return Err(Error::invalid(
-                    "workspace.increment",
-                    d,
-                    "must be positive",
-                ));
+                return Err(Error::invalid("workspace.increment", d, "must be positive"));
             }
         }
         if !(self.increment_factor > 0.0 && self.increment_factor <= 1.0) {
@@ -72,7 +68,11 @@ impl WorkspaceParams {
             ));
         }
         if self.max_points == 0 {
-            return Err(Error::invalid("workspace.max_points", 0, "must be positive"));
+            return Err(Error::invalid(
+                "workspace.max_points",
+                0,
+                "must be positive",
+            ));
         }
         Ok(())
     }
