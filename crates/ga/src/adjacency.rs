@@ -60,6 +60,9 @@ pub struct AdjacencyParams {
     pub position_tolerance: f64,
     /// Use the closed-form / numerical IK first (§3.1.3); false = GA only.
     pub ik_first: bool,
+    /// Try the numerical point IK from C^p (free tool orientation) when the pose IK gives
+    /// no adjacent configuration, before the GA.
+    pub point_ik: bool,
     /// Use the steady-state GA when the IK gives no adjacent configuration.
     pub ga_fallback: bool,
     /// Half width Δq of the narrowed gene interval around C^p (Figure 3.2), rad.
@@ -79,18 +82,19 @@ impl Default for AdjacencyParams {
             max_joint_step: 0.6,
             position_tolerance: 1e-6,
             ik_first: true,
+            point_ik: true,
             ga_fallback: true,
             delta_q: 0.3,
             weight_a: 1.0,
             weight_b: 0.01,
             ga: GaParams {
-                population_size: 16,
+                population_size: 12,
                 islands: 1,
                 replacement: 4,
                 crossover_probability: 0.9,
                 mutation_probability: 0.3,
                 migration_count: 0,
-                max_generations: 25,
+                max_generations: 10,
                 create_attempts: 4,
                 ..GaParams::default()
             },
@@ -164,6 +168,9 @@ pub struct Adjacency<'p> {
     goal: Arc<Node>,
     cache: RwLock<HashMap<Key, Option<Arc<Node>>>>,
     opts: MotionOptions,
+    /// Smallest radius of the capsules ending at the tool point: a grid point closer than
+    /// this to an obstacle admits no configuration.
+    tool_radius: f64,
 }
 
 /// 64-bit hash of the bit patterns of `q` (deterministic across runs and threads).
@@ -207,7 +214,20 @@ impl<'p> Adjacency<'p> {
                 .fold(f64::INFINITY, f64::min);
             (2.0 * r).clamp(3.0 * d_inc, 6.0 * d_inc)
         });
+        let tool_pt = model.significant_points.last().copied();
+        let tool_radius = model
+            .segments
+            .iter()
+            .filter(|sg| Some(sg.a) == tool_pt || Some(sg.b) == tool_pt)
+            .map(|sg| sg.radius)
+            .fold(f64::INFINITY, f64::min);
+        let tool_radius = if tool_radius.is_finite() {
+            tool_radius
+        } else {
+            0.0
+        };
         Ok(Adjacency {
+            tool_radius,
             problem,
             grid,
             params,
@@ -374,6 +394,16 @@ impl<'p> Adjacency<'p> {
         }
         let target = self.target_pose(cell);
         let model = &self.problem.model;
+        let tp = Point3::from(target.translation.vector);
+        if self.tool_radius > 0.0
+            && self
+                .problem
+                .scene
+                .closest(&tp, &tp, self.tool_radius)
+                .is_some()
+        {
+            return None; // the tool capsule cannot reach this grid point
+        }
         if self.params.ik_first {
             if let Some(puma) = &self.puma {
                 if let Ok(sols) = puma.solve(&target, &prev.q) {
@@ -405,6 +435,23 @@ impl<'p> Adjacency<'p> {
                     if let Some(n) = self.check(ws, prev, &q) {
                         return Some(n);
                     }
+                }
+            }
+        }
+        // The tool orientation is a convenience of the closed form, not a condition of §3.1.1:
+        // before the GA, the numerical point IK from C^p (the nearest configuration that puts
+        // the tool on the grid point, free orientation).
+        if self.params.point_ik {
+            let opts = NumIkOptions {
+                max_iterations: 30,
+                position_tolerance: 1e-7,
+                ..NumIkOptions::default()
+            };
+            if let Ok(q) = ik::solve_point(model, &mut ws.ik, &tp, &prev.q, &opts) {
+                ws.q.copy_from_slice(q);
+                let q = ws.q.clone();
+                if let Some(n) = self.check(ws, prev, &q) {
+                    return Some(n);
                 }
             }
         }
@@ -470,7 +517,7 @@ impl<'p> Adjacency<'p> {
             .population()
             .iter()
             .filter(|i| i.objective.is_finite())
-            .take(3)
+            .take(2)
             .map(|i| i.genome.clone())
             .collect();
         for c in cands {

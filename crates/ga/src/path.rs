@@ -107,7 +107,7 @@ impl Default for PathParams {
             workspace: WorkspaceParams::default(),
             adjacency: AdjacencyParams::default(),
             other_direction_weight: 0.05,
-            max_create_steps: 2000,
+            max_create_steps: 600,
             deletion_probability: 0.2,
             refine: true,
             refine_sweeps: 300,
@@ -204,6 +204,9 @@ pub struct PathWorkspace {
     /// Index + 1 of grid point c in a parent, when `pos_stamp[c] == stamp`.
     pos: Vec<u32>,
     pos_stamp: Vec<u32>,
+    /// Times each grid point was a dead end in this island's creations: its weight in the
+    /// ramification is halved each time (island-local, so deterministic).
+    dead_count: Vec<u8>,
     stamp: u32,
     cands: Vec<(usize, usize)>,
     tmp: PathGenome,
@@ -236,7 +239,8 @@ impl PathProblem<'_, '_> {
     }
 
     /// Appends `src[from..]` to `out` (whose last node is the junction), re-solving the
-    /// configurations from the junction until they coincide with `src`'s; fails on a repeated
+    /// configurations from the junction until they coincide with `src`'s (or `src`'s own
+    /// configuration is adjacent to the new predecessor); fails on a repeated
     /// grid point, a non-neighbour step or a missing adjacency. `ws.mark == stamp` must flag
     /// the grid points already in `out`.
     fn resolve_tail(
@@ -261,6 +265,18 @@ impl PathProblem<'_, '_> {
                     return false;
                 }
                 let prev = out.nodes.last().expect("junction").clone();
+                // Intersection configuration: src's own configuration, if adjacent to the
+                // new predecessor, joins the paths at once.
+                if self
+                    .adj
+                    .check(&mut ws.adj, &prev, &src.nodes[k].q)
+                    .is_some()
+                {
+                    synced = true;
+                    out.push(cell, src.nodes[k].clone());
+                    ws.mark[cell as usize] = stamp;
+                    continue;
+                }
                 let Some(node) = self.adj.solve(&mut ws.adj, last_cell, &prev, cell) else {
                     return false;
                 };
@@ -366,6 +382,7 @@ impl Problem for PathProblem<'_, '_> {
             dead: vec![0; n],
             pos: vec![0; n],
             pos_stamp: vec![0; n],
+            dead_count: vec![0; n],
             stamp: 0,
             cands: Vec::new(),
             tmp: PathGenome::default(),
@@ -392,13 +409,15 @@ impl Problem for PathProblem<'_, '_> {
             ws.weights.clear();
             for &(c, gw) in &ws.nbrs {
                 let free = ws.mark[c as usize] != stamp && ws.dead[c as usize] != stamp;
-                ws.weights.push(if !free {
+                let w = if !free {
                     0.0
                 } else if gw {
                     1.0
                 } else {
                     self.params.other_direction_weight
-                });
+                };
+                ws.weights
+                    .push(w * 0.5f64.powi(ws.dead_count[c as usize] as i32));
             }
             let mut found = false;
             loop {
@@ -428,6 +447,8 @@ impl Problem for PathProblem<'_, '_> {
                     return None;
                 }
                 ws.dead[last as usize] = stamp;
+                ws.dead_count[last as usize] =
+                    ws.dead_count[last as usize].saturating_add(1).min(20);
                 ws.mark[last as usize] = 0;
                 g.cells.pop();
                 g.nodes.pop();
