@@ -147,6 +147,9 @@ fn main() {
     if let Ok(g) = std::env::var("GENS") {
         params.ga.max_generations = g.parse().unwrap();
     }
+    if std::env::var_os("NOGAFALLBACK").is_some() {
+        params.adjacency.ga_fallback = false;
+    }
     if std::env::var_os("NOREFINE").is_some() {
         params.refine = false;
     }

@@ -65,6 +65,10 @@ pub struct AdjacencyParams {
     pub point_ik: bool,
     /// Use the steady-state GA when the IK gives no adjacent configuration.
     pub ga_fallback: bool,
+    /// Use the GA only for the thesis' goal-ward steps (X, Y, Z, XY, XZ, YZ, XYZ), not for the
+    /// detour directions pumaga adds (which the IK alone serves): keeps creation cheap
+    /// among obstacles.
+    pub ga_goal_ward_only: bool,
     /// Half width Δq of the narrowed gene interval around C^p (Figure 3.2), rad.
     pub delta_q: f64,
     /// Coefficient A of eq. 3.2 (significant-point displacement).
@@ -84,6 +88,7 @@ impl Default for AdjacencyParams {
             ik_first: true,
             point_ik: true,
             ga_fallback: true,
+            ga_goal_ward_only: true,
             delta_q: 0.3,
             weight_a: 1.0,
             weight_b: 0.01,
@@ -149,11 +154,9 @@ pub struct AdjWorkspace {
     q: Vec<f64>,
 }
 
-/// Debug counters: IK successes, GA successes, failures.
-pub(crate) static STATS: [std::sync::atomic::AtomicUsize; 3] =
-    [const { std::sync::atomic::AtomicUsize::new(0) }; 3];
-
 type Key = (u32, u32, u64);
+
+const SHARDS: usize = 64;
 
 /// Solver of adjacent configurations on a grid, with a thread-safe cache.
 pub struct Adjacency<'p> {
@@ -166,7 +169,8 @@ pub struct Adjacency<'p> {
     max_point_step: f64,
     start: Arc<Node>,
     goal: Arc<Node>,
-    cache: RwLock<HashMap<Key, Option<Arc<Node>>>>,
+    /// Sharded by key hash to keep lock contention between islands low.
+    cache: Vec<RwLock<HashMap<Key, Option<Arc<Node>>>>>,
     opts: MotionOptions,
     /// Smallest radius of the capsules ending at the tool point: a grid point closer than
     /// this to an obstacle admits no configuration.
@@ -237,7 +241,7 @@ impl<'p> Adjacency<'p> {
             max_point_step,
             start: Arc::new(start),
             goal: Arc::new(goal),
-            cache: RwLock::new(HashMap::new()),
+            cache: (0..SHARDS).map(|_| RwLock::new(HashMap::new())).collect(),
             opts: MotionOptions {
                 self_collision: problem.self_collision,
                 ..MotionOptions::default()
@@ -272,7 +276,10 @@ impl<'p> Adjacency<'p> {
 
     /// Number of cached adjacencies.
     pub fn cache_len(&self) -> usize {
-        self.cache.read().map(|c| c.len()).unwrap_or(0)
+        self.cache
+            .iter()
+            .map(|c| c.read().map(|c| c.len()).unwrap_or(0))
+            .sum()
     }
 
     /// A workspace for [`Adjacency::solve`].
@@ -307,11 +314,16 @@ impl<'p> Adjacency<'p> {
         cell: u32,
     ) -> Option<Arc<Node>> {
         let key = (prev_cell, cell, config_hash(&prev.q));
-        if let Some(v) = self.cache.read().ok().and_then(|c| c.get(&key).cloned()) {
+        let shard = &self.cache[((key.2 ^ (key.1 as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)) >> 58)
+            as usize
+            % SHARDS];
+        if let Some(v) = shard.read().ok().and_then(|c| c.get(&key).cloned()) {
             return v;
         }
-        let v = self.solve_uncached(ws, prev, cell, key).map(Arc::new);
-        if let Ok(mut c) = self.cache.write() {
+        let ga = self.params.ga_fallback
+            && (!self.params.ga_goal_ward_only || self.grid.is_goal_ward(prev_cell, cell));
+        let v = self.solve_uncached(ws, prev, cell, key, ga).map(Arc::new);
+        if let Ok(mut c) = shard.write() {
             c.entry(key).or_insert_with(|| v.clone());
         }
         v
@@ -387,6 +399,7 @@ impl<'p> Adjacency<'p> {
         prev: &Node,
         cell: u32,
         key: Key,
+        ga: bool,
     ) -> Option<Node> {
         if cell == self.grid.goal_id() {
             // The last step lands exactly on C^f.
@@ -409,7 +422,6 @@ impl<'p> Adjacency<'p> {
                 if let Ok(sols) = puma.solve(&target, &prev.q) {
                     for q in sols.iter() {
                         if let Some(n) = self.check(ws, prev, q) {
-                            STATS[0].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                             return Some(n);
                         }
                     }
@@ -455,7 +467,7 @@ impl<'p> Adjacency<'p> {
                 }
             }
         }
-        if self.params.ga_fallback {
+        if ga {
             let r = self.solve_ga(ws, prev, &target, key);
             STATS[if r.is_some() { 1 } else { 2 }]
                 .fetch_add(1, std::sync::atomic::Ordering::Relaxed);

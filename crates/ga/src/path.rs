@@ -916,18 +916,6 @@ pub fn plan_path(
                 result.interrupted = r.termination == Termination::Cancelled;
                 let mut configs = r.best.configs();
                 let before = configs.clone();
-                if std::env::var_os("PUMAGA_DEBUG").is_some() {
-                    eprintln!(
-                        "ga {:.3} s, {} gens, {} evals, best {:.4}, cache {}, genes {}",
-                        r.elapsed.as_secs_f64(),
-                        r.generations,
-                        r.evaluations,
-                        r.best_objective,
-                        adj.cache_len(),
-                        r.best.len()
-                    );
-                    eprintln!("stats {:?}", crate::adjacency::STATS);
-                }
                 if params.refine && !result.interrupted {
                     refine_path(
                         &adj,

@@ -341,6 +341,15 @@ impl Grid {
         }
     }
 
+    /// True when the step a → b is one of the goal-ward directions of [`Grid::neighbours`].
+    pub fn is_goal_ward(&self, a: u32, b: u32) -> bool {
+        let (ca, cb, g) = (self.cell(a), self.cell(b), self.goal_cell());
+        (0..3).all(|k| {
+            let d = cb[k] - ca[k];
+            d == 0 || d == (g[k] - ca[k]).signum()
+        })
+    }
+
     /// True when the cells `a` and `b` are distinct neighbours (Chebyshev distance 1).
     pub fn adjacent(&self, a: u32, b: u32) -> bool {
         let (ca, cb) = (self.cell(a), self.cell(b));
