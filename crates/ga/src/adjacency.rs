@@ -468,10 +468,7 @@ impl<'p> Adjacency<'p> {
             }
         }
         if ga {
-            let r = self.solve_ga(ws, prev, &target, key);
-            STATS[if r.is_some() { 1 } else { 2 }]
-                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            return r;
+            return self.solve_ga(ws, prev, &target, key);
         }
         None
     }
