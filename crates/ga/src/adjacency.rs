@@ -13,11 +13,16 @@
 //! grid point and a tool orientation slerped from C^i's toward C^f's by the grid point's
 //! progress along the prism diagonal ([`Grid::progress`]; 1 at the goal, so the last step lands
 //! on C^f's orientation), taking the valid branch nearest to C^p that meets the conditions;
-//! the goal grid point is always C^f itself. If no branch does, a small steady-state GA
+//! the goal grid point is always C^f itself. If no branch does, the numerical point IK from
+//! C^p (free tool orientation — the orientation is a convenience of the closed form, not a
+//! condition of §3.1.1) is tried, and then a small steady-state GA
 //! (six genes drawn in the narrowed interval C^p ± Δq of Figure 3.2, single-point crossover,
 //! mutation eq. 3.5, objective eq. 3.2 plus a penalty on the tool's distance to the grid
 //! point) searches near C^p, and its best is polished onto the grid point with the numerical
-//! point IK. Robots that are not Puma-like use the numerical pose IK ([`ik::solve_pose`]) from
+//! point IK (by default only for the thesis' goal-ward steps; the detour directions pumaga
+//! adds are served by the IK alone, which keeps path creation cheap among obstacles). A grid
+//! point closer to an obstacle than the tool capsule's radius is rejected at once. Robots
+//! that are not Puma-like use the numerical pose IK ([`ik::solve_pose`]) from
 //! C^p in place of the closed form.
 //!
 //! **Caching and determinism.** The thesis' C^k depends on its predecessor C^p. The cache key
@@ -29,7 +34,11 @@
 //! came first. Because the IK solution at a grid point depends on C^p only through the branch
 //! choice, paths that pass through the same grid point on the same branch carry the very same
 //! configuration there: crossover at common grid points and re-solving after a mutation stop
-//! as soon as the configurations coincide again.
+//! as soon as the configurations coincide again, or as soon as the other path's own
+//! configuration is adjacent to the new predecessor (an intersection configuration, checked
+//! with [`Adjacency::check`], itself a pure function). Two predecessor configurations sharing
+//! the 64-bit hash (probability ~2⁻⁶⁴ per pair) would share a cache entry; the final
+//! verification of the returned path would catch the consequence.
 
 use crate::problem::PlanningProblem;
 use crate::workspace::Grid;

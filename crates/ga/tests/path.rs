@@ -399,3 +399,41 @@ fn params_read_from_json_with_unknown_fields_rejected() {
     assert_eq!(p.workspace.margin, 3);
     assert!(serde_json::from_str::<PathParams>(r#"{"bogus": 1}"#).is_err());
 }
+
+#[test]
+fn urdf_robot_uses_the_numerical_ik() {
+    let model = pumaga_core::urdf::load_urdf(
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../core/tests/data/ur5_primitives.urdf"),
+        None,
+        Some("tool0"),
+        &pumaga_core::urdf::UrdfOptions::default(),
+    )
+    .unwrap();
+    assert!(pumaga_core::ik::PumaIk::new(&model).is_err());
+    let p = PlanningProblem::new(
+        model,
+        Scene::empty(),
+        vec![0.0, -1.2, 1.2, -1.5, -1.5, 0.0],
+        vec![0.8, -1.0, 1.0, -1.5, -1.5, 0.3],
+        Limits::default(),
+    )
+    .unwrap();
+    let grid = grid_for(&p);
+    let adj = Adjacency::new(&p, grid.clone(), AdjacencyParams::default()).unwrap();
+    let mut ws = adj.workspace();
+    let start = adj.start().clone();
+    let mut nb = Vec::new();
+    grid.neighbours(grid.start_id(), &mut nb);
+    let mut found = 0;
+    for &(c, gw) in &nb {
+        if let Some(n) = adj.solve(&mut ws, grid.start_id(), &start, c) {
+            check_node(&p, &adj, &start, &n, c);
+            found += gw as usize;
+        }
+    }
+    assert!(found >= 3, "{found} goal-ward neighbours adjacent");
+    let r = plan_path(&p, &small_params(), &RunControl::seed(0)).unwrap();
+    assert!(r.solved, "{:?}", r.reason);
+    assert!(r.metrics.d_e > 0.0);
+}
