@@ -55,8 +55,11 @@ pub struct RunControl {
     /// Wall-clock budget of the GA in seconds (results then depend on the machine's speed).
     pub time_budget: Option<f64>,
     /// Called after the initial population and after every epoch.
-    pub progress: Option<Arc<dyn Fn(&Progress) + Send + Sync>>,
+    pub progress: Option<ProgressCallback>,
 }
+
+/// A progress callback shared with the planner (called on the planner's thread).
+pub type ProgressCallback = Arc<dyn Fn(&Progress) + Send + Sync>;
 
 impl RunControl {
     /// Control with `seed` and nothing else.
@@ -78,7 +81,7 @@ impl RunControl {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PathParams {
-    /// The island GA (Table 3.9 defaults).
+    /// The island GA (Table 3.9 values except 4 islands × 24 individuals, stall 60).
     pub ga: GaParams,
     /// Workspace discretisation.
     pub workspace: WorkspaceParams,
@@ -99,7 +102,12 @@ pub struct PathParams {
 impl Default for PathParams {
     fn default() -> Self {
         PathParams {
+            // Four islands of 24 (96 individuals, the thesis' 3 × 30 = 90 regrouped) so that
+            // two threads share the islands evenly.
             ga: GaParams {
+                population_size: 24,
+                islands: 4,
+                migration_count: 6,
                 stall_generations: Some(60),
                 stall_tolerance: 1e-6,
                 ..GaParams::default()

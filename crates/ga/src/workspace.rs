@@ -183,9 +183,7 @@ impl Grid {
 
     fn with_margin(mut self, margin: [usize; 3], max_points: usize) -> Result<Grid> {
         self.margin = margin;
-        for a in 0..3 {
-            self.dims[a] = self.pts[a] + 2 * margin[a];
-        }
+        self.dims = [0, 1, 2].map(|a| self.pts[a] + 2 * margin[a]);
         let total = self.dims.iter().map(|&x| x as f64).product::<f64>();
         if total > max_points as f64 || total > u32::MAX as f64 {
             return Err(Error::invalid(
