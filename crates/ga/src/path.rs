@@ -601,10 +601,12 @@ impl PathProblem<'_, '_> {
     }
 }
 
-/// Off-grid refinement of a verified configuration sequence: shortcuts (replace a chain by the
-/// direct joint-linear motion) and a joint-space relaxation (move an intermediate
-/// configuration toward the midpoint of its neighbours); each change is accepted only if the
-/// motions stay free (conservative check) and the measured d_s decreases.
+/// Off-grid refinement of a verified configuration sequence: shortcuts (replace a chain of up
+/// to 8 motions by the direct joint-linear motion when that is shorter, measured on the
+/// resampled path) and then a relaxation of the densified path (sweeps alternating
+/// finite-difference descent steps on eq. 3.6 and smoothing steps toward the joint-space
+/// midpoint of the neighbours). Every change is accepted only if the motions stay free
+/// (conservative check); the relaxed path is kept only if its measured d_s is smaller.
 pub fn refine_path(
     adj: &Adjacency,
     configs: &mut Vec<Vec<f64>>,
@@ -656,7 +658,9 @@ fn sig_points(model: &pumaga_core::Model, d: &mut Data, q: &[f64], out: &mut [Po
 /// Joint-space relaxation of eq. 3.6 off the grid: the path is first densified (joint-linear
 /// interpolants so that no significant point moves more than `RELAX_STEP` between
 /// consecutive configurations), then each intermediate configuration takes normalised
-/// finite-difference descent steps on its two chords (adaptive step per configuration). A
+/// finite-difference descent steps on its two chords, each through its joint-space midpoint
+/// (adaptive step per configuration), alternating with smoothing steps halfway toward the
+/// midpoint of its neighbours. A
 /// step is accepted only if it stays within the joint limits, keeps a clearance of at least
 /// `RELAX_CLEARANCE` and both adjacent motions pass the conservative motion check.
 fn relax(
