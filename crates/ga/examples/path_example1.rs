@@ -147,6 +147,12 @@ fn main() {
     if let Ok(g) = std::env::var("GENS") {
         params.ga.max_generations = g.parse().unwrap();
     }
+    if let Ok(g) = std::env::var("CREATE_STEPS") {
+        params.max_create_steps = g.parse().unwrap();
+    }
+    if let Ok(g) = std::env::var("OTHER_W") {
+        params.other_direction_weight = g.parse().unwrap();
+    }
     if std::env::var_os("NOGAFALLBACK").is_some() {
         params.adjacency.ga_fallback = false;
     }

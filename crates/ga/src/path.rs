@@ -115,7 +115,7 @@ impl Default for PathParams {
             workspace: WorkspaceParams::default(),
             adjacency: AdjacencyParams::default(),
             other_direction_weight: 0.05,
-            max_create_steps: 600,
+            max_create_steps: 200,
             deletion_probability: 0.2,
             refine: true,
             refine_sweeps: 300,
