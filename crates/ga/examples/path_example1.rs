@@ -3,6 +3,10 @@
 //!
 //! `cargo run --release -p pumaga-ga --example path_example1 -- [env ...] [--seeds N]`
 //! with env among none, sph1..sph3, cyl1..cyl3, pla1..pla3, ex3 (default: none sph1 cyl3).
+//! Experiment switches (environment variables): GENS (max generations), CREATE_STEPS,
+//! OTHER_W (weight of the detour directions), NOGAFALLBACK, NOREFINE; RAYON_NUM_THREADS sets
+//! the thread count. Build the problems in code from the thesis tables (plates: four corners
+//! in cyclic order, Table 3.5's first plate from three points, e_p = 0.01 m).
 
 use pumaga_core::geometry::{Obstacle, Scene};
 use pumaga_core::nalgebra::Point3;
