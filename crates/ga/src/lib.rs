@@ -7,13 +7,16 @@
 //! - [`scenario`]: scenario files (TOML): robot, obstacles, start, goal, limits, method.
 //! - [`timing`]: clamped cubic splines and time-optimal path parameterisation.
 
+pub mod adjacency;
 pub mod engine;
+pub mod path;
 pub mod problem;
 pub mod result;
 pub mod sampling;
 pub mod timed;
 pub mod scenario;
 pub mod timing;
+pub mod workspace;
 
 pub use problem::{Limits, PlanningProblem};
 pub use result::{Metrics, PlanResult, Verification};
