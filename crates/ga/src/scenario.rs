@@ -733,3 +733,26 @@ fn missing(key: &str) -> Error {
         format!("a [{key}] table with `q` or `position` + `rpy` is required"),
     )
 }
+
+/// Parameters of every planning method, from a scenario's `[planner]` table: `[planner.path]`
+/// ([`crate::path::PathParams`]) and `[planner.timing]`
+/// ([`crate::timing::TimeOptimizerParams`]); each method reads the sections it uses, the
+/// rest keep their defaults.
+#[derive(Debug, Clone, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerParams {
+    pub path: crate::path::PathParams,
+    pub timing: crate::timing::TimeOptimizerParams,
+}
+
+impl Scenario {
+    /// The `[planner]` table as [`PlannerParams`]; errors name the file and the key.
+    pub fn planner_params(&self) -> Result<PlannerParams> {
+        let p: PlannerParams = toml::Value::Table(self.planner.clone()).try_into().map_err(|e: toml::de::Error| Error::Parse {
+            file: self.path.display().to_string(),
+            message: format!("[planner]: {}", e.message()),
+        })?;
+        p.path.validate()?;
+        Ok(p)
+    }
+}

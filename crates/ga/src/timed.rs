@@ -140,3 +140,28 @@ pub fn time_configurations(
     r.metrics.t_c = t0.elapsed().as_secs_f64();
     Ok(r)
 }
+
+/// The indirect method (§3.3): the GA path of [`crate::path::plan_path`], then the GA time
+/// optimizer over its configurations; the result is the verified timed trajectory.
+pub fn plan_indirect(
+    problem: &PlanningProblem,
+    path_params: &crate::path::PathParams,
+    timing_params: &TimeOptimizerParams,
+    control: &crate::path::RunControl,
+) -> Result<PlanResult> {
+    let t0 = Instant::now();
+    let path = crate::path::plan_path(problem, path_params, control)?;
+    if !path.solved {
+        return Ok(PlanResult {
+            method: "indirect".into(),
+            ..path
+        });
+    }
+    let timing = optimize_timing(&path.q, Some(&problem.model), &problem.limits, timing_params, control.seed, control.cancel.clone())?;
+    let mut r = timed_result(problem, "indirect", &path.q, &timing, control.seed)?;
+    r.interrupted |= path.interrupted;
+    // The convergence history of the path GA (the time optimizer's is in its own run).
+    r.history = path.history;
+    r.metrics.t_c = t0.elapsed().as_secs_f64();
+    Ok(r)
+}

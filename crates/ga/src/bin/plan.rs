@@ -1,0 +1,210 @@
+//! `plan`: plans a scenario file and writes `result.json` (and, for timed methods,
+//! `trajectory.csv`) into the output directory.
+//!
+//! Usage: `cargo run --release --bin plan -- <scenario.toml> [--method M] [--seed N]
+//! [--threads N] [--time-budget S] [--out DIR] [--quiet] [--json]`
+//!
+//! Exit codes: 0 solved, 2 bad input, 3 no solution, 130 interrupted.
+
+use clap::Parser;
+use pumaga_ga::path::{plan_path, RunControl};
+use pumaga_ga::sampling::Samples;
+use pumaga_ga::scenario::{load_scenario, Scenario};
+use pumaga_ga::timed::{plan_indirect, time_configurations};
+use pumaga_ga::timing::ClampedSpline;
+use pumaga_ga::PlanResult;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+const EXIT_BAD_INPUT: u8 = 2;
+const EXIT_NO_SOLUTION: u8 = 3;
+const EXIT_INTERRUPTED: u8 = 130;
+
+/// Plan a collision-free path (and its timing) for a scenario file.
+#[derive(Parser, Debug)]
+#[command(name = "plan", version, about)]
+struct Cli {
+    /// Scenario file (TOML, see scenarios/README.md).
+    scenario: PathBuf,
+    /// Planning method; default: the scenario's `method`.
+    #[arg(long)]
+    method: Option<String>,
+    /// Seed of every random stream; default: the scenario's `seed`.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (rayon); default: all cores. The result does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Wall-clock budget of the search, seconds (results then depend on machine speed).
+    #[arg(long)]
+    time_budget: Option<f64>,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
+    /// Print result.json on standard output.
+    #[arg(long)]
+    json: bool,
+}
+
+fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
+    eprintln!("plan: {msg}");
+    ExitCode::from(code)
+}
+
+/// Progress output: a bar on a terminal, plain lines otherwise.
+fn progress_reporter(quiet: bool, max_generations: u64) -> Option<Arc<dyn Fn(&pumaga_ga::engine::Progress) + Send + Sync>> {
+    if quiet {
+        return None;
+    }
+    if std::io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new(max_generations);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} gen {pos}/{len} [{elapsed_precise} / ETA {eta}] {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(Arc::new(move |p: &pumaga_ga::engine::Progress| {
+            bar.set_position(p.generation);
+            bar.set_message(format!("best {:.5}", p.best));
+        }))
+    } else {
+        let last = Mutex::new(Instant::now() - std::time::Duration::from_secs(10));
+        Some(Arc::new(move |p: &pumaga_ga::engine::Progress| {
+            let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
+            if l.elapsed().as_secs_f64() >= 1.0 {
+                *l = Instant::now();
+                eprintln!("generation {:>5}  best {:.6}  elapsed {:.1} s", p.generation, p.best, p.elapsed.as_secs_f64());
+            }
+        }))
+    }
+}
+
+fn run(cli: &Cli, scenario: &Scenario, cancel: Arc<AtomicBool>) -> Result<(PlanResult, Option<Samples>), (u8, String)> {
+    let method = cli.method.clone().unwrap_or_else(|| scenario.method.clone());
+    let seed = cli.seed.unwrap_or(scenario.seed);
+    let bad = |e: pumaga_core::Error| (EXIT_BAD_INPUT, e.to_string());
+    let mut params = scenario.planner_params().map_err(bad)?;
+    if let Some(b) = cli.time_budget {
+        if !(b.is_finite() && b > 0.0) {
+            return Err((EXIT_BAD_INPUT, format!("--time-budget: {b} (must be a positive number of seconds)")));
+        }
+        params.timing.ga.time_budget = Some(b);
+    }
+    let control = RunControl {
+        seed,
+        cancel: Some(cancel.clone()),
+        time_budget: cli.time_budget,
+        progress: progress_reporter(cli.quiet, params.path.ga.max_generations),
+    };
+    let problem = &scenario.problem;
+    let result = match method.as_str() {
+        "path" => plan_path(problem, &params.path, &control).map_err(bad)?,
+        "indirect" => plan_indirect(problem, &params.path, &params.timing, &control).map_err(bad)?,
+        "timing" => {
+            let knots = scenario
+                .knots
+                .clone()
+                .unwrap_or_else(|| vec![problem.start.clone(), problem.goal.clone()]);
+            time_configurations(problem, &knots, &params.timing, seed, Some(cancel)).map_err(bad)?
+        }
+        other => {
+            return Err((
+                EXIT_BAD_INPUT,
+                format!("{}: method `{other}` is not available in this build (available: path, indirect, timing)", scenario.path.display()),
+            ))
+        }
+    };
+    // Timed results: sample the spline again for trajectory.csv.
+    let samples = match (&result.t, result.solved || result.interrupted) {
+        (Some(t), true) if result.q.len() == t.len() && t.len() >= 2 => {
+            let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+            let spline = ClampedSpline::new(&result.q, &h).map_err(bad)?;
+            let dt = (spline.duration() / 1000.0).max(1e-3);
+            Some(Samples::from_spline(&spline, Some(&problem.model), dt).map_err(bad)?)
+        }
+        _ => None,
+    };
+    Ok((result, samples))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let scenario = match load_scenario(&cli.scenario) {
+        Ok(s) => s,
+        Err(e) => return fail(EXIT_BAD_INPUT, e),
+    };
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            return fail(EXIT_BAD_INPUT, "--threads: 0 (must be at least 1)");
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+            return fail(EXIT_BAD_INPUT, format!("--threads: {e}"));
+        }
+    }
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let cancel = cancel.clone();
+        let _ = ctrlc::set_handler(move || {
+            if cancel.swap(true, Ordering::SeqCst) {
+                // Second Ctrl-C: stop at once.
+                std::process::exit(EXIT_INTERRUPTED as i32);
+            }
+            eprintln!("\nplan: interrupted, finishing with the best verified result so far (Ctrl-C again to abort)");
+        });
+    }
+    let (result, samples) = match run(&cli, &scenario, cancel) {
+        Ok(r) => r,
+        Err((code, msg)) => return fail(code, msg),
+    };
+    if let Err(e) = std::fs::create_dir_all(&cli.out) {
+        return fail(EXIT_BAD_INPUT, format!("--out {}: {e}", cli.out.display()));
+    }
+    let json = serde_json::json!({
+        "scenario": {
+            "file": scenario.path.display().to_string(),
+            "name": scenario.name,
+            "echo": scenario.echo,
+        },
+        "result": result,
+    });
+    let text = serde_json::to_string_pretty(&json).unwrap_or_default();
+    let out_file = cli.out.join("result.json");
+    if let Err(e) = std::fs::write(&out_file, &text) {
+        return fail(EXIT_BAD_INPUT, format!("{}: {e}", out_file.display()));
+    }
+    if let Some(samples) = &samples {
+        if let Err(e) = samples.write_csv(&cli.out.join("trajectory.csv")) {
+            return fail(EXIT_BAD_INPUT, e);
+        }
+    }
+    if cli.json {
+        println!("{text}");
+    } else {
+        let m = &result.metrics;
+        println!("scenario   {} ({})", scenario.name, scenario.path.display());
+        println!("method     {}  seed {}  threads {}", result.method, result.seed, result.threads);
+        println!("solved     {}{}", result.solved, if result.interrupted { " (interrupted)" } else { "" });
+        println!("d_s        {:.4} m", m.d_s);
+        println!("d_e        {:.4} m", m.d_e);
+        if let Some(te) = m.t_e {
+            println!("t_e        {te:.4} s");
+        }
+        println!("t_c        {:.3} s", m.t_c);
+        println!("clearance  {:.4} m (minimum along the verified motion)", m.min_clearance);
+        println!("configs    {}", m.n_configs);
+        println!("written    {}", out_file.display());
+    }
+    if result.interrupted {
+        ExitCode::from(EXIT_INTERRUPTED)
+    } else if !result.solved {
+        fail(EXIT_NO_SOLUTION, result.reason.as_deref().unwrap_or("no solution"))
+    } else {
+        ExitCode::SUCCESS
+    }
+}
