@@ -8,6 +8,8 @@
 //! - [`timing`]: clamped cubic splines and time-optimal path parameterisation.
 
 pub mod engine;
+#[cfg(feature = "plot")]
+pub mod plot;
 pub mod problem;
 pub mod result;
 pub mod scenario;

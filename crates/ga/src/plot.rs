@@ -1,0 +1,1145 @@
+//! Plots of planning results (issue #6), drawn with `plotters` into PNG files (or SVG when
+//! the path ends in `.svg`):
+//!
+//! - [`plot_joint_profiles`]: position, velocity, acceleration, torque and power of each joint
+//!   against time with the limits as dashed lines (thesis Graphs 3.9 and 3.10);
+//! - [`plot_path_profile`]: joint values of an untimed path against configuration index;
+//! - [`plot_convergence`]: best objective per generation of each island (thesis Graph 3.8);
+//! - [`plot_scene_3d`]: the robot's capsules at start, goal and intermediate configurations,
+//!   the obstacles and the tool path, from an oblique and a top viewpoint.
+//!
+//! Text uses a TrueType font read at run time (the `PUMAGA_PLOT_FONT` environment variable,
+//! else DejaVu Sans / Liberation Sans / Arial in the usual system folders). Without a font
+//! the plots are drawn without any text; a missing font never makes a plot fail.
+
+use std::cell::Cell;
+use std::error::Error as StdError;
+use std::path::Path;
+use std::sync::OnceLock;
+
+use nalgebra::{Point3, Vector3};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use pumaga_core::geometry::{Obstacle, Scene};
+use pumaga_core::{dynamics, kinematics, Error, Model, Result};
+
+use crate::problem::Limits;
+use crate::timing::ClampedSpline;
+
+/// Image size (width, height) in pixels of [`plot_joint_profiles`].
+pub const JOINT_PROFILES_SIZE: (u32, u32) = (1100, 1500);
+/// Image size of [`plot_path_profile`].
+pub const PATH_PROFILE_SIZE: (u32, u32) = (1100, 600);
+/// Image size of [`plot_convergence`].
+pub const CONVERGENCE_SIZE: (u32, u32) = (1100, 600);
+/// Image size of [`plot_scene_3d`] (two square views side by side).
+pub const SCENE_SIZE: (u32, u32) = (1800, 950);
+
+/// Environment variable naming the TrueType font file used for text.
+pub const FONT_ENV: &str = "PUMAGA_PLOT_FONT";
+
+/// Font files tried, in order, when [`FONT_ENV`] is not set.
+const FONT_CANDIDATES: &[&str] = &[
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/usr/share/fonts/liberation/LiberationSans-Regular.ttf",
+    "/Library/Fonts/Arial.ttf",
+    "/System/Library/Fonts/Supplemental/Arial.ttf",
+    "C:\\Windows\\Fonts\\arial.ttf",
+];
+
+static FONT_OK: OnceLock<bool> = OnceLock::new();
+
+thread_local! {
+    static TEXT_OFF: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Registers the font once per process (read from [`FONT_ENV`] or the first candidate that
+/// parses); returns whether text can be drawn.
+fn font_loaded() -> bool {
+    *FONT_OK.get_or_init(|| {
+        let candidates: Vec<String> = match std::env::var(FONT_ENV) {
+            Ok(p) => vec![p],
+            Err(_) => FONT_CANDIDATES.iter().map(|s| s.to_string()).collect(),
+        };
+        for c in candidates {
+            let Ok(bytes) = std::fs::read(&c) else {
+                continue;
+            };
+            // The font table of plotters needs 'static bytes; this happens once per process.
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
+                return true;
+            }
+        }
+        false
+    })
+}
+
+/// True when plots on this thread will carry text (a font was found and text is not switched
+/// off by [`without_text`]).
+pub fn text_available() -> bool {
+    !TEXT_OFF.with(|c| c.get()) && font_loaded()
+}
+
+/// Runs `f` with text switched off on this thread: the plots it draws have no titles, labels
+/// or legend text (what happens anyway when no font is found).
+pub fn without_text<R>(f: impl FnOnce() -> R) -> R {
+    let old = TEXT_OFF.with(|c| c.replace(true));
+    let r = f();
+    TEXT_OFF.with(|c| c.set(old));
+    r
+}
+
+/// Time samples of a timed trajectory: `q[k][i]` etc. is joint `i` at time `t[k]` (SI units:
+/// rad, rad/s, rad/s², N·m, W; metres for prismatic joints). Planners fill it from their
+/// spline ([`Samples::from_spline`]) or TOPP profile.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Samples {
+    pub t: Vec<f64>,
+    pub q: Vec<Vec<f64>>,
+    pub qd: Vec<Vec<f64>>,
+    pub qdd: Vec<Vec<f64>>,
+    /// Joint torques (inverse dynamics, eq. 2.30–2.38).
+    pub tau: Vec<Vec<f64>>,
+    /// Joint powers P_i = τ_i q̇_i.
+    pub power: Vec<Vec<f64>>,
+}
+
+impl Samples {
+    /// Samples a spline at `n ≥ 2` equally spaced times over `[0, duration]`, torques by RNEA
+    /// with the model's gravity and powers τ_i q̇_i.
+    pub fn from_spline(model: &Model, spline: &ClampedSpline, n: usize) -> Result<Samples> {
+        if n < 2 {
+            return Err(Error::invalid("n", n, "need at least 2 samples"));
+        }
+        let dof = spline.dof();
+        if dof != model.dof() {
+            return Err(Error::WrongLength {
+                field: "spline dof".into(),
+                expected: model.dof(),
+                got: dof,
+            });
+        }
+        let mut data = dynamics::Data::new(model);
+        let mut s = Samples::default();
+        let (mut q, mut qd, mut qdd) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+        let (mut tau, mut p) = (vec![0.0; dof], vec![0.0; dof]);
+        let dur = spline.duration();
+        for k in 0..n {
+            let t = dur * k as f64 / (n - 1) as f64;
+            spline.evaluate_qva(t, &mut q, &mut qd, &mut qdd);
+            dynamics::rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+            dynamics::joint_power(&tau, &qd, &mut p)?;
+            s.t.push(t);
+            s.q.push(q.clone());
+            s.qd.push(qd.clone());
+            s.qdd.push(qdd.clone());
+            s.tau.push(tau.clone());
+            s.power.push(p.clone());
+        }
+        Ok(s)
+    }
+
+    /// Checks that there are at least 2 samples, that every series has one row per time and
+    /// the same number of joints in every row, and that all values are finite. Returns the
+    /// number of joints.
+    pub fn validate(&self) -> Result<usize> {
+        let n = self.t.len();
+        if n < 2 {
+            return Err(Error::invalid("samples.t", n, "need at least 2 samples"));
+        }
+        if let Some((k, t)) = self.t.iter().enumerate().find(|(_, t)| !t.is_finite()) {
+            return Err(Error::invalid(
+                format!("samples.t[{k}]"),
+                t,
+                "must be finite",
+            ));
+        }
+        if self.t.windows(2).any(|w| w[1] < w[0]) {
+            return Err(Error::invalid("samples.t", "", "times must not decrease"));
+        }
+        let dof = self.q.first().map_or(0, Vec::len);
+        if dof == 0 {
+            return Err(Error::invalid("samples.q", "", "need at least one joint"));
+        }
+        for (name, rows) in self.series() {
+            if rows.len() != n {
+                return Err(Error::WrongLength {
+                    field: format!("samples.{name}"),
+                    expected: n,
+                    got: rows.len(),
+                });
+            }
+            for (k, r) in rows.iter().enumerate() {
+                pumaga_core::error::check_vector(&format!("samples.{name}[{k}]"), r, dof)?;
+            }
+        }
+        Ok(dof)
+    }
+
+    fn series(&self) -> [(&'static str, &Vec<Vec<f64>>); 5] {
+        [
+            ("q", &self.q),
+            ("qd", &self.qd),
+            ("qdd", &self.qdd),
+            ("tau", &self.tau),
+            ("power", &self.power),
+        ]
+    }
+}
+
+type DrawResult = std::result::Result<(), Box<dyn StdError>>;
+
+/// Creates the parent folder, picks the backend from the extension (`.svg` → SVG, anything
+/// else → PNG), runs `$draw(&root)` and writes the file; plotting errors become `Error::Io`.
+macro_rules! render {
+    ($path:expr, $size:expr, $draw:expr) => {{
+        let path: &Path = $path;
+        let res: DrawResult = (|| {
+            if let Some(dir) = path.parent() {
+                if !dir.as_os_str().is_empty() {
+                    std::fs::create_dir_all(dir)?;
+                }
+            }
+            let svg = path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+            if svg {
+                let root = SVGBackend::new(path, $size).into_drawing_area();
+                root.fill(&WHITE)?;
+                $draw(&root)?;
+                root.present()?;
+            } else {
+                let root = BitMapBackend::new(path, $size).into_drawing_area();
+                root.fill(&WHITE)?;
+                $draw(&root)?;
+                root.present()?;
+            }
+            Ok(())
+        })();
+        res.map_err(|e| Error::Io {
+            path: path.display().to_string(),
+            message: format!("plotting failed: {e}"),
+        })
+    }};
+}
+
+/// Colour of joint `i` (a ten-colour qualitative palette, repeated).
+pub fn joint_color(i: usize) -> RGBColor {
+    const P: [(u8, u8, u8); 10] = [
+        (31, 119, 180),
+        (255, 127, 14),
+        (44, 160, 44),
+        (214, 39, 40),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (127, 127, 127),
+        (188, 189, 34),
+        (23, 190, 207),
+    ];
+    let (r, g, b) = P[i % P.len()];
+    RGBColor(r, g, b)
+}
+
+fn font(size: u32) -> TextStyle<'static> {
+    ("sans-serif", size).into_font().color(&BLACK)
+}
+
+/// Finite (min, max) of the values, widened when degenerate; `None` when there is none.
+fn range_of(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        return None;
+    }
+    Some(pad_range(lo, hi, 0.05))
+}
+
+fn pad_range(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
+    let span = hi - lo;
+    if span <= 1e-12 * (1.0 + lo.abs().max(hi.abs())) {
+        let d = 0.5 * (1.0 + lo.abs()) * 0.1;
+        return (lo - d, hi + d);
+    }
+    (lo - frac * span, hi + frac * span)
+}
+
+/// A strip of legend entries (coloured line sample + text) drawn left to right.
+fn draw_legend_strip<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, ShapeStyle, bool)],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    if !text_available() {
+        return Ok(());
+    }
+    let (w, h) = area.dim_in_pixel();
+    let y = h as i32 / 2;
+    let style = font(18);
+    let widths: Vec<i32> = entries
+        .iter()
+        .map(|(t, _, _)| {
+            area.estimate_text_size(t, &style)
+                .map(|(w, _)| w as i32)
+                .unwrap_or(8 * t.len() as i32)
+        })
+        .collect();
+    let total: i32 = widths.iter().map(|w| w + 40 + 24).sum();
+    let mut x = ((w as i32 - total) / 2).max(10);
+    for ((text, st, dashed), tw) in entries.iter().zip(widths) {
+        if *dashed {
+            for k in 0..3 {
+                let x0 = x + k * 12;
+                area.draw(&PathElement::new(vec![(x0, y), (x0 + 7, y)], *st))?;
+            }
+        } else {
+            area.draw(&PathElement::new(vec![(x, y), (x + 32, y)], *st))?;
+        }
+        area.draw(&Text::new(
+            text.clone(),
+            (x + 40, y),
+            style.pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Left,
+                plotters::style::text_anchor::VPos::Center,
+            )),
+        ))?;
+        x += tw + 40 + 24;
+    }
+    Ok(())
+}
+
+/// Title area on top of `area` (nothing without text); returns the rest.
+fn with_title<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> std::result::Result<DrawingArea<DB, Shift>, Box<dyn StdError>>
+where
+    DB::ErrorType: 'static,
+{
+    if text_available() {
+        Ok(area.titled(title, font(26))?)
+    } else {
+        Ok(area.clone())
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Joint profiles (Graphs 3.9, 3.10)
+// ---------------------------------------------------------------------------------------
+
+/// Draws the five stacked panels of a timed trajectory — position, velocity, acceleration,
+/// torque and power against time, one colour per joint — with the velocity, acceleration,
+/// torque and power limits of `limits` as dashed ±limit lines in the joint's colour (thesis
+/// Graphs 3.9 and 3.10). Writes a PNG (SVG for a `.svg` path) of [`JOINT_PROFILES_SIZE`].
+pub fn plot_joint_profiles(
+    samples: &Samples,
+    limits: &Limits,
+    path: impl AsRef<Path>,
+) -> Result<()> {
+    let dof = samples.validate()?;
+    limits.validate(dof)?;
+    render!(path.as_ref(), JOINT_PROFILES_SIZE, |root| draw_profiles(
+        root, samples, limits, dof
+    ))
+}
+
+fn draw_profiles<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    s: &Samples,
+    limits: &Limits,
+    dof: usize,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let text = text_available();
+    let body = with_title(
+        root,
+        &format!("Joint profiles ({dof} joints, {:.3} s)", s.t[s.t.len() - 1]),
+    )?;
+    let (legend, body) = body.split_vertically(if text { 40 } else { 0 });
+    let mut entries: Vec<(String, ShapeStyle, bool)> = (0..dof)
+        .map(|i| {
+            (
+                format!("joint {}", i + 1),
+                joint_color(i).stroke_width(3),
+                false,
+            )
+        })
+        .collect();
+    entries.push(("± limit".into(), BLACK.stroke_width(2), true));
+    draw_legend_strip(&legend, &entries)?;
+
+    let panels: [(&str, &Vec<Vec<f64>>, Option<&Vec<f64>>); 5] = [
+        ("position [rad]", &s.q, None),
+        ("velocity [rad/s]", &s.qd, limits.velocity.as_ref()),
+        (
+            "acceleration [rad/s²]",
+            &s.qdd,
+            limits.acceleration.as_ref(),
+        ),
+        ("torque [N·m]", &s.tau, limits.torque.as_ref()),
+        ("power [W]", &s.power, limits.power.as_ref()),
+    ];
+    let areas = body.split_evenly((5, 1));
+    let (t0, t1) = (s.t[0], s.t[s.t.len() - 1]);
+    let (t0, t1) = if t1 > t0 {
+        (t0, t1)
+    } else {
+        pad_range(t0, t1, 0.0)
+    };
+    for (k, ((label, rows, lim), area)) in panels.iter().zip(&areas).enumerate() {
+        let data = rows.iter().flat_map(|r| r.iter().copied());
+        let lim_vals = lim.iter().flat_map(|l| l.iter().flat_map(|&v| [v, -v]));
+        let (lo, hi) = range_of(data.chain(lim_vals)).unwrap_or((-1.0, 1.0));
+        let last = k == panels.len() - 1;
+        let mut cb = ChartBuilder::on(area);
+        cb.margin(8).margin_right(25);
+        if text {
+            cb.x_label_area_size(if last { 45 } else { 25 })
+                .y_label_area_size(85);
+        }
+        let mut chart = cb.build_cartesian_2d(t0..t1, lo..hi)?;
+        let mut mesh = chart.configure_mesh();
+        mesh.light_line_style(RGBColor(235, 235, 235));
+        if text {
+            mesh.y_desc(*label)
+                .label_style(font(15))
+                .axis_desc_style(font(17))
+                .y_label_formatter(&|v| format!("{v:.3}"))
+                .x_labels(12);
+            if last {
+                mesh.x_desc("time [s]");
+            }
+        } else {
+            mesh.x_labels(0).y_labels(0);
+        }
+        mesh.draw()?;
+        if let Some(l) = lim {
+            for (i, &v) in l.iter().enumerate() {
+                for sign in [1.0, -1.0] {
+                    chart.draw_series(DashedLineSeries::new(
+                        [(t0, sign * v), (t1, sign * v)],
+                        10,
+                        6,
+                        joint_color(i).stroke_width(2),
+                    ))?;
+                }
+            }
+        }
+        for i in 0..dof {
+            chart.draw_series(LineSeries::new(
+                s.t.iter().zip(rows.iter()).map(|(&t, r)| (t, r[i])),
+                joint_color(i).stroke_width(2),
+            ))?;
+        }
+    }
+    Ok(())
+}
+
+/// Draws an untimed path: each joint's value against the configuration index (markers at the
+/// configurations, one colour per joint). Writes a PNG (SVG for `.svg`) of
+/// [`PATH_PROFILE_SIZE`]. Needs at least one configuration, all of the same length.
+pub fn plot_path_profile(q_list: &[Vec<f64>], path: impl AsRef<Path>) -> Result<()> {
+    if q_list.is_empty() {
+        return Err(Error::invalid(
+            "q_list",
+            0,
+            "need at least one configuration",
+        ));
+    }
+    let dof = q_list[0].len();
+    if dof == 0 {
+        return Err(Error::invalid("q_list[0]", "[]", "need at least one joint"));
+    }
+    for (k, q) in q_list.iter().enumerate() {
+        pumaga_core::error::check_vector(&format!("q_list[{k}]"), q, dof)?;
+    }
+    render!(path.as_ref(), PATH_PROFILE_SIZE, |root| draw_path_profile(
+        root, q_list, dof
+    ))
+}
+
+fn draw_path_profile<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    q_list: &[Vec<f64>],
+    dof: usize,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let text = text_available();
+    let body = with_title(
+        root,
+        &format!("Path: joint values at {} configurations", q_list.len()),
+    )?;
+    let (legend, body) = body.split_vertically(if text { 40 } else { 0 });
+    let entries: Vec<(String, ShapeStyle, bool)> = (0..dof)
+        .map(|i| {
+            (
+                format!("joint {}", i + 1),
+                joint_color(i).stroke_width(3),
+                false,
+            )
+        })
+        .collect();
+    draw_legend_strip(&legend, &entries)?;
+    let n = q_list.len();
+    let (x0, x1) = pad_range(0.0, (n - 1) as f64, 0.02);
+    let (lo, hi) = range_of(q_list.iter().flat_map(|q| q.iter().copied())).unwrap_or((-1.0, 1.0));
+    let mut cb = ChartBuilder::on(&body);
+    cb.margin(10).margin_right(25);
+    if text {
+        cb.x_label_area_size(50).y_label_area_size(80);
+    }
+    let mut chart = cb.build_cartesian_2d(x0..x1, lo..hi)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(RGBColor(235, 235, 235));
+    if text {
+        mesh.x_desc("configuration index")
+            .y_desc("joint value [rad]")
+            .label_style(font(15))
+            .axis_desc_style(font(17))
+            .x_label_formatter(&|v| format!("{v:.0}"));
+    } else {
+        mesh.x_labels(0).y_labels(0);
+    }
+    mesh.draw()?;
+    let marker = if n <= 60 { 4 } else { 0 };
+    for i in 0..dof {
+        let c = joint_color(i);
+        chart.draw_series(LineSeries::new(
+            q_list.iter().enumerate().map(|(k, q)| (k as f64, q[i])),
+            c.stroke_width(2),
+        ))?;
+        if marker > 0 {
+            chart.draw_series(
+                q_list
+                    .iter()
+                    .enumerate()
+                    .map(|(k, q)| Circle::new((k as f64, q[i]), marker, c.filled())),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// Convergence (Graph 3.8)
+// ---------------------------------------------------------------------------------------
+
+/// Draws the best objective per generation of each island (`history[generation][island]`,
+/// as in [`crate::PlanResult::history`]; thesis Graph 3.8), one colour per island, and the
+/// best over all islands in black. Non-finite values (infeasible, `+∞`) are left out.
+/// `ylabel` names the objective (with its unit). Writes a PNG (SVG for `.svg`) of
+/// [`CONVERGENCE_SIZE`]. Errors on an empty history, rows of different lengths or no finite
+/// value at all.
+pub fn plot_convergence(history: &[Vec<f64>], path: impl AsRef<Path>, ylabel: &str) -> Result<()> {
+    if history.is_empty() {
+        return Err(Error::invalid("history", 0, "need at least one generation"));
+    }
+    let islands = history[0].len();
+    if islands == 0 {
+        return Err(Error::invalid(
+            "history[0]",
+            "[]",
+            "need at least one island",
+        ));
+    }
+    for (g, row) in history.iter().enumerate() {
+        if row.len() != islands {
+            return Err(Error::WrongLength {
+                field: format!("history[{g}]"),
+                expected: islands,
+                got: row.len(),
+            });
+        }
+        if let Some((i, v)) = row.iter().enumerate().find(|(_, v)| v.is_nan()) {
+            return Err(Error::invalid(format!("history[{g}][{i}]"), v, "is NaN"));
+        }
+    }
+    if !history.iter().flatten().any(|v| v.is_finite()) {
+        return Err(Error::invalid(
+            "history",
+            "",
+            "no finite objective value to plot",
+        ));
+    }
+    render!(path.as_ref(), CONVERGENCE_SIZE, |root| draw_convergence(
+        root, history, islands, ylabel
+    ))
+}
+
+fn draw_convergence<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    history: &[Vec<f64>],
+    islands: usize,
+    ylabel: &str,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let text = text_available();
+    let best: Vec<f64> = history
+        .iter()
+        .map(|r| r.iter().copied().fold(f64::INFINITY, f64::min))
+        .collect();
+    let final_best = best
+        .iter()
+        .rev()
+        .find(|v| v.is_finite())
+        .copied()
+        .unwrap_or(f64::NAN);
+    let body = with_title(
+        root,
+        &format!(
+            "GA convergence: {islands} island(s), {} generations, best {final_best:.4}",
+            history.len()
+        ),
+    )?;
+    let (legend, body) = body.split_vertically(if text { 40 } else { 0 });
+    let mut entries: Vec<(String, ShapeStyle, bool)> = Vec::new();
+    if islands <= 12 {
+        entries.extend((0..islands).map(|i| {
+            (
+                format!("island {}", i + 1),
+                joint_color(i).stroke_width(2),
+                false,
+            )
+        }));
+    } else {
+        entries.push((
+            format!("islands 1–{islands}"),
+            joint_color(0).stroke_width(2),
+            false,
+        ));
+    }
+    entries.push(("best of all".into(), BLACK.stroke_width(3), false));
+    draw_legend_strip(&legend, &entries)?;
+
+    let g = history.len();
+    let (x0, x1) = if g > 1 {
+        (0.0, (g - 1) as f64)
+    } else {
+        (-0.5, 0.5)
+    };
+    let (lo, hi) = range_of(history.iter().flatten().copied()).unwrap_or((0.0, 1.0));
+    let mut cb = ChartBuilder::on(&body);
+    cb.margin(10).margin_right(25);
+    if text {
+        cb.x_label_area_size(50).y_label_area_size(85);
+    }
+    let mut chart = cb.build_cartesian_2d(x0..x1, lo..hi)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(RGBColor(235, 235, 235));
+    if text {
+        mesh.x_desc("generation")
+            .y_desc(ylabel)
+            .label_style(font(15))
+            .axis_desc_style(font(17))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.3}"));
+    } else {
+        mesh.x_labels(0).y_labels(0);
+    }
+    mesh.draw()?;
+    // Runs of finite values (infeasible generations break the line).
+    let runs = |vals: Vec<f64>| -> Vec<Vec<(f64, f64)>> {
+        let mut out = vec![Vec::new()];
+        for (k, v) in vals.into_iter().enumerate() {
+            if v.is_finite() {
+                out.last_mut().unwrap().push((k as f64, v));
+            } else if !out.last().unwrap().is_empty() {
+                out.push(Vec::new());
+            }
+        }
+        out.retain(|r| !r.is_empty());
+        out
+    };
+    for i in 0..islands {
+        for run in runs(history.iter().map(|r| r[i]).collect()) {
+            let c = joint_color(i);
+            if run.len() == 1 {
+                chart.draw_series(std::iter::once(Circle::new(run[0], 3, c.filled())))?;
+            } else {
+                chart.draw_series(LineSeries::new(run, c.stroke_width(2)))?;
+            }
+        }
+    }
+    for run in runs(best) {
+        if run.len() == 1 {
+            chart.draw_series(std::iter::once(Circle::new(run[0], 4, BLACK.filled())))?;
+        } else {
+            chart.draw_series(LineSeries::new(run, BLACK.stroke_width(3)))?;
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// 3-D scene
+// ---------------------------------------------------------------------------------------
+
+/// A polyline in world coordinates with its style.
+struct Stroke {
+    pts: Vec<Point3<f64>>,
+    style: ShapeStyle,
+}
+
+/// A filled polygon in world coordinates.
+struct Fill {
+    pts: Vec<Point3<f64>>,
+    color: RGBAColor,
+}
+
+const OBSTACLE_COLOR: RGBColor = RGBColor(200, 110, 20);
+const TOOL_COLOR: RGBColor = RGBColor(20, 60, 220);
+const START_COLOR: RGBColor = RGBColor(0, 160, 60);
+const GOAL_COLOR: RGBColor = RGBColor(210, 20, 20);
+
+/// A circle of radius `r` around `c` in the plane spanned by the unit vectors `u`, `v`
+/// (closed polyline of `n + 1` points), restricted to the angles [a0, a1].
+fn arc(
+    c: &Point3<f64>,
+    u: &Vector3<f64>,
+    v: &Vector3<f64>,
+    r: f64,
+    a0: f64,
+    a1: f64,
+    n: usize,
+) -> Vec<Point3<f64>> {
+    (0..=n)
+        .map(|k| {
+            let a = a0 + (a1 - a0) * k as f64 / n as f64;
+            c + r * (a.cos() * u + a.sin() * v)
+        })
+        .collect()
+}
+
+/// Two unit vectors perpendicular to `d` and to each other.
+fn perpendiculars(d: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let d = d.normalize();
+    let helper = if d.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let u = d.cross(&helper).normalize();
+    (u, d.cross(&u))
+}
+
+/// Wireframe of an obstacle.
+fn obstacle_wireframe(o: &Obstacle, strokes: &mut Vec<Stroke>, fills: &mut Vec<Fill>) {
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    let style = OBSTACLE_COLOR.stroke_width(1);
+    let bold = OBSTACLE_COLOR.stroke_width(2);
+    let (ex, ey, ez) = (Vector3::x(), Vector3::y(), Vector3::z());
+    match o {
+        Obstacle::Sphere(s) => {
+            let c = s.center;
+            let r = s.radius;
+            // Latitude circles and meridians.
+            for k in 1..6 {
+                let lat = -FRAC_PI_2 + PI * k as f64 / 6.0;
+                let cc = c + r * lat.sin() * ez;
+                let st = if k == 3 { bold } else { style };
+                strokes.push(Stroke {
+                    pts: arc(&cc, &ex, &ey, r * lat.cos(), 0.0, TAU, 48),
+                    style: st,
+                });
+            }
+            for k in 0..6 {
+                let a = PI * k as f64 / 6.0;
+                let u = a.cos() * ex + a.sin() * ey;
+                strokes.push(Stroke {
+                    pts: arc(&c, &u, &ez, r, 0.0, TAU, 48),
+                    style,
+                });
+            }
+        }
+        Obstacle::Capsule(cap) => {
+            let d = cap.b - cap.a;
+            let len = d.norm();
+            let r = cap.radius;
+            let (u, v) = if len > 1e-12 {
+                perpendiculars(&d)
+            } else {
+                (ex, ey)
+            };
+            let w = if len > 1e-12 { d / len } else { ez };
+            for k in 0..=4 {
+                let c = cap.a + d * (k as f64 / 4.0);
+                strokes.push(Stroke {
+                    pts: arc(&c, &u, &v, r, 0.0, TAU, 40),
+                    style: if k == 0 || k == 4 { bold } else { style },
+                });
+            }
+            for k in 0..8 {
+                let a = TAU * k as f64 / 8.0;
+                let dir = a.cos() * u + a.sin() * v;
+                strokes.push(Stroke {
+                    pts: vec![cap.a + r * dir, cap.b + r * dir],
+                    style,
+                });
+                // Hemispherical caps: meridian arcs.
+                strokes.push(Stroke {
+                    pts: arc(&cap.b, &dir, &w, r, 0.0, FRAC_PI_2, 12),
+                    style,
+                });
+                strokes.push(Stroke {
+                    pts: arc(&cap.a, &dir, &(-w), r, 0.0, FRAC_PI_2, 12),
+                    style,
+                });
+            }
+        }
+        Obstacle::Plate(p) => {
+            let c = p.corners();
+            let mut outline = c.to_vec();
+            outline.push(c[0]);
+            fills.push(Fill {
+                pts: c.to_vec(),
+                color: OBSTACLE_COLOR.mix(0.25),
+            });
+            strokes.push(Stroke {
+                pts: outline,
+                style: OBSTACLE_COLOR.stroke_width(2),
+            });
+        }
+        Obstacle::Box(b) => {
+            let h = b.half_extents;
+            let corner = |i: usize| -> Point3<f64> {
+                let s = |bit: usize| if i & bit != 0 { 1.0 } else { -1.0 };
+                b.pose * Point3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z)
+            };
+            for i in 0..8 {
+                for bit in [1, 2, 4] {
+                    if i & bit == 0 {
+                        strokes.push(Stroke {
+                            pts: vec![corner(i), corner(i | bit)],
+                            style: bold,
+                        });
+                    }
+                }
+            }
+        }
+        Obstacle::ConvexHull(h) => {
+            let pts = h.shape().points();
+            for e in h.shape().edges() {
+                let (a, b) = (e.vertices[0] as usize, e.vertices[1] as usize);
+                if a < pts.len() && b < pts.len() {
+                    strokes.push(Stroke {
+                        pts: vec![pts[a], pts[b]],
+                        style,
+                    });
+                }
+            }
+        }
+        Obstacle::Mesh(m) => {
+            let v = m.shape().vertices();
+            for t in m.shape().indices() {
+                let p: Vec<Point3<f64>> = t
+                    .iter()
+                    .chain(std::iter::once(&t[0]))
+                    .filter_map(|&i| v.get(i as usize).copied())
+                    .collect();
+                strokes.push(Stroke { pts: p, style });
+            }
+        }
+    }
+}
+
+/// Draws the robot (its capsule segments as thick lines of the capsule's diameter, joints as
+/// dots) at the first configuration (start, green), the last (goal, red) and up to five
+/// intermediate ones (grey, fading towards the start), the obstacles as wireframes (plates as
+/// translucent quads), and the tool point over all configurations (blue), in an oblique and
+/// a top view side by side, both with equal scaling of the three axes (metres). Writes a PNG
+/// (SVG for `.svg`) of [`SCENE_SIZE`]. Errors when `configs` is empty or a configuration has
+/// the wrong length or non-finite values.
+pub fn plot_scene_3d(
+    model: &Model,
+    scene: &Scene,
+    configs: &[Vec<f64>],
+    path: impl AsRef<Path>,
+) -> Result<()> {
+    if configs.is_empty() {
+        return Err(Error::invalid(
+            "configs",
+            0,
+            "need at least one configuration",
+        ));
+    }
+    let mut data = kinematics::Data::new(model);
+    // World points of every configuration, and the tool point.
+    let mut frames: Vec<Vec<Point3<f64>>> = Vec::with_capacity(configs.len());
+    let mut tool: Vec<Point3<f64>> = Vec::with_capacity(configs.len());
+    for (k, q) in configs.iter().enumerate() {
+        pumaga_core::error::check_vector(&format!("configs[{k}]"), q, model.dof())?;
+        kinematics::forward(model, &mut data, q)?;
+        frames.push(data.points.clone());
+        tool.push(kinematics::tool_point(&data));
+    }
+    let n = configs.len();
+    // Which configurations to draw: intermediates first (back), then start and goal.
+    let mut shown: Vec<(usize, RGBAColor, f64)> = Vec::new();
+    if n > 2 {
+        let m = (n - 2).min(5);
+        for j in 0..m {
+            let k = 1 + ((j + 1) * (n - 1)) / (m + 1);
+            let k = k.clamp(1, n - 2);
+            if shown.iter().any(|s| s.0 == k) {
+                continue;
+            }
+            // Fading: light near the start, darker towards the goal.
+            let f = (j + 1) as f64 / (m + 1) as f64;
+            let g = (200.0 - 90.0 * f) as u8;
+            shown.push((k, RGBColor(g, g, g).mix(0.55), 0.8));
+        }
+    }
+    shown.push((0, START_COLOR.mix(0.85), 1.0));
+    if n > 1 {
+        shown.push((n - 1, GOAL_COLOR.mix(0.85), 1.0));
+    }
+
+    let mut strokes = Vec::new();
+    let mut fills = Vec::new();
+    for o in scene.obstacles() {
+        obstacle_wireframe(o, &mut strokes, &mut fills);
+    }
+
+    // Bounding cube of everything drawn (the base origin included).
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    let mut grow = |p: &Point3<f64>, r: f64| {
+        for a in 0..3 {
+            if p[a].is_finite() {
+                lo[a] = lo[a].min(p[a] - r);
+                hi[a] = hi[a].max(p[a] + r);
+            }
+        }
+    };
+    grow(&Point3::from(model.base.translation.vector), 0.0);
+    for pts in &frames {
+        for seg in &model.segments {
+            grow(&pts[seg.a], seg.radius);
+            grow(&pts[seg.b], seg.radius);
+        }
+        for p in pts {
+            grow(p, 0.0);
+        }
+    }
+    for p in &tool {
+        grow(p, 0.0);
+    }
+    for s in &strokes {
+        for p in &s.pts {
+            grow(p, 0.0);
+        }
+    }
+    for f in &fills {
+        for p in &f.pts {
+            grow(p, 0.0);
+        }
+    }
+    let center = (lo + hi) / 2.0;
+    let half = ((hi - lo).max() / 2.0).max(0.05) * 1.08;
+    let cube = Cube {
+        lo: center - Vector3::repeat(half),
+        hi: center + Vector3::repeat(half),
+    };
+    let robot = RobotDrawing {
+        frames,
+        tool,
+        shown,
+        strokes,
+        fills,
+    };
+    render!(path.as_ref(), SCENE_SIZE, |root| draw_scene(
+        root, model, &robot, &cube
+    ))
+}
+
+struct Cube {
+    lo: Vector3<f64>,
+    hi: Vector3<f64>,
+}
+
+struct RobotDrawing {
+    frames: Vec<Vec<Point3<f64>>>,
+    tool: Vec<Point3<f64>>,
+    /// (configuration index, colour, width factor).
+    shown: Vec<(usize, RGBAColor, f64)>,
+    strokes: Vec<Stroke>,
+    fills: Vec<Fill>,
+}
+
+fn draw_scene<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    model: &Model,
+    r: &RobotDrawing,
+    cube: &Cube,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let text = text_available();
+    let body = with_title(
+        root,
+        &format!(
+            "{}: {} configurations (start green, goal red), tool path blue",
+            model.name,
+            r.frames.len()
+        ),
+    )?;
+    let (legend, body) = body.split_vertically(if text { 40 } else { 0 });
+    let mut entries = vec![
+        ("start".to_string(), START_COLOR.stroke_width(6), false),
+        ("goal".to_string(), GOAL_COLOR.stroke_width(6), false),
+    ];
+    if r.shown.len() > 2 {
+        entries.push((
+            "intermediate".to_string(),
+            RGBColor(150, 150, 150).stroke_width(6),
+            false,
+        ));
+    }
+    entries.push(("tool path".to_string(), TOOL_COLOR.stroke_width(3), false));
+    if !r.strokes.is_empty() {
+        entries.push((
+            "obstacles".to_string(),
+            OBSTACLE_COLOR.stroke_width(2),
+            false,
+        ));
+    }
+    draw_legend_strip(&legend, &entries)?;
+    let views = body.split_evenly((1, 2));
+    // (title, yaw, pitch, scale) of plotters' projection (its Y axis is vertical).
+    let specs = [
+        ("oblique view", 0.75, 0.45, 0.85),
+        ("top view (from +z)", 0.0, std::f64::consts::FRAC_PI_2, 0.95),
+    ];
+    for (area, (title, yaw, pitch, scale)) in views.iter().zip(specs) {
+        draw_view(area, model, r, cube, title, yaw, pitch, scale)?;
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_view<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    model: &Model,
+    r: &RobotDrawing,
+    cube: &Cube,
+    title: &str,
+    yaw: f64,
+    pitch: f64,
+    scale: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let text = text_available();
+    // World (x, y, z) → plotters (X, Y, Z) = (x, z, −y): Y up, right-handed on screen.
+    let map = |p: &Point3<f64>| (p.x, p.z, -p.y);
+    let (lo, hi) = (cube.lo, cube.hi);
+    let mut cb = ChartBuilder::on(area);
+    cb.margin(20);
+    if text {
+        cb.caption(title, font(20));
+    }
+    let mut chart = cb.build_cartesian_3d(lo.x..hi.x, lo.z..hi.z, -hi.y..-lo.y)?;
+    chart.with_projection(|mut pb| {
+        pb.yaw = yaw;
+        pb.pitch = pitch;
+        pb.scale = scale;
+        pb.into_matrix()
+    });
+    {
+        let mut axes = chart.configure_axes();
+        axes.light_grid_style(RGBColor(230, 230, 230))
+            .bold_grid_style(RGBColor(200, 200, 200))
+            .axis_panel_style(RGBColor(248, 248, 248))
+            .max_light_lines(3);
+        let neg = |v: &f64| format!("{:.1}", -v);
+        let pos = |v: &f64| format!("{v:.1}");
+        if text {
+            axes.label_style(font(14))
+                .x_formatter(&pos)
+                .y_formatter(&pos)
+                .z_formatter(&neg)
+                .x_labels(6)
+                .y_labels(6)
+                .z_labels(6);
+        } else {
+            axes.x_labels(0).y_labels(0).z_labels(0);
+        }
+        axes.draw()?;
+    }
+    if text {
+        // Axis names at the ends of the axes.
+        let st = font(17);
+        for (name, p) in [
+            ("x [m]", Point3::new(hi.x, lo.y, lo.z)),
+            ("y [m]", Point3::new(lo.x, hi.y, lo.z)),
+            ("z [m]", Point3::new(lo.x, lo.y, hi.z)),
+        ] {
+            chart.draw_series(std::iter::once(Text::new(name, map(&p), st.clone())))?;
+        }
+    }
+    // Pixels per metre, to draw capsules with their real thickness.
+    let (w, h) = area.dim_in_pixel();
+    let px_per_m = 0.8 * (w.min(h) as f64) * scale / (hi.x - lo.x);
+
+    for f in &r.fills {
+        chart.draw_series(std::iter::once(Polygon::new(
+            f.pts.iter().map(map).collect::<Vec<_>>(),
+            f.color.filled(),
+        )))?;
+    }
+    for s in &r.strokes {
+        chart.draw_series(std::iter::once(PathElement::new(
+            s.pts.iter().map(map).collect::<Vec<_>>(),
+            s.style,
+        )))?;
+    }
+    for &(k, color, wf) in &r.shown {
+        let pts = &r.frames[k];
+        for seg in &model.segments {
+            let width = (2.0 * seg.radius * px_per_m * wf).clamp(2.0, 40.0) as u32;
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![map(&pts[seg.a]), map(&pts[seg.b])],
+                color.stroke_width(width),
+            )))?;
+        }
+        for seg in &model.segments {
+            for p in [seg.a, seg.b] {
+                chart.draw_series(std::iter::once(Circle::new(
+                    map(&pts[p]),
+                    3,
+                    BLACK.mix(0.6).filled(),
+                )))?;
+            }
+        }
+    }
+    chart.draw_series(std::iter::once(PathElement::new(
+        r.tool.iter().map(map).collect::<Vec<_>>(),
+        TOOL_COLOR.stroke_width(3),
+    )))?;
+    if let (Some(a), Some(b)) = (r.tool.first(), r.tool.last()) {
+        chart.draw_series([
+            Circle::new(map(a), 6, START_COLOR.filled()),
+            Circle::new(map(b), 6, GOAL_COLOR.filled()),
+        ])?;
+    }
+    Ok(())
+}
