@@ -273,6 +273,27 @@ fn pad_range(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     (lo - frac * span, hi + frac * span)
 }
 
+/// Number of decimals that tick labels of an axis spanning `span` need.
+fn decimals(span: f64) -> usize {
+    if !(span.is_finite() && span > 0.0) {
+        return 2;
+    }
+    (1.0 - span.log10().floor()).clamp(0.0, 5.0) as usize
+}
+
+/// Tick label with `d` decimals, without a minus sign on zero.
+fn fmt_tick(v: f64, d: usize) -> String {
+    let s = format!("{v:.d$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    }
+}
+
 /// A strip of legend entries (coloured line sample + text) drawn left to right.
 fn draw_legend_strip<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -412,12 +433,17 @@ where
         }
         let mut chart = cb.build_cartesian_2d(t0..t1, lo..hi)?;
         let mut mesh = chart.configure_mesh();
-        mesh.light_line_style(RGBColor(235, 235, 235));
+        mesh.light_line_style(RGBColor(238, 238, 238))
+            .max_light_lines(2);
+        let (dy, dx) = (decimals(hi - lo), decimals(t1 - t0));
+        let fy = move |v: &f64| fmt_tick(*v, dy);
+        let fx = move |v: &f64| fmt_tick(*v, dx);
         if text {
             mesh.y_desc(*label)
                 .label_style(font(15))
                 .axis_desc_style(font(17))
-                .y_label_formatter(&|v| format!("{v:.3}"))
+                .y_label_formatter(&fy)
+                .x_label_formatter(&fx)
                 .x_labels(12);
             if last {
                 mesh.x_desc("time [s]");
@@ -427,12 +453,23 @@ where
         }
         mesh.draw()?;
         if let Some(l) = lim {
+            // Joints with equal limits share one line: their dashes alternate (phase-shifted)
+            // so that every colour stays visible.
+            let px = chart.plotting_area().dim_in_pixel().0.max(1) as f64;
+            let dash = 10.0;
             for (i, &v) in l.iter().enumerate() {
+                let same: Vec<usize> = (0..l.len())
+                    .filter(|&j| (l[j] - v).abs() <= 1e-9 * v.abs().max(1.0))
+                    .collect();
+                let m = same.len();
+                let rank = same.iter().position(|&j| j == i).unwrap_or(0);
+                let gap = if m > 1 { dash * (m - 1) as f64 } else { 6.0 };
+                let start = t0 + (t1 - t0) * rank as f64 * dash / px;
                 for sign in [1.0, -1.0] {
                     chart.draw_series(DashedLineSeries::new(
-                        [(t0, sign * v), (t1, sign * v)],
-                        10,
-                        6,
+                        [(start, sign * v), (t1, sign * v)],
+                        dash as u32,
+                        gap as u32,
                         joint_color(i).stroke_width(2),
                     ))?;
                 }
@@ -505,12 +542,16 @@ where
     }
     let mut chart = cb.build_cartesian_2d(x0..x1, lo..hi)?;
     let mut mesh = chart.configure_mesh();
-    mesh.light_line_style(RGBColor(235, 235, 235));
+    mesh.light_line_style(RGBColor(238, 238, 238))
+        .max_light_lines(2);
+    let dy = decimals(hi - lo);
+    let fy = move |v: &f64| fmt_tick(*v, dy);
     if text {
         mesh.x_desc("configuration index")
             .y_desc("joint value [rad]")
             .label_style(font(15))
             .axis_desc_style(font(17))
+            .y_label_formatter(&fy)
             .x_label_formatter(&|v| format!("{v:.0}"));
     } else {
         mesh.x_labels(0).y_labels(0);
@@ -625,7 +666,7 @@ where
             false,
         ));
     }
-    entries.push(("best of all".into(), BLACK.stroke_width(3), false));
+    entries.push(("best of all".into(), BLACK.stroke_width(2), true));
     draw_legend_strip(&legend, &entries)?;
 
     let g = history.len();
@@ -642,14 +683,17 @@ where
     }
     let mut chart = cb.build_cartesian_2d(x0..x1, lo..hi)?;
     let mut mesh = chart.configure_mesh();
-    mesh.light_line_style(RGBColor(235, 235, 235));
+    mesh.light_line_style(RGBColor(238, 238, 238))
+        .max_light_lines(2);
+    let dy = decimals(hi - lo);
+    let fy = move |v: &f64| fmt_tick(*v, dy);
     if text {
         mesh.x_desc("generation")
             .y_desc(ylabel)
             .label_style(font(15))
             .axis_desc_style(font(17))
             .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.3}"));
+            .y_label_formatter(&fy);
     } else {
         mesh.x_labels(0).y_labels(0);
     }
@@ -677,11 +721,12 @@ where
             }
         }
     }
+    // The best of all islands: black dashes on top, so that the best island shows through.
     for run in runs(best) {
         if run.len() == 1 {
             chart.draw_series(std::iter::once(Circle::new(run[0], 4, BLACK.filled())))?;
         } else {
-            chart.draw_series(LineSeries::new(run, BLACK.stroke_width(3)))?;
+            chart.draw_series(DashedLineSeries::new(run, 8, 6, BLACK.stroke_width(2)))?;
         }
     }
     Ok(())
@@ -1028,8 +1073,8 @@ where
         ("oblique view", 0.75, 0.45, 0.85),
         ("top view (from +z)", 0.0, std::f64::consts::FRAC_PI_2, 0.95),
     ];
-    for (area, (title, yaw, pitch, scale)) in views.iter().zip(specs) {
-        draw_view(area, model, r, cube, title, yaw, pitch, scale)?;
+    for (k, (area, (title, yaw, pitch, scale))) in views.iter().zip(specs).enumerate() {
+        draw_view(area, model, r, cube, title, yaw, pitch, scale, k == 1)?;
     }
     Ok(())
 }
@@ -1044,6 +1089,7 @@ fn draw_view<DB: DrawingBackend>(
     yaw: f64,
     pitch: f64,
     scale: f64,
+    top: bool,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -1070,15 +1116,15 @@ where
             .bold_grid_style(RGBColor(200, 200, 200))
             .axis_panel_style(RGBColor(248, 248, 248))
             .max_light_lines(3);
-        let neg = |v: &f64| format!("{:.1}", -v);
-        let pos = |v: &f64| format!("{v:.1}");
+        let neg = |v: &f64| fmt_tick(-v, 1);
+        let pos = |v: &f64| fmt_tick(*v, 1);
         if text {
             axes.label_style(font(14))
                 .x_formatter(&pos)
                 .y_formatter(&pos)
                 .z_formatter(&neg)
                 .x_labels(6)
-                .y_labels(6)
+                .y_labels(if top { 0 } else { 6 })
                 .z_labels(6);
         } else {
             axes.x_labels(0).y_labels(0).z_labels(0);
@@ -1086,13 +1132,22 @@ where
         axes.draw()?;
     }
     if text {
-        // Axis names at the ends of the axes.
+        // Axis names next to the tick labels (placed for the two fixed viewpoints).
         let st = font(17);
-        for (name, p) in [
-            ("x [m]", Point3::new(hi.x, lo.y, lo.z)),
-            ("y [m]", Point3::new(lo.x, hi.y, lo.z)),
-            ("z [m]", Point3::new(lo.x, lo.y, hi.z)),
-        ] {
+        let l = hi.x - lo.x;
+        let names: Vec<(&str, Point3<f64>)> = if top {
+            vec![
+                ("x [m]", Point3::new(hi.x, hi.y + 0.07 * l, lo.z)),
+                ("y [m]", Point3::new(lo.x - 0.14 * l, hi.y + 0.07 * l, lo.z)),
+            ]
+        } else {
+            vec![
+                ("x [m]", Point3::new(hi.x, lo.y, lo.z)),
+                ("y [m]", Point3::new(hi.x + 0.06 * l, hi.y + 0.04 * l, lo.z)),
+                ("z [m]", Point3::new(lo.x, lo.y, hi.z)),
+            ]
+        };
+        for (name, p) in names {
             chart.draw_series(std::iter::once(Text::new(name, map(&p), st.clone())))?;
         }
     }
