@@ -452,6 +452,9 @@ where
             mesh.x_labels(0).y_labels(0);
         }
         mesh.draw()?;
+        if !text {
+            chart.draw_series(std::iter::once(Rectangle::new([(t0, lo), (t1, hi)], BLACK)))?;
+        }
         if let Some(l) = lim {
             // Joints with equal limits share one line: their dashes alternate (phase-shifted)
             // so that every colour stays visible.
@@ -557,6 +560,9 @@ where
         mesh.x_labels(0).y_labels(0);
     }
     mesh.draw()?;
+    if !text {
+        chart.draw_series(std::iter::once(Rectangle::new([(x0, lo), (x1, hi)], BLACK)))?;
+    }
     let marker = if n <= 60 { 4 } else { 0 };
     for i in 0..dof {
         let c = joint_color(i);
@@ -698,6 +704,9 @@ where
         mesh.x_labels(0).y_labels(0);
     }
     mesh.draw()?;
+    if !text {
+        chart.draw_series(std::iter::once(Rectangle::new([(x0, lo), (x1, hi)], BLACK)))?;
+    }
     // Runs of finite values (infeasible generations break the line).
     let runs = |vals: Vec<f64>| -> Vec<Vec<(f64, f64)>> {
         let mut out = vec![Vec::new()];
