@@ -1,7 +1,7 @@
 //! Demo of the `plot` module on real data: thesis Example 1 (3 spheres) with a joint-linear
 //! start → goal path (it may collide: only a demo), a fake GA history and a clamped spline
 //! through a few configurations with RNEA torques. Writes PNGs (and one SVG) to
-//! `target/plot_demo/`.
+//! `target/plot_demo/` (`target/plot_demo/<name>/` for another scenario file).
 //!
 //! Run: `cargo run -p pumaga-ga --example plot_demo [scenario.toml]`
 
@@ -12,11 +12,15 @@ use std::path::PathBuf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let file = std::env::args()
-        .nth(1)
-        .map(PathBuf::from)
+    let arg = std::env::args().nth(1).map(PathBuf::from);
+    let file = arg
+        .clone()
         .unwrap_or_else(|| root.join("scenarios/thesis/example1_sphere3.toml"));
-    let out = root.join("target/plot_demo");
+    // Another scenario's pictures go to a folder named after it.
+    let mut out = root.join("target/plot_demo");
+    if let Some(stem) = arg.as_ref().and_then(|a| a.file_stem()) {
+        out = out.join(stem);
+    }
     std::fs::create_dir_all(&out)?;
     let sc = load_scenario(&file)?;
     let p = &sc.problem;

@@ -294,10 +294,13 @@ fn fmt_tick(v: f64, d: usize) -> String {
     }
 }
 
+/// A legend entry: text, line style, dashed.
+type LegendEntry = (String, ShapeStyle, bool);
+
 /// A strip of legend entries (coloured line sample + text) drawn left to right.
 fn draw_legend_strip<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    entries: &[(String, ShapeStyle, bool)],
+    entries: &[LegendEntry],
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -390,7 +393,7 @@ where
         &format!("Joint profiles ({dof} joints, {:.3} s)", s.t[s.t.len() - 1]),
     )?;
     let (legend, body) = body.split_vertically(if text { 40 } else { 0 });
-    let mut entries: Vec<(String, ShapeStyle, bool)> = (0..dof)
+    let mut entries: Vec<LegendEntry> = (0..dof)
         .map(|i| {
             (
                 format!("joint {}", i + 1),
@@ -402,7 +405,8 @@ where
     entries.push(("± limit".into(), BLACK.stroke_width(2), true));
     draw_legend_strip(&legend, &entries)?;
 
-    let panels: [(&str, &Vec<Vec<f64>>, Option<&Vec<f64>>); 5] = [
+    type Panel<'a> = (&'a str, &'a Vec<Vec<f64>>, Option<&'a Vec<f64>>);
+    let panels: [Panel; 5] = [
         ("position [rad]", &s.q, None),
         ("velocity [rad/s]", &s.qd, limits.velocity.as_ref()),
         (
@@ -525,7 +529,7 @@ where
         &format!("Path: joint values at {} configurations", q_list.len()),
     )?;
     let (legend, body) = body.split_vertically(if text { 40 } else { 0 });
-    let entries: Vec<(String, ShapeStyle, bool)> = (0..dof)
+    let entries: Vec<LegendEntry> = (0..dof)
         .map(|i| {
             (
                 format!("joint {}", i + 1),
@@ -656,7 +660,7 @@ where
         ),
     )?;
     let (legend, body) = body.split_vertically(if text { 40 } else { 0 });
-    let mut entries: Vec<(String, ShapeStyle, bool)> = Vec::new();
+    let mut entries: Vec<LegendEntry> = Vec::new();
     if islands <= 12 {
         entries.extend((0..islands).map(|i| {
             (
@@ -1079,7 +1083,7 @@ where
     let views = body.split_evenly((1, 2));
     // (title, yaw, pitch, scale) of plotters' projection (its Y axis is vertical).
     let specs = [
-        ("oblique view", 0.75, 0.45, 0.85),
+        ("oblique view", 0.75, 0.45, 0.8),
         ("top view (from +z)", 0.0, std::f64::consts::FRAC_PI_2, 0.95),
     ];
     for (k, (area, (title, yaw, pitch, scale))) in views.iter().zip(specs).enumerate() {
@@ -1144,6 +1148,7 @@ where
         // Axis names next to the tick labels (placed for the two fixed viewpoints).
         let st = font(17);
         let l = hi.x - lo.x;
+        let mid = (lo + hi) / 2.0;
         let names: Vec<(&str, Point3<f64>)> = if top {
             vec![
                 ("x [m]", Point3::new(hi.x, hi.y + 0.07 * l, lo.z)),
@@ -1151,8 +1156,9 @@ where
             ]
         } else {
             vec![
-                ("x [m]", Point3::new(hi.x, lo.y, lo.z)),
-                ("y [m]", Point3::new(hi.x + 0.06 * l, hi.y + 0.04 * l, lo.z)),
+                // Beyond the tick labels, outward from the middle of the labelled edges.
+                ("x [m]", Point3::new(mid.x, lo.y - 0.2 * l, lo.z)),
+                ("y [m]", Point3::new(hi.x + 0.2 * l, mid.y, lo.z)),
                 ("z [m]", Point3::new(lo.x, lo.y, hi.z)),
             ]
         };

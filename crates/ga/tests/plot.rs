@@ -307,7 +307,13 @@ fn scene_with_every_obstacle_type_and_svg() {
     let img = read_png(&f, plot::SCENE_SIZE);
     assert!(count(&img, 0, img.width() / 2, 110, orange) > 300);
     // A single configuration (start only) is drawn too.
-    plot::plot_scene_3d(&model, &scene, &[q0.clone()], dir.join("single.png")).unwrap();
+    plot::plot_scene_3d(
+        &model,
+        &scene,
+        std::slice::from_ref(&q0),
+        dir.join("single.png"),
+    )
+    .unwrap();
     read_png(&dir.join("single.png"), plot::SCENE_SIZE);
     // SVG by extension.
     let svg = dir.join("all.svg");
