@@ -10,13 +10,16 @@
 pub mod adjacency;
 pub mod engine;
 pub mod path;
+#[cfg(feature = "plot")]
+pub mod plot;
 pub mod problem;
 pub mod result;
 pub mod sampling;
-pub mod timed;
 pub mod scenario;
+pub mod timed;
 pub mod timing;
 pub mod workspace;
 
+pub use path::RunControl;
 pub use problem::{Limits, PlanningProblem};
 pub use result::{Metrics, PlanResult, Verification};

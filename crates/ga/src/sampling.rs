@@ -7,52 +7,106 @@ use pumaga_core::{Error, Model, Result};
 use std::io::Write;
 use std::path::Path;
 
-/// A trajectory sampled on a time grid (one row per sample, one column per joint).
+/// Time samples of a timed trajectory: `q[k][i]` etc. is joint `i` at time `t[k]` (SI units:
+/// rad, rad/s, rad/s², N·m, W; metres for prismatic joints). Planners fill it from their
+/// spline ([`Samples::from_spline`]) or TOPP profile.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Samples {
     pub t: Vec<f64>,
     pub q: Vec<Vec<f64>>,
     pub qd: Vec<Vec<f64>>,
     pub qdd: Vec<Vec<f64>>,
-    /// Joint torques from the RNEA (empty without a model).
+    /// Joint torques (inverse dynamics, eq. 2.30–2.38).
     pub tau: Vec<Vec<f64>>,
-    /// Joint power τ_i q̇_i (empty without a model).
+    /// Joint powers P_i = τ_i q̇_i.
     pub power: Vec<Vec<f64>>,
 }
 
 impl Samples {
-    /// Samples `spline` every `dt` seconds (and at its end), with torques and powers from the
-    /// RNEA when a model is given.
-    pub fn from_spline(spline: &ClampedSpline, model: Option<&Model>, dt: f64) -> Result<Samples> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(Error::invalid("dt", dt, "must be a positive finite number"));
+    /// Samples a spline at `n ≥ 2` equally spaced times over `[0, duration]`, torques by RNEA
+    /// with the model's gravity and powers τ_i q̇_i.
+    pub fn from_spline(model: &Model, spline: &ClampedSpline, n: usize) -> Result<Samples> {
+        if n < 2 {
+            return Err(Error::invalid("n", n, "need at least 2 samples"));
         }
-        let n = spline.dof();
-        let duration = spline.duration();
-        let count = ((duration / dt).ceil() as usize).max(1);
+        let dof = spline.dof();
+        if dof != model.dof() {
+            return Err(Error::WrongLength {
+                field: "spline dof".into(),
+                expected: model.dof(),
+                got: dof,
+            });
+        }
+        let mut data = dynamics::Data::new(model);
         let mut s = Samples::default();
-        let mut dd = model.map(dynamics::Data::new);
-        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        let mut tau = vec![0.0; n];
-        for k in 0..=count {
-            let t = (k as f64 * dt).min(duration);
+        let (mut q, mut qd, mut qdd) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+        let (mut tau, mut p) = (vec![0.0; dof], vec![0.0; dof]);
+        let dur = spline.duration();
+        for k in 0..n {
+            let t = dur * k as f64 / (n - 1) as f64;
             spline.evaluate_qva(t, &mut q, &mut qd, &mut qdd);
+            dynamics::rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+            dynamics::joint_power(&tau, &qd, &mut p)?;
             s.t.push(t);
             s.q.push(q.clone());
             s.qd.push(qd.clone());
             s.qdd.push(qdd.clone());
-            if let (Some(m), Some(d)) = (model, dd.as_mut()) {
-                dynamics::rnea(m, d, &q, &qd, &qdd, &mut tau)?;
-                s.power.push(tau.iter().zip(&qd).map(|(a, b)| a * b).collect());
-                s.tau.push(tau.clone());
-            }
+            s.tau.push(tau.clone());
+            s.power.push(p.clone());
         }
         Ok(s)
     }
 
+    /// Checks that there are at least 2 samples, that every series has one row per time and
+    /// the same number of joints in every row, and that all values are finite. Returns the
+    /// number of joints.
+    pub fn validate(&self) -> Result<usize> {
+        let n = self.t.len();
+        if n < 2 {
+            return Err(Error::invalid("samples.t", n, "need at least 2 samples"));
+        }
+        if let Some((k, t)) = self.t.iter().enumerate().find(|(_, t)| !t.is_finite()) {
+            return Err(Error::invalid(
+                format!("samples.t[{k}]"),
+                t,
+                "must be finite",
+            ));
+        }
+        if self.t.windows(2).any(|w| w[1] < w[0]) {
+            return Err(Error::invalid("samples.t", "", "times must not decrease"));
+        }
+        let dof = self.q.first().map_or(0, Vec::len);
+        if dof == 0 {
+            return Err(Error::invalid("samples.q", "", "need at least one joint"));
+        }
+        for (name, rows) in self.series() {
+            if rows.len() != n {
+                return Err(Error::WrongLength {
+                    field: format!("samples.{name}"),
+                    expected: n,
+                    got: rows.len(),
+                });
+            }
+            for (k, r) in rows.iter().enumerate() {
+                pumaga_core::error::check_vector(&format!("samples.{name}[{k}]"), r, dof)?;
+            }
+        }
+        Ok(dof)
+    }
+
+    fn series(&self) -> [(&'static str, &Vec<Vec<f64>>); 5] {
+        [
+            ("q", &self.q),
+            ("qd", &self.qd),
+            ("qdd", &self.qdd),
+            ("tau", &self.tau),
+            ("power", &self.power),
+        ]
+    }
+
     /// Peak |τ_i| / limit_i per joint, when torques were sampled.
     pub fn peak_torque_ratio(&self, torque_limits: &[f64]) -> Option<Vec<f64>> {
-        if self.tau.is_empty() {
+        if self.tau.is_empty() || torque_limits.len() != self.q.first().map_or(0, Vec::len) {
             return None;
         }
         Some(
@@ -66,6 +120,7 @@ impl Samples {
 
     /// Writes `t, q1.., qd1.., qdd1.., tau1.., power1..` as CSV (SI units, radians).
     pub fn write_csv(&self, path: &Path) -> Result<()> {
+        self.validate()?;
         let io = |e: std::io::Error| Error::Io {
             path: path.display().to_string(),
             message: e.to_string(),
@@ -74,20 +129,12 @@ impl Samples {
         let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
         let mut header = vec!["t".to_string()];
         for name in ["q", "qd", "qdd", "tau", "power"] {
-            if (name == "tau" || name == "power") && self.tau.is_empty() {
-                continue;
-            }
             header.extend((1..=n).map(|i| format!("{name}{i}")));
         }
         writeln!(f, "{}", header.join(",")).map_err(io)?;
         for k in 0..self.t.len() {
             let mut row = vec![format!("{:.9}", self.t[k])];
-            let mut cols: Vec<&Vec<f64>> = vec![&self.q[k], &self.qd[k], &self.qdd[k]];
-            if !self.tau.is_empty() {
-                cols.push(&self.tau[k]);
-                cols.push(&self.power[k]);
-            }
-            for c in cols {
+            for c in [&self.q[k], &self.qd[k], &self.qdd[k], &self.tau[k], &self.power[k]] {
                 row.extend(c.iter().map(|v| format!("{v:.9e}")));
             }
             writeln!(f, "{}", row.join(",")).map_err(io)?;

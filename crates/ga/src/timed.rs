@@ -83,8 +83,7 @@ pub fn verify_spline_motion(problem: &PlanningProblem, spline: &ClampedSpline) -
 pub fn timed_result(problem: &PlanningProblem, method: &str, configs: &[Vec<f64>], timing: &TimingResult, seed: u64) -> Result<PlanResult> {
     let model = &problem.model;
     let spline = &timing.spline;
-    let dt = (spline.duration() / 2000.0).max(1e-4);
-    let samples = Samples::from_spline(spline, Some(model), dt)?;
+    let samples = Samples::from_spline(model, spline, 2001)?;
     let (d_s, d_e) = path_lengths(model, &samples.q, METRIC_RESOLUTION);
     let motion = verify_spline_motion(problem, spline)?;
     let verification = Verification {

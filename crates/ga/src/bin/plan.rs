@@ -125,8 +125,7 @@ fn run(cli: &Cli, scenario: &Scenario, cancel: Arc<AtomicBool>) -> Result<(PlanR
         (Some(t), true) if result.q.len() == t.len() && t.len() >= 2 => {
             let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
             let spline = ClampedSpline::new(&result.q, &h).map_err(bad)?;
-            let dt = (spline.duration() / 1000.0).max(1e-3);
-            Some(Samples::from_spline(&spline, Some(&problem.model), dt).map_err(bad)?)
+            Some(Samples::from_spline(&problem.model, &spline, 1001).map_err(bad)?)
         }
         _ => None,
     };
