@@ -1,9 +1,29 @@
 """pumaga: collision-free paths and minimum-time trajectories for industrial robot arms
 with genetic algorithms (Abu-Dakka 2011), with a Rust core.
 
-Units are SI and radians throughout.
+Units are SI and radians throughout; arrays go in and come out as numpy float64 arrays.
+
+- :class:`Robot` — a robot model: ``Robot.puma560()``, ``Robot.from_urdf(path)``,
+  ``Robot.from_file(path)``; forward kinematics (``fk``, ``frames``, ``points``),
+  ``jacobian``, ``ik``, dynamics (``rnea``, ``mass_matrix``, ``gravity_torques``).
+- :class:`Scene` — obstacles (spheres, capsules, plates, boxes, meshes, convex hulls) and
+  collision queries (``clearance``, ``closest``, ``motion_is_free``).
+- :func:`load_scenario` — a scenario file as a :class:`Scenario` (robot, scene, start,
+  goal, limits, planner parameters).
+- :class:`PlanningError` — raised by the planners when they find no valid plan.
+- :mod:`pumaga.plot` — optional matplotlib helpers (``pip install pumaga[plot]``).
+
+Errors: invalid input raises ``ValueError`` naming the argument; a missing file raises
+``FileNotFoundError``; an internal error raises ``RuntimeError`` (never a Rust panic).
 """
 
-from ._native import Robot, __version__
+from ._native import PlanningError, Robot, Scenario, Scene, __version__, load_scenario
 
-__all__ = ["Robot", "__version__"]
+__all__ = [
+    "PlanningError",
+    "Robot",
+    "Scenario",
+    "Scene",
+    "__version__",
+    "load_scenario",
+]
