@@ -221,7 +221,7 @@ pub fn array2<'py>(
 pub fn rename_field(e: Error, prefix: &str, replacement: &str) -> Error {
     let fix = |f: String| match f.strip_prefix(prefix) {
         Some(rest) => format!("{replacement}{rest}"),
-        None => format!("{replacement}.{f}"),
+        None => f,
     };
     match e {
         Error::InvalidInput {
@@ -248,7 +248,9 @@ pub fn rename_field(e: Error, prefix: &str, replacement: &str) -> Error {
 
 /// Items of a collection argument: a single dict, or a list/tuple (or any iterable) of
 /// items. Returns `None` when the argument is a numeric array (not dicts).
-pub fn dict_items<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Option<Vec<Bound<'py, PyDict>>>> {
+pub fn dict_items<'py>(
+    obj: &Bound<'py, PyAny>,
+) -> Result<Option<Vec<Bound<'py, PyDict>>>, &'static str> {
     if let Ok(d) = obj.cast::<PyDict>() {
         return Ok(Some(vec![d.clone()]));
     }
@@ -266,9 +268,7 @@ pub fn dict_items<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Option<Vec<Bound<'py
                 .collect(),
         ))
     } else if seq.iter().any(|x| x.cast::<PyDict>().is_ok()) {
-        Err(PyValueError::new_err(
-            "mixes dicts and numbers: give either a list of dicts or a numeric array",
-        ))
+        Err("mixes dicts and numbers: give either a list of dicts or a numeric array")
     } else {
         Ok(None)
     }
