@@ -4,43 +4,54 @@ Units: SI and radians. Array arguments accept anything numpy.asarray turns into 
 """
 
 import os
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, TypedDict, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, TypedDict, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "PlanningError",
+    "Robot",
+    "Scenario",
+    "Scene",
+    "load_scenario",
+    "_test_panic",
+    "__version__",
+]
+
 __version__: str
 
-ArrayLike = npt.ArrayLike
-FloatArray = npt.NDArray[np.float64]
-PathLike = Union[str, "os.PathLike[str]"]
+_ArrayLike = npt.ArrayLike
+_FloatArray = npt.NDArray[np.float64]
+_PathLike = Union[str, "os.PathLike[str]"]
 
 class PlanningError(Exception):
     """A planner found no valid plan (no collision-free path, limits not met, ...)."""
 
-class Closest(TypedDict):
+class _Closest(TypedDict):
     distance: float
     segment: Optional[int]
     segment_points: Optional[Tuple[str, str]]
     obstacle: Optional[int]
-    on_robot: Optional[FloatArray]
-    on_obstacle: Optional[FloatArray]
+    on_robot: Optional[_FloatArray]
+    on_obstacle: Optional[_FloatArray]
 
-class MotionCheck(TypedDict):
+class _MotionCheck(TypedDict):
     free: bool
     steps: int
     min_clearance: float
     blocked_at: Optional[float]
     step_limit: bool
 
-class Limits(TypedDict):
-    velocity: Optional[FloatArray]
-    acceleration: Optional[FloatArray]
-    jerk: Optional[FloatArray]
-    torque: Optional[FloatArray]
-    power: Optional[FloatArray]
+class _Limits(TypedDict):
+    velocity: Optional[_FloatArray]
+    acceleration: Optional[_FloatArray]
+    jerk: Optional[_FloatArray]
+    torque: Optional[_FloatArray]
+    power: Optional[_FloatArray]
     energy: Optional[float]
 
+@final
 class Robot:
     """A robot model (immutable). Units: SI and radians."""
 
@@ -49,16 +60,16 @@ class Robot:
         """The Puma 560 of the thesis' Appendix A (Tables A.1–A.4), capsule radius 0.05 m."""
     @staticmethod
     def from_urdf(
-        path: PathLike,
+        path: _PathLike,
         base_link: Optional[str] = None,
         tip_link: Optional[str] = None,
         skip_meshes: bool = False,
     ) -> "Robot":
         """Imports the serial chain base_link → tip_link of a URDF file."""
     @staticmethod
-    def from_file(path: PathLike) -> "Robot":
+    def from_file(path: _PathLike) -> "Robot":
         """Loads a pumaga robot file (TOML or JSON)."""
-    def save(self, path: PathLike) -> None:
+    def save(self, path: _PathLike) -> None:
         """Saves the model as a pumaga robot file (.toml or .json)."""
     @property
     def name(self) -> str: ...
@@ -66,10 +77,10 @@ class Robot:
     def dof(self) -> int:
         """Number of joints."""
     @property
-    def joint_limits(self) -> FloatArray:
+    def joint_limits(self) -> _FloatArray:
         """(dof, 2) array of (min, max) joint positions."""
     @property
-    def limits(self) -> Limits:
+    def limits(self) -> _Limits:
         """Velocity, acceleration, jerk, torque, power limits of the model (None if absent)."""
     @property
     def joint_kinds(self) -> List[str]:
@@ -84,62 +95,64 @@ class Robot:
     def segments(self) -> List[Tuple[str, str, float]]:
         """Collision capsules: (point a, point b, radius)."""
     @property
-    def gravity(self) -> FloatArray:
+    def gravity(self) -> _FloatArray:
         """World gravity acceleration (3,), m/s²."""
     @property
     def has_closed_form_ik(self) -> bool:
         """True when ik() uses the Puma closed form."""
-    def fk(self, q: ArrayLike) -> FloatArray:
+    def fk(self, q: _ArrayLike) -> _FloatArray:
         """Tool pose (4, 4) at q (dof,)."""
-    def frames(self, q: ArrayLike) -> FloatArray:
+    def frames(self, q: _ArrayLike) -> _FloatArray:
         """World frames of base and links, (dof + 1, 4, 4)."""
-    def points(self, q: ArrayLike) -> Dict[str, FloatArray]:
+    def points(self, q: _ArrayLike) -> Dict[str, _FloatArray]:
         """World positions (3,) of the named points."""
-    def jacobian(self, q: ArrayLike, point: str = "tool") -> FloatArray:
+    def jacobian(self, q: _ArrayLike, point: str = "tool") -> _FloatArray:
         """(3, dof) Jacobian of a named point, or (6, dof) geometric tool Jacobian for "tool"."""
-    def ik(self, pose: ArrayLike, q_ref: Optional[ArrayLike] = None) -> FloatArray:
+    def ik(self, pose: _ArrayLike, q_ref: Optional[_ArrayLike] = None) -> _FloatArray:
         """IK solutions (k, dof) within the limits, nearest to q_ref first; ValueError if none."""
     def rnea(
         self,
-        q: ArrayLike,
-        qd: ArrayLike,
-        qdd: ArrayLike,
-        gravity: Union[bool, ArrayLike, None] = True,
-    ) -> FloatArray:
-        """Inverse dynamics τ = M q̈ + C q̇ + g, (dof,)."""
-    def mass_matrix(self, q: ArrayLike) -> FloatArray:
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        qdd: _ArrayLike,
+        gravity: Union[bool, _ArrayLike, None] = None,
+    ) -> _FloatArray:
+        """Inverse dynamics τ = M q̈ + C q̇ + g, (dof,). gravity: None/True = the model's,
+        False = none, or a world acceleration (3,)."""
+    def mass_matrix(self, q: _ArrayLike) -> _FloatArray:
         """Joint-space mass matrix (dof, dof)."""
-    def gravity_torques(self, q: ArrayLike) -> FloatArray:
+    def gravity_torques(self, q: _ArrayLike) -> _FloatArray:
         """Gravity torques g(q), (dof,)."""
-    def kinetic_energy(self, q: ArrayLike, qd: ArrayLike) -> float: ...
-    def potential_energy(self, q: ArrayLike) -> float: ...
-    def self_clearance(self, q: ArrayLike) -> float:
+    def kinetic_energy(self, q: _ArrayLike, qd: _ArrayLike) -> float: ...
+    def potential_energy(self, q: _ArrayLike) -> float: ...
+    def self_clearance(self, q: _ArrayLike) -> float:
         """Smallest clearance among the model's self-collision pairs, m."""
-    def within_limits(self, q: ArrayLike) -> bool: ...
+    def within_limits(self, q: _ArrayLike) -> bool: ...
 
+@final
 class Scene:
     """Obstacles. Indices follow spheres, capsules, plates, boxes, meshes, convex hulls."""
 
-    def __init__(
-        self,
-        spheres: Union[ArrayLike, Sequence[Mapping[str, Any]], None] = None,
-        capsules: Union[ArrayLike, Sequence[Mapping[str, Any]], None] = None,
+    def __new__(
+        cls,
+        spheres: Union[_ArrayLike, Sequence[Mapping[str, Any]], None] = None,
+        capsules: Union[_ArrayLike, Sequence[Mapping[str, Any]], None] = None,
         plates: Optional[Sequence[Mapping[str, Any]]] = None,
         boxes: Optional[Sequence[Mapping[str, Any]]] = None,
         meshes: Optional[Sequence[Mapping[str, Any]]] = None,
         convex_hulls: Optional[Sequence[Mapping[str, Any]]] = None,
-    ) -> None: ...
+    ) -> "Scene": ...
     @property
     def obstacles(self) -> List[Dict[str, Any]]:
         """Obstacles as dicts with a "type" key."""
-    def clearance(self, robot: Robot, q: ArrayLike) -> float:
+    def clearance(self, robot: Robot, q: _ArrayLike) -> float:
         """Smallest robot–obstacle clearance at q, m (inf for an empty scene)."""
-    def closest(self, robot: Robot, q: ArrayLike) -> Closest: ...
+    def closest(self, robot: Robot, q: _ArrayLike) -> _Closest: ...
     def motion_is_free(
         self,
         robot: Robot,
-        qa: ArrayLike,
-        qb: ArrayLike,
+        qa: _ArrayLike,
+        qb: _ArrayLike,
         tolerance: float = 1e-6,
         self_collision: bool = True,
     ) -> bool:
@@ -147,13 +160,14 @@ class Scene:
     def check_motion(
         self,
         robot: Robot,
-        qa: ArrayLike,
-        qb: ArrayLike,
+        qa: _ArrayLike,
+        qb: _ArrayLike,
         tolerance: float = 1e-6,
         self_collision: bool = True,
-    ) -> MotionCheck: ...
+    ) -> _MotionCheck: ...
     def __len__(self) -> int: ...
 
+@final
 class Scenario:
     """A loaded scenario file."""
 
@@ -172,21 +186,21 @@ class Scenario:
     @property
     def scene(self) -> Scene: ...
     @property
-    def start(self) -> FloatArray: ...
+    def start(self) -> _FloatArray: ...
     @property
-    def goal(self) -> FloatArray: ...
+    def goal(self) -> _FloatArray: ...
     @property
-    def limits(self) -> Limits: ...
+    def limits(self) -> _Limits: ...
     @property
     def self_collision(self) -> bool: ...
     @property
-    def knots(self) -> Optional[FloatArray]: ...
+    def knots(self) -> Optional[_FloatArray]: ...
     @property
-    def intervals(self) -> Optional[FloatArray]: ...
+    def intervals(self) -> Optional[_FloatArray]: ...
     @property
     def planner(self) -> Dict[str, Any]: ...
 
-def load_scenario(path: PathLike) -> Scenario:
+def load_scenario(path: _PathLike) -> Scenario:
     """Reads and validates a scenario file (scenarios/README.md)."""
 
 def _test_panic() -> None: ...

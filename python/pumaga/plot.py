@@ -11,7 +11,7 @@ import numpy as np
 
 try:
     import matplotlib.pyplot as plt
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # type: ignore[import-untyped]
 except ImportError as e:  # pragma: no cover - exercised only without matplotlib
     raise ImportError(
         "pumaga.plot needs matplotlib: pip install 'pumaga[plot]'"
@@ -20,7 +20,7 @@ except ImportError as e:  # pragma: no cover - exercised only without matplotlib
 __all__ = ["plot_robot", "plot_scene"]
 
 
-def _sphere_mesh(center, radius, n=16):
+def _sphere_mesh(center: Any, radius: float, n: int = 16) -> Any:
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(0, np.pi, n // 2 + 1))
     x = center[0] + radius * np.cos(u) * np.sin(v)
     y = center[1] + radius * np.sin(u) * np.sin(v)
@@ -28,7 +28,7 @@ def _sphere_mesh(center, radius, n=16):
     return x, y, z
 
 
-def _capsule_mesh(a, b, radius, n=16):
+def _capsule_mesh(a: Any, b: Any, radius: float, n: int = 16) -> Any:
     """Surface of a capsule: a cylinder between a and b (its caps are drawn as spheres)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     axis = b - a
@@ -49,21 +49,21 @@ def _capsule_mesh(a, b, radius, n=16):
     return pts[0], pts[1], pts[2]
 
 
-def _box_faces(center, half, rot):
+def _box_faces(center: Any, half: Any, rot: Any) -> Any:
     s = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
     c = np.asarray(center) + (s * np.asarray(half)) @ np.asarray(rot).T
     idx = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
     return [c[list(f)] for f in idx]
 
 
-def _new_axes(ax):
+def _new_axes(ax: Any) -> Any:
     if ax is None:
         fig = plt.figure()
         ax = fig.add_subplot(projection="3d")
     return ax
 
 
-def plot_scene(scene, ax=None, color="tab:red", alpha=0.3):
+def plot_scene(scene: Any, ax: Any = None, color: str = "tab:red", alpha: float = 0.3) -> Any:
     """Draws the obstacles of a :class:`pumaga.Scene` (spheres, capsules, plates, boxes,
     meshes, convex hulls as their points) on a 3-D axes; returns the axes."""
     ax = _new_axes(ax)
@@ -102,14 +102,14 @@ def plot_scene(scene, ax=None, color="tab:red", alpha=0.3):
 
 
 def plot_robot(
-    robot,
+    robot: Any,
     q_list: Iterable[Sequence[float]],
-    scene=None,
+    scene: Any = None,
     ax: Optional[Any] = None,
     color: str = "tab:blue",
     path_color: str = "k",
     every: int = 1,
-):
+) -> Any:
     """3-D view of the robot's capsule axes at each configuration of ``q_list`` (every
     ``every``-th one drawn, first and last always), the obstacles of ``scene`` and the path
     of the tool point over all configurations. Returns the matplotlib 3-D axes."""
@@ -120,12 +120,12 @@ def plot_robot(
     if scene is not None:
         plot_scene(scene, ax=ax)
     segments = robot.segments
-    tool = []
+    tool_pts = []
     all_pts = []
     last = len(qs) - 1
     for i, q in enumerate(qs):
         pts = robot.points(q)
-        tool.append(robot.fk(q)[:3, 3])
+        tool_pts.append(robot.fk(q)[:3, 3])
         all_pts.extend(pts.values())
         if i % max(every, 1) and i != last:
             continue
@@ -134,7 +134,7 @@ def plot_robot(
             pa, pb = pts[a], pts[b]
             ax.plot([pa[0], pb[0]], [pa[1], pb[1]], [pa[2], pb[2]], color=color, alpha=shade,
                     linewidth=3)
-    tool = np.array(tool)
+    tool = np.array(tool_pts)
     ax.plot(tool[:, 0], tool[:, 1], tool[:, 2], color=path_color, linewidth=1, label="tool path")
     # Equal aspect ratio around everything drawn.
     pts = np.vstack([np.array(all_pts), tool])

@@ -81,10 +81,18 @@ pub fn f64_array(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<(Vec<usize>, V
     let arr = np
         .getattr("asarray")?
         .call((obj,), Some(&kw))
-        .map_err(|e| arg_err(field, format!("cannot be read as an array of numbers ({e})")))?;
-    let a = arr
-        .extract::<PyReadonlyArrayDyn<'_, f64>>()
-        .map_err(|e| arg_err(field, format!("cannot be read as an array of numbers ({e})")))?;
+        .map_err(|e| {
+            arg_err(
+                field,
+                format!("cannot be read as an array of numbers ({e})"),
+            )
+        })?;
+    let a = arr.extract::<PyReadonlyArrayDyn<'_, f64>>().map_err(|e| {
+        arg_err(
+            field,
+            format!("cannot be read as an array of numbers ({e})"),
+        )
+    })?;
     let v = a.as_array();
     Ok((v.shape().to_vec(), v.iter().copied().collect()))
 }
@@ -202,7 +210,11 @@ pub fn array1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
 }
 
 /// A 2-D numpy array from rows (all of the same length `cols`).
-pub fn array2_rows<'py>(py: Python<'py>, rows: &[Vec<f64>], cols: usize) -> Bound<'py, PyArray2<f64>> {
+pub fn array2_rows<'py>(
+    py: Python<'py>,
+    rows: &[Vec<f64>],
+    cols: usize,
+) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((rows.len(), cols), |(i, j)| rows[i][j]).into_pyarray(py)
 }
 

@@ -1,8 +1,7 @@
 //! `pumaga.Robot`: kinematics, inverse kinematics and dynamics of a robot model.
 
 use crate::convert::{
-    array1, array2, array2_rows, detached, guard, pose_array, poses_array, to_py_err,
-    vec3, vec_n,
+    array1, array2, array2_rows, detached, guard, pose_array, poses_array, to_py_err, vec3, vec_n,
 };
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pumaga_core::collision::{self, MotionBound};
@@ -72,14 +71,20 @@ impl Robot {
             if (b - a).is_finite() && b - a <= 2.0 * std::f64::consts::TAU {
                 (a, b)
             } else {
-                let m = if (a + b).is_finite() { 0.5 * (a + b) } else { 0.0 };
+                let m = if (a + b).is_finite() {
+                    0.5 * (a + b)
+                } else {
+                    0.0
+                };
                 (m - std::f64::consts::PI, m + std::f64::consts::PI)
             }
         };
         let mut out = vec![q_ref.to_vec()];
         out.push((0..n).map(|j| 0.5 * (span(j).0 + span(j).1)).collect());
         // Additive recurrence with irrational steps (Kronecker sequence).
-        let primes = [2.0f64, 3.0, 5.0, 7.0, 11.0, 13.0, 17.0, 19.0, 23.0, 29.0, 31.0, 37.0];
+        let primes = [
+            2.0f64, 3.0, 5.0, 7.0, 11.0, 13.0, 17.0, 19.0, 23.0, 29.0, 31.0, 37.0,
+        ];
         for k in 1..count.saturating_sub(1) {
             out.push(
                 (0..n)
@@ -233,7 +238,11 @@ impl Robot {
     }
 
     /// Tool pose (4×4 homogeneous matrix, world frame) at configuration `q` (dof,).
-    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         guard(|| Ok(pose_array(py, &self.forward(q)?.tool)))
     }
 
@@ -370,8 +379,7 @@ impl Robot {
             let q = self.config(q, "q")?;
             let mut data = dynamics::Data::new(&self.model);
             let mut tau = vec![0.0; self.model.dof()];
-            dynamics::gravity_torques(&self.model, &mut data, &q, &mut tau)
-                .map_err(to_py_err)?;
+            dynamics::gravity_torques(&self.model, &mut data, &q, &mut tau).map_err(to_py_err)?;
             Ok(array1(py, &tau))
         })
     }

@@ -1,8 +1,8 @@
 //! `pumaga.Scene`: obstacles and collision queries of a robot against them.
 
 use crate::convert::{
-    array1, array2, arg_err, detached, dict_items, guard, matrix, point3, rename_field,
-    to_py_err, vec3, DictReader,
+    arg_err, array1, array2, detached, dict_items, guard, matrix, point3, rename_field, to_py_err,
+    vec3, DictReader,
 };
 use crate::robot::Robot;
 use pumaga_core::collision::{self, MotionOptions};
@@ -167,8 +167,13 @@ fn box_items(obj: &Bound<'_, PyAny>, out: &mut Vec<Obstacle>) -> PyResult<()> {
             half_extents: h,
         };
         // Field names of the Python API: center rather than pose.translation.
-        b.validate(&f)
-            .map_err(|e| to_py_err(rename_field(e, &format!("{f}.pose.translation"), &r.name("center"))))?;
+        b.validate(&f).map_err(|e| {
+            to_py_err(rename_field(
+                e,
+                &format!("{f}.pose.translation"),
+                &r.name("center"),
+            ))
+        })?;
         out.push(Obstacle::Box(b));
     }
     Ok(())
@@ -249,7 +254,10 @@ pub fn obstacle_dict<'py>(py: Python<'py>, o: &Obstacle) -> PyResult<Bound<'py, 
             d.set_item("type", "box")?;
             d.set_item("center", array1(py, b.pose.translation.vector.as_slice()))?;
             d.set_item("half_extents", array1(py, b.half_extents.as_slice()))?;
-            d.set_item("rpy", array1(py, rpy_from_rotation(&b.pose.rotation).as_slice()))?;
+            d.set_item(
+                "rpy",
+                array1(py, rpy_from_rotation(&b.pose.rotation).as_slice()),
+            )?;
             let m = b.pose.rotation.matrix();
             d.set_item("rotation", array2(py, 3, 3, |i, j| m[(i, j)]))?;
         }
@@ -358,7 +366,13 @@ impl Scene {
             let out = PyDict::new(py);
             out.set_item("distance", c.distance)?;
             if c.segment == usize::MAX {
-                for k in ["segment", "segment_points", "obstacle", "on_robot", "on_obstacle"] {
+                for k in [
+                    "segment",
+                    "segment_points",
+                    "obstacle",
+                    "on_robot",
+                    "on_obstacle",
+                ] {
                     out.set_item(k, py.None())?;
                 }
             } else {
@@ -388,7 +402,11 @@ impl Scene {
         tolerance: f64,
         self_collision: bool,
     ) -> PyResult<bool> {
-        guard(|| Ok(self.motion(py, robot, qa, qb, tolerance, self_collision)?.free))
+        guard(|| {
+            Ok(self
+                .motion(py, robot, qa, qb, tolerance, self_collision)?
+                .free)
+        })
     }
 
     /// As `motion_is_free`, with details: dict with "free", "steps" (configurations
@@ -452,7 +470,10 @@ impl Scene {
         let qa = r.config(qa, "qa")?;
         let qb = r.config(qb, "qb")?;
         if !(tolerance.is_finite() && tolerance >= 0.0) {
-            return Err(arg_err("tolerance", format!("{tolerance} must be finite and ≥ 0")));
+            return Err(arg_err(
+                "tolerance",
+                format!("{tolerance} must be finite and ≥ 0"),
+            ));
         }
         let opts = MotionOptions {
             tolerance,
