@@ -8,8 +8,10 @@ Units are SI and radians throughout; arrays go in and come out as numpy float64 
   ``jacobian``, ``ik``, dynamics (``rnea``, ``mass_matrix``, ``gravity_torques``).
 - :class:`Scene` — obstacles (spheres, capsules, plates, boxes, meshes, convex hulls) and
   collision queries (``clearance``, ``closest``, ``motion_is_free``).
+- :class:`Problem` — a validated planning problem (robot, scene, start, goal, limits), the
+  input of the planners.
 - :func:`load_scenario` — a scenario file as a :class:`Scenario` (robot, scene, start,
-  goal, limits, planner parameters).
+  goal, limits, planner parameters; ``scenario.problem`` is its :class:`Problem`).
 - :class:`PlanningError` — raised by the planners when they find no valid plan.
 - :mod:`pumaga.plot` — optional matplotlib helpers (``pip install pumaga[plot]``).
 
@@ -17,10 +19,19 @@ Errors: invalid input raises ``ValueError`` naming the argument; a missing file 
 ``FileNotFoundError``; an internal error raises ``RuntimeError`` (never a Rust panic).
 """
 
-from ._native import PlanningError, Robot, Scenario, Scene, __version__, load_scenario
+from ._native import (
+    PlanningError,
+    Problem,
+    Robot,
+    Scenario,
+    Scene,
+    __version__,
+    load_scenario,
+)
 
 __all__ = [
     "PlanningError",
+    "Problem",
     "Robot",
     "Scenario",
     "Scene",

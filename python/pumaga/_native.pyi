@@ -11,6 +11,7 @@ import numpy.typing as npt
 
 __all__ = [
     "PlanningError",
+    "Problem",
     "Robot",
     "Scenario",
     "Scene",
@@ -168,6 +169,34 @@ class Scene:
     def __len__(self) -> int: ...
 
 @final
+class Problem:
+    """A validated planning problem: robot + scene + start + goal + limits."""
+
+    def __new__(
+        cls,
+        robot: Robot,
+        start: _ArrayLike,
+        goal: _ArrayLike,
+        scene: Optional[Scene] = None,
+        limits: Optional[Mapping[str, Any]] = None,
+        self_collision: bool = True,
+    ) -> "Problem": ...
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def scene(self) -> Scene: ...
+    @property
+    def start(self) -> _FloatArray: ...
+    @property
+    def goal(self) -> _FloatArray: ...
+    @property
+    def limits(self) -> _Limits: ...
+    @property
+    def self_collision(self) -> bool: ...
+    def check_configuration(self, q: _ArrayLike) -> None:
+        """ValueError naming `q` unless q is within the limits and collision-free."""
+
+@final
 class Scenario:
     """A loaded scenario file."""
 
@@ -181,6 +210,8 @@ class Scenario:
     def method(self) -> str: ...
     @property
     def seed(self) -> int: ...
+    @property
+    def problem(self) -> Problem: ...
     @property
     def robot(self) -> Robot: ...
     @property

@@ -6,6 +6,7 @@
 //! [`PlanningError`] when no plan is found.
 
 mod convert;
+mod problem;
 mod robot;
 mod scenario;
 mod scene;
@@ -14,6 +15,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
+pub use problem::Problem;
 pub use robot::Robot;
 pub use scenario::Scenario;
 pub use scene::Scene;
@@ -38,6 +40,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Robot>()?;
     m.add_class::<Scene>()?;
     m.add_class::<Scenario>()?;
+    m.add_class::<Problem>()?;
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(_test_panic, m)?)?;
     m.add("PlanningError", m.py().get_type::<PlanningError>())?;

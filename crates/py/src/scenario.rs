@@ -2,6 +2,7 @@
 //! Python objects. The planners take a `Scenario` (or robot, scene, start, goal, limits).
 
 use crate::convert::{array1, array2_rows, guard, to_py_err};
+use crate::problem::Problem;
 use crate::robot::Robot;
 use crate::scene::Scene;
 use numpy::{PyArray1, PyArray2};
@@ -15,6 +16,7 @@ use std::path::PathBuf;
 #[pyclass(module = "pumaga", frozen)]
 pub struct Scenario {
     pub(crate) inner: CoreScenario,
+    problem: Py<Problem>,
     robot: Py<Robot>,
     scene: Py<Scene>,
 }
@@ -74,13 +76,13 @@ pub fn table_to_py<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py,
 pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<Scenario> {
     guard(|| {
         let inner = scenario::load_scenario(&path).map_err(to_py_err)?;
-        let robot = Robot::new(inner.problem.model.clone()).map_err(to_py_err)?;
-        let scene = Scene {
-            scene: inner.problem.scene.clone(),
-        };
+        let problem = Problem::from_core(py, inner.problem.clone())?;
+        let robot = problem.robot(py);
+        let scene = problem.scene(py);
         Ok(Scenario {
-            robot: Py::new(py, robot)?,
-            scene: Py::new(py, scene)?,
+            problem: Py::new(py, problem)?,
+            robot,
+            scene,
             inner,
         })
     })
@@ -117,6 +119,12 @@ impl Scenario {
     #[getter]
     fn seed(&self) -> u64 {
         self.inner.seed
+    }
+
+    /// The planning problem (a `Problem`: robot, scene, start, goal, limits).
+    #[getter]
+    fn problem(&self, py: Python<'_>) -> Py<Problem> {
+        self.problem.clone_ref(py)
     }
 
     /// The robot (a `Robot`).

@@ -1,0 +1,190 @@
+//! `pumaga.Problem`: a validated planning problem (robot + scene + start + goal + limits,
+//! OMPL style), the input the planners (`pumaga.plan`, `pumaga.time_optimal`) take.
+
+use crate::convert::{arg_err, array1, guard, to_py_err, vec_n};
+use crate::robot::Robot;
+use crate::scenario::limits_dict;
+use crate::scene::Scene;
+use numpy::PyArray1;
+use pumaga_core::geometry::Scene as CoreScene;
+use pumaga_ga::{Limits, PlanningProblem};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// A planning problem (immutable), validated on construction.
+#[pyclass(module = "pumaga", frozen)]
+pub struct Problem {
+    pub(crate) problem: PlanningProblem,
+    robot: Py<Robot>,
+    scene: Py<Scene>,
+}
+
+impl Problem {
+    /// Wraps an already validated problem (e.g. a scenario's).
+    pub fn from_core(py: Python<'_>, problem: PlanningProblem) -> PyResult<Problem> {
+        let robot = Robot::new(problem.model.clone()).map_err(to_py_err)?;
+        let scene = Scene {
+            scene: problem.scene.clone(),
+        };
+        Ok(Problem {
+            robot: Py::new(py, robot)?,
+            scene: Py::new(py, scene)?,
+            problem,
+        })
+    }
+}
+
+const LIMIT_KEYS: [&str; 6] = [
+    "velocity",
+    "acceleration",
+    "jerk",
+    "torque",
+    "power",
+    "energy",
+];
+
+/// Limits from a dict with optional keys velocity, acceleration, jerk, torque, power ((dof,)
+/// arrays) and energy (float); None values mean unlimited.
+fn limits_from_dict(d: &Bound<'_, PyDict>, dof: usize) -> PyResult<Limits> {
+    for k in d.keys() {
+        let name: String = k
+            .extract()
+            .map_err(|_| arg_err("limits", format!("keys must be strings, got {k}")))?;
+        if !LIMIT_KEYS.contains(&name.as_str()) {
+            return Err(arg_err(
+                "limits",
+                format!("unknown key {name:?} (expected one of {LIMIT_KEYS:?})"),
+            ));
+        }
+    }
+    let vector = |key: &str| -> PyResult<Option<Vec<f64>>> {
+        match d.get_item(key)? {
+            Some(v) if !v.is_none() => Ok(Some(vec_n(&v, &format!("limits.{key}"), dof)?)),
+            _ => Ok(None),
+        }
+    };
+    let energy = match d.get_item("energy")? {
+        Some(v) if !v.is_none() => Some(
+            v.extract::<f64>()
+                .map_err(|_| arg_err("limits.energy", format!("expected a number, got {v}")))?,
+        ),
+        _ => None,
+    };
+    let l = Limits {
+        velocity: vector("velocity")?,
+        acceleration: vector("acceleration")?,
+        jerk: vector("jerk")?,
+        torque: vector("torque")?,
+        power: vector("power")?,
+        energy,
+    };
+    l.validate(dof).map_err(to_py_err)?;
+    Ok(l)
+}
+
+#[pymethods]
+impl Problem {
+    /// A planning problem: `robot`, obstacles `scene` (default: none), `start` and `goal`
+    /// configurations (dof,), `limits` (dict, see `Robot.limits`; default: the robot's own
+    /// limits; keys absent or None are unlimited). Raises ValueError naming the argument when
+    /// start or goal has the wrong length, lies outside the joint limits or is in collision
+    /// (obstacles or the model's self-collision pairs). `self_collision=False` skips the
+    /// self-collision pairs during planning.
+    #[new]
+    #[pyo3(signature = (robot, start, goal, scene=None, limits=None, self_collision=true))]
+    fn py_new(
+        py: Python<'_>,
+        robot: &Bound<'_, Robot>,
+        start: &Bound<'_, PyAny>,
+        goal: &Bound<'_, PyAny>,
+        scene: Option<&Bound<'_, Scene>>,
+        limits: Option<&Bound<'_, PyDict>>,
+        self_collision: bool,
+    ) -> PyResult<Self> {
+        guard(|| {
+            let r = robot.get();
+            let n = r.model.dof();
+            let start = vec_n(start, "start", n)?;
+            let goal = vec_n(goal, "goal", n)?;
+            let limits = match limits {
+                Some(d) => limits_from_dict(d, n)?,
+                None => Limits::from_model(&r.model),
+            };
+            let core_scene = match scene {
+                Some(s) => s.get().scene.clone(),
+                None => CoreScene::empty(),
+            };
+            let mut p = PlanningProblem::new(r.model.clone(), core_scene, start, goal, limits)
+                .map_err(to_py_err)?;
+            p.self_collision &= self_collision;
+            let scene = match scene {
+                Some(s) => s.clone().unbind(),
+                None => Py::new(
+                    py,
+                    Scene {
+                        scene: CoreScene::empty(),
+                    },
+                )?,
+            };
+            Ok(Problem {
+                problem: p,
+                robot: robot.clone().unbind(),
+                scene,
+            })
+        })
+    }
+
+    /// The robot.
+    #[getter]
+    pub fn robot(&self, py: Python<'_>) -> Py<Robot> {
+        self.robot.clone_ref(py)
+    }
+
+    /// The obstacles.
+    #[getter]
+    pub fn scene(&self, py: Python<'_>) -> Py<Scene> {
+        self.scene.clone_ref(py)
+    }
+
+    /// Initial configuration (dof,).
+    #[getter]
+    fn start<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.problem.start)
+    }
+
+    /// Final configuration (dof,).
+    #[getter]
+    fn goal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.problem.goal)
+    }
+
+    /// Limits a timed result must satisfy (dict, SI units; None = unlimited).
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        limits_dict(py, &self.problem.limits)
+    }
+
+    /// Whether the model's self-collision pairs are checked.
+    #[getter]
+    fn self_collision(&self) -> bool {
+        self.problem.self_collision
+    }
+
+    /// Checks a configuration as the planners do: length, finite, within the joint limits,
+    /// collision-free. Raises ValueError naming `q` otherwise.
+    fn check_configuration(&self, q: &Bound<'_, PyAny>) -> PyResult<()> {
+        guard(|| {
+            let q = vec_n(q, "q", self.problem.dof())?;
+            self.problem.check_configuration("q", &q).map_err(to_py_err)
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Problem(robot={:?}, obstacles={}, dof={})",
+            self.problem.model.name,
+            self.problem.scene.len(),
+            self.problem.dof()
+        )
+    }
+}
