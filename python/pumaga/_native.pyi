@@ -1,0 +1,237 @@
+"""Type stubs of the pumaga._native extension module (Rust, built by maturin).
+
+Units: SI and radians. Array arguments accept anything numpy.asarray turns into floats.
+"""
+
+import os
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, TypedDict, Union, final
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "PlanningError",
+    "Problem",
+    "Robot",
+    "Scenario",
+    "Scene",
+    "load_scenario",
+    "_test_panic",
+    "__version__",
+]
+
+__version__: str
+
+_ArrayLike = npt.ArrayLike
+_FloatArray = npt.NDArray[np.float64]
+_PathLike = Union[str, "os.PathLike[str]"]
+
+class PlanningError(Exception):
+    """A planner found no valid plan (no collision-free path, limits not met, ...)."""
+
+class _Closest(TypedDict):
+    distance: float
+    segment: Optional[int]
+    segment_points: Optional[Tuple[str, str]]
+    obstacle: Optional[int]
+    on_robot: Optional[_FloatArray]
+    on_obstacle: Optional[_FloatArray]
+
+class _MotionCheck(TypedDict):
+    free: bool
+    steps: int
+    min_clearance: float
+    blocked_at: Optional[float]
+    step_limit: bool
+
+class _Limits(TypedDict):
+    velocity: Optional[_FloatArray]
+    acceleration: Optional[_FloatArray]
+    jerk: Optional[_FloatArray]
+    torque: Optional[_FloatArray]
+    power: Optional[_FloatArray]
+    energy: Optional[float]
+
+@final
+class Robot:
+    """A robot model (immutable). Units: SI and radians."""
+
+    @staticmethod
+    def puma560() -> "Robot":
+        """The Puma 560 of the thesis' Appendix A (Tables A.1–A.4), capsule radius 0.05 m."""
+    @staticmethod
+    def from_urdf(
+        path: _PathLike,
+        base_link: Optional[str] = None,
+        tip_link: Optional[str] = None,
+        skip_meshes: bool = False,
+    ) -> "Robot":
+        """Imports the serial chain base_link → tip_link of a URDF file."""
+    @staticmethod
+    def from_file(path: _PathLike) -> "Robot":
+        """Loads a pumaga robot file (TOML or JSON)."""
+    def save(self, path: _PathLike) -> None:
+        """Saves the model as a pumaga robot file (.toml or .json)."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+    @property
+    def joint_limits(self) -> _FloatArray:
+        """(dof, 2) array of (min, max) joint positions."""
+    @property
+    def limits(self) -> _Limits:
+        """Velocity, acceleration, jerk, torque, power limits of the model (None if absent)."""
+    @property
+    def joint_kinds(self) -> List[str]:
+        """"revolute" or "prismatic" per joint."""
+    @property
+    def point_names(self) -> List[str]:
+        """Names of the named points (Puma: g1..g4, l1..l4)."""
+    @property
+    def significant_points(self) -> List[str]:
+        """Points whose motion the path length d_s sums (eq. 3.6); the last is the tool point."""
+    @property
+    def segments(self) -> List[Tuple[str, str, float]]:
+        """Collision capsules: (point a, point b, radius)."""
+    @property
+    def gravity(self) -> _FloatArray:
+        """World gravity acceleration (3,), m/s²."""
+    @property
+    def has_closed_form_ik(self) -> bool:
+        """True when ik() uses the Puma closed form."""
+    def fk(self, q: _ArrayLike) -> _FloatArray:
+        """Tool pose (4, 4) at q (dof,)."""
+    def frames(self, q: _ArrayLike) -> _FloatArray:
+        """World frames of base and links, (dof + 1, 4, 4)."""
+    def points(self, q: _ArrayLike) -> Dict[str, _FloatArray]:
+        """World positions (3,) of the named points."""
+    def jacobian(self, q: _ArrayLike, point: str = "tool") -> _FloatArray:
+        """(3, dof) Jacobian of a named point, or (6, dof) geometric tool Jacobian for "tool"."""
+    def ik(self, pose: _ArrayLike, q_ref: Optional[_ArrayLike] = None) -> _FloatArray:
+        """IK solutions (k, dof) within the limits, nearest to q_ref first; ValueError if none."""
+    def rnea(
+        self,
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        qdd: _ArrayLike,
+        gravity: Union[bool, _ArrayLike, None] = None,
+    ) -> _FloatArray:
+        """Inverse dynamics τ = M q̈ + C q̇ + g, (dof,). gravity: None/True = the model's,
+        False = none, or a world acceleration (3,)."""
+    def mass_matrix(self, q: _ArrayLike) -> _FloatArray:
+        """Joint-space mass matrix (dof, dof)."""
+    def gravity_torques(self, q: _ArrayLike) -> _FloatArray:
+        """Gravity torques g(q), (dof,)."""
+    def kinetic_energy(self, q: _ArrayLike, qd: _ArrayLike) -> float: ...
+    def potential_energy(self, q: _ArrayLike) -> float: ...
+    def self_clearance(self, q: _ArrayLike) -> float:
+        """Smallest clearance among the model's self-collision pairs, m."""
+    def within_limits(self, q: _ArrayLike) -> bool: ...
+
+@final
+class Scene:
+    """Obstacles. Indices follow spheres, capsules, plates, boxes, meshes, convex hulls."""
+
+    def __new__(
+        cls,
+        spheres: Union[_ArrayLike, Sequence[Mapping[str, Any]], None] = None,
+        capsules: Union[_ArrayLike, Sequence[Mapping[str, Any]], None] = None,
+        plates: Optional[Sequence[Mapping[str, Any]]] = None,
+        boxes: Optional[Sequence[Mapping[str, Any]]] = None,
+        meshes: Optional[Sequence[Mapping[str, Any]]] = None,
+        convex_hulls: Optional[Sequence[Mapping[str, Any]]] = None,
+    ) -> "Scene": ...
+    @property
+    def obstacles(self) -> List[Dict[str, Any]]:
+        """Obstacles as dicts with a "type" key."""
+    def clearance(self, robot: Robot, q: _ArrayLike) -> float:
+        """Smallest robot–obstacle clearance at q, m (inf for an empty scene)."""
+    def closest(self, robot: Robot, q: _ArrayLike) -> _Closest: ...
+    def motion_is_free(
+        self,
+        robot: Robot,
+        qa: _ArrayLike,
+        qb: _ArrayLike,
+        tolerance: float = 1e-6,
+        self_collision: bool = True,
+    ) -> bool:
+        """Conservative check of the joint-linear motion qa → qb."""
+    def check_motion(
+        self,
+        robot: Robot,
+        qa: _ArrayLike,
+        qb: _ArrayLike,
+        tolerance: float = 1e-6,
+        self_collision: bool = True,
+    ) -> _MotionCheck: ...
+    def __len__(self) -> int: ...
+
+@final
+class Problem:
+    """A validated planning problem: robot + scene + start + goal + limits."""
+
+    def __new__(
+        cls,
+        robot: Robot,
+        start: _ArrayLike,
+        goal: _ArrayLike,
+        scene: Optional[Scene] = None,
+        limits: Optional[Mapping[str, Any]] = None,
+        self_collision: bool = True,
+    ) -> "Problem": ...
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def scene(self) -> Scene: ...
+    @property
+    def start(self) -> _FloatArray: ...
+    @property
+    def goal(self) -> _FloatArray: ...
+    @property
+    def limits(self) -> _Limits: ...
+    @property
+    def self_collision(self) -> bool: ...
+    def check_configuration(self, q: _ArrayLike) -> None:
+        """ValueError naming `q` unless q is within the limits and collision-free."""
+
+@final
+class Scenario:
+    """A loaded scenario file."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def path(self) -> "os.PathLike[str]": ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def problem(self) -> Problem: ...
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def scene(self) -> Scene: ...
+    @property
+    def start(self) -> _FloatArray: ...
+    @property
+    def goal(self) -> _FloatArray: ...
+    @property
+    def limits(self) -> _Limits: ...
+    @property
+    def self_collision(self) -> bool: ...
+    @property
+    def knots(self) -> Optional[_FloatArray]: ...
+    @property
+    def intervals(self) -> Optional[_FloatArray]: ...
+    @property
+    def planner(self) -> Dict[str, Any]: ...
+
+def load_scenario(path: _PathLike) -> Scenario:
+    """Reads and validates a scenario file (scenarios/README.md)."""
+
+def _test_panic() -> None: ...
