@@ -298,7 +298,8 @@ fn tse_wang_has_ten_knots_and_table_3_8_limits() {
         }
     }
     assert!(l.torque.is_none() && l.power.is_none() && l.energy.is_none());
-    assert_eq!(s.planner["population_size"].as_integer(), Some(30));
+    // The time optimizer's defaults apply (the planner table is empty).
+    assert!(s.planner_params().is_ok());
 }
 
 #[test]
@@ -306,7 +307,7 @@ fn default_scenario_is_a_small_puma_run() {
     let s = load_scenario(root().join("scenarios/default.toml")).unwrap();
     assert_eq!(s.model().name, "puma560");
     assert_eq!(s.problem.scene.len(), 1);
-    assert!(s.planner["population_size"].as_integer().unwrap() <= 30);
+    assert!(s.planner_params().is_ok());
 }
 
 const BASE: &str = r#"

@@ -8,6 +8,7 @@
 
 use clap::Parser;
 use pumaga_ga::path::{plan_path, RunControl};
+use pumaga_ga::plot;
 use pumaga_ga::sampling::Samples;
 use pumaga_ga::scenario::{load_scenario, Scenario};
 use pumaga_ga::timed::{plan_indirect, time_configurations};
@@ -132,6 +133,29 @@ fn run(cli: &Cli, scenario: &Scenario, cancel: Arc<AtomicBool>) -> Result<(PlanR
     Ok((result, samples))
 }
 
+/// Plots of the result (a plot that cannot be drawn is a warning, not a failure).
+fn write_plots(cli: &Cli, scenario: &Scenario, result: &PlanResult, samples: Option<&Samples>) -> Vec<PathBuf> {
+    let mut written = Vec::new();
+    let mut attempt = |name: &str, r: pumaga_core::Result<()>| match r {
+        Ok(()) => written.push(cli.out.join(name)),
+        Err(e) => eprintln!("plan: warning: {name} not drawn: {e}"),
+    };
+    let problem = &scenario.problem;
+    if result.q.is_empty() {
+        return written;
+    }
+    attempt("scene.png", plot::plot_scene_3d(&problem.model, &problem.scene, &result.q, cli.out.join("scene.png")));
+    match samples {
+        Some(s) => attempt("profiles.png", plot::plot_joint_profiles(s, &problem.limits, cli.out.join("profiles.png"))),
+        None => attempt("profiles.png", plot::plot_path_profile(&result.q, cli.out.join("profiles.png"))),
+    }
+    if !result.history.is_empty() {
+        let label = if result.method == "timing" { "best total time [s]" } else { "best d_s [m]" };
+        attempt("convergence.png", plot::plot_convergence(&result.history, cli.out.join("convergence.png"), label));
+    }
+    written
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let scenario = match load_scenario(&cli.scenario) {
@@ -182,6 +206,7 @@ fn main() -> ExitCode {
             return fail(EXIT_BAD_INPUT, e);
         }
     }
+    let plots = write_plots(&cli, &scenario, &result, samples.as_ref());
     if cli.json {
         println!("{text}");
     } else {
@@ -198,6 +223,12 @@ fn main() -> ExitCode {
         println!("clearance  {:.4} m (minimum along the verified motion)", m.min_clearance);
         println!("configs    {}", m.n_configs);
         println!("written    {}", out_file.display());
+        if samples.is_some() {
+            println!("           {}", cli.out.join("trajectory.csv").display());
+        }
+        for p in &plots {
+            println!("           {}", p.display());
+        }
     }
     if result.interrupted {
         ExitCode::from(EXIT_INTERRUPTED)
