@@ -650,21 +650,382 @@ fn points_sphere(points: &[P3]) -> BoundingSphere {
     }
 }
 
-/// A set of obstacles with a bounding sphere per obstacle (for pruning far pairs).
+/// A set of obstacles with a bounding sphere and a cheap shape-specific lower bound per
+/// obstacle (for pruning far pairs).
 #[derive(Debug, Clone)]
 pub struct Scene {
     obstacles: Vec<Obstacle>,
     bounds: Vec<BoundingSphere>,
+    /// Per obstacle, the precomputed data of its distance lower bound.
+    lower: Vec<LowerBound>,
+}
+
+type A3 = [f64; 3];
+
+/// Segments are processed in groups of LANES (vectorised loops over one obstacle).
+const LANES: usize = 4;
+
+/// LANES values, one per segment of a group; the element-wise operations compile to SIMD
+/// instructions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct V([f64; LANES]);
+
+impl V {
+    #[inline(always)]
+    fn splat(x: f64) -> V {
+        V([x; LANES])
+    }
+    #[inline(always)]
+    fn map2(self, o: V, f: impl Fn(f64, f64) -> f64) -> V {
+        let mut r = [0.0; LANES];
+        for l in 0..LANES {
+            r[l] = f(self.0[l], o.0[l]);
+        }
+        V(r)
+    }
+    /// Element-wise minimum (one instruction: the bounds never see NaN, see
+    /// [`SegmentData::new`]).
+    #[inline(always)]
+    fn min(self, o: V) -> V {
+        self.map2(o, |a, b| if a < b { a } else { b })
+    }
+    #[inline(always)]
+    fn max(self, o: V) -> V {
+        self.map2(o, |a, b| if a > b { a } else { b })
+    }
+    #[inline(always)]
+    fn sqrt(self) -> V {
+        let mut r = self.0;
+        for x in r.iter_mut() {
+            *x = x.sqrt();
+        }
+        V(r)
+    }
+    #[inline(always)]
+    fn unit_clamp(self) -> V {
+        self.max(V::splat(0.0)).min(V::splat(1.0))
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl std::ops::$tr for V {
+            type Output = V;
+            #[inline(always)]
+            fn $f(self, o: V) -> V {
+                self.map2(o, |a, b| a $op b)
+            }
+        }
+        impl std::ops::$tr<f64> for V {
+            type Output = V;
+            #[inline(always)]
+            fn $f(self, o: f64) -> V {
+                self.map2(V::splat(o), |a, b| a $op b)
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
+/// A 3-vector of lanes.
+type V3L = [V; 3];
+
+#[inline(always)]
+fn dot_l(x: &V3L, y: &V3L) -> V {
+    x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+}
+
+/// c · x for a constant vector c.
+#[inline(always)]
+fn dot_cl(c: &A3, x: &V3L) -> V {
+    x[0] * c[0] + x[1] * c[1] + x[2] * c[2]
+}
+
+/// c − x for a constant vector c.
+#[inline(always)]
+fn csub_l(c: &A3, x: &V3L) -> V3L {
+    [
+        V::splat(c[0]) - x[0],
+        V::splat(c[1]) - x[1],
+        V::splat(c[2]) - x[2],
+    ]
+}
+
+/// x − y s.
+#[inline(always)]
+fn sub_scaled_l(x: &V3L, y: &V3L, s: V) -> V3L {
+    [x[0] - y[0] * s, x[1] - y[1] * s, x[2] - y[2] * s]
+}
+
+/// x − c s for a constant vector c.
+#[inline(always)]
+fn sub_cscaled_l(x: &V3L, c: &A3, s: V) -> V3L {
+    [x[0] - s * c[0], x[1] - s * c[1], x[2] - s * c[2]]
+}
+
+#[inline(always)]
+fn sub_l(x: &V3L, y: &V3L) -> V3L {
+    [x[0] - y[0], x[1] - y[1], x[2] - y[2]]
+}
+
+/// LANES robot segments [a, b] with the quantities the lower bounds need, one lane each.
+#[derive(Debug, Clone, Copy)]
+struct SegmentLanes {
+    a: V3L,
+    b: V3L,
+    /// b − a.
+    d: V3L,
+    /// 1 / max(|b − a|², 1e-200).
+    inv_dd: V,
+    /// Midpoint and half length.
+    m: V3L,
+    h: V,
+}
+
+impl SegmentLanes {
+    /// All lanes: the zero-length segment at the origin.
+    #[inline(always)]
+    fn zero() -> SegmentLanes {
+        let z = V::splat(0.0);
+        SegmentLanes {
+            a: [z; 3],
+            b: [z; 3],
+            d: [z; 3],
+            inv_dd: z,
+            m: [z; 3],
+            h: z,
+        }
+    }
+
+    /// Sets lane `l` to segment [a, b]; returns whether the bounds apply to it: false for
+    /// non-finite or absurdly large coordinates (its pairs are then evaluated exactly).
+    /// With |a|, |b| < 1e100 every bound is finite (no NaN), and its round-off stays far
+    /// below [`PRUNE_SLACK`] for coordinates up to 1e5 m.
+    #[inline(always)]
+    fn set(&mut self, l: usize, a: &P3, b: &P3) -> bool {
+        let d = b - a;
+        let dd = d.norm_squared();
+        let m = nalgebra::center(a, b);
+        for j in 0..3 {
+            self.a[j].0[l] = a[j];
+            self.b[j].0[l] = b[j];
+            self.d[j].0[l] = d[j];
+            self.m[j].0[l] = m[j];
+        }
+        // A segment shorter than 1e-100 m is a point (t is then arbitrary in [0, 1]).
+        self.inv_dd.0[l] = 1.0 / dd.max(1e-200);
+        self.h.0[l] = 0.5 * dd.sqrt();
+        a.coords.norm_squared() < 1e200 && b.coords.norm_squared() < 1e200
+    }
+}
+
+/// Data of a cheap lower bound on [`Obstacle::proximity`]`(a, b).distance` (exact up to
+/// round-off, which [`PRUNE_SLACK`] covers).
+#[derive(Debug, Clone, Copy)]
+enum LowerBound {
+    /// Distance from the segment to the point `c`, minus `radius` (a sphere: exact; a very
+    /// short capsule: its midpoint, radius grown by its half length).
+    Point { c: A3, radius: f64 },
+    /// A capsule whose core is {p0 + z u : z ∈ [z0, z1]} (u unit, p0 ⊥ u). For segment points
+    /// s and core points c, |s − c|² = |s⊥ − p0|² + (u·s − z)², so the squared core distance is
+    /// at least min |s⊥ − p0|² (the distance of p0 to the projected segment, a point–segment
+    /// distance) plus the least squared gap between [u·a, u·b] and [z0, z1]; minus `radius`.
+    Axis {
+        u: A3,
+        p0: A3,
+        z0: f64,
+        z1: f64,
+        radius: f64,
+    },
+    /// A plate: its parallelogram lies in the flat oriented box (orthonormal `axes`, centre
+    /// coordinates `offsets` = axis·centre, `half` extents, `half[2]` ≈ 0 along the normal).
+    /// The squared distance of a segment to a box is at least the sum over the axes of the
+    /// squared gap between the segment's and the box's projections; minus `radius` (e_p).
+    Flat {
+        axes: [A3; 3],
+        offsets: A3,
+        half: A3,
+        radius: f64,
+    },
+    /// A box (its own axes, as `Flat`), whose distance is negative when overlapping: when no
+    /// gap separates the projections, the bounding-sphere bound.
+    Solid {
+        axes: [A3; 3],
+        offsets: A3,
+        half: A3,
+    },
+    /// The bounding-sphere bound |m − c| − h − R (m, h: segment midpoint and half length).
+    Ball,
+    /// No bound (absurdly large coordinates): always evaluated exactly.
+    None,
+}
+
+/// Σ_j gap_j² of the projections of the segments and of the box on the three axes.
+#[inline(always)]
+fn box_gaps2(s: &SegmentLanes, axes: &[A3; 3], offsets: &A3, half: &A3) -> V {
+    let mut g2 = V::splat(0.0);
+    for j in 0..3 {
+        let sa = dot_cl(&axes[j], &s.a) - offsets[j];
+        let sb = dot_cl(&axes[j], &s.b) - offsets[j];
+        let g = (sa.min(sb) - half[j])
+            .max(V::splat(-half[j]) - sa.max(sb))
+            .max(V::splat(0.0));
+        g2 = g2 + g * g;
+    }
+    g2
+}
+
+#[inline(always)]
+fn ball_bound(s: &SegmentLanes, bs: &BoundingSphere) -> V {
+    let w = csub_l(&bs.center.coords.into(), &s.m);
+    dot_l(&w, &w).sqrt() - s.h - bs.radius
+}
+
+impl LowerBound {
+    fn of(o: &Obstacle, bs: &BoundingSphere) -> LowerBound {
+        if !(bs.center.coords.amax() < 1e100 && bs.radius < 1e100) {
+            return LowerBound::None;
+        }
+        match o {
+            Obstacle::Sphere(s) => LowerBound::Point {
+                c: s.center.coords.into(),
+                radius: s.radius,
+            },
+            Obstacle::Capsule(c) => {
+                let w = c.b - c.a;
+                let len = w.norm();
+                if len > 1e-100 {
+                    let u = w / len;
+                    let z0 = u.dot(&c.a.coords);
+                    let z1 = u.dot(&c.b.coords);
+                    LowerBound::Axis {
+                        u: u.into(),
+                        p0: (c.a.coords - u * z0).into(),
+                        z0: z0.min(z1),
+                        z1: z0.max(z1),
+                        radius: c.radius,
+                    }
+                } else {
+                    LowerBound::Point {
+                        c: nalgebra::center(&c.a, &c.b).coords.into(),
+                        radius: c.radius + 0.5 * len,
+                    }
+                }
+            }
+            Obstacle::Plate(p) => {
+                let axes = [p.e1, p.e2, p.normal];
+                let center = p.obb_center;
+                let mut half = [0.0f64; 3];
+                for c in p.corners_exact() {
+                    let w = c - center;
+                    for j in 0..3 {
+                        half[j] = half[j].max(w.dot(&axes[j]).abs());
+                    }
+                }
+                // Round-off margin: the box must contain the whole parallelogram.
+                let margin = 1e-12 * p.u.norm().max(p.v.norm());
+                LowerBound::Flat {
+                    axes: axes.map(Into::into),
+                    offsets: axes.map(|e| e.dot(&center.coords)),
+                    half: half.map(|x| x + margin),
+                    radius: p.half_thickness,
+                }
+            }
+            Obstacle::Box(x) => {
+                // In the box frame (where the distance is computed) the box coordinates of a
+                // point p are Rᵀ (p − t), i.e. column_j · p − column_j · t.
+                let r = x.pose.rotation.matrix();
+                let axes = [0, 1, 2].map(|j| r.column(j).into_owned());
+                let t = x.pose.translation.vector;
+                let he = x.half_extents;
+                LowerBound::Solid {
+                    axes: axes.map(Into::into),
+                    offsets: axes.map(|e| e.dot(&t)),
+                    half: [0, 1, 2].map(|j| he[j] * (1.0 + 1e-12)),
+                }
+            }
+            Obstacle::ConvexHull(_) | Obstacle::Mesh(_) => LowerBound::Ball,
+        }
+    }
+
+    /// The lower bound for each lane's segment (`bs`: the obstacle's bounding sphere).
+    #[inline(always)]
+    fn eval(&self, s: &SegmentLanes, bs: &BoundingSphere) -> V {
+        match self {
+            LowerBound::Point { c, radius } => {
+                let w = csub_l(c, &s.a);
+                let t = (dot_l(&w, &s.d) * s.inv_dd).unit_clamp();
+                let e = sub_scaled_l(&w, &s.d, t);
+                dot_l(&e, &e).sqrt() - *radius
+            }
+            LowerBound::Axis {
+                u,
+                p0,
+                z0,
+                z1,
+                radius,
+            } => {
+                let (za, zb) = (dot_cl(u, &s.a), dot_cl(u, &s.b));
+                let gap = (za.min(zb) - *z1)
+                    .max(V::splat(*z0) - za.max(zb))
+                    .max(V::splat(0.0));
+                let pa = sub_cscaled_l(&s.a, u, za);
+                let dp = sub_l(&sub_cscaled_l(&s.b, u, zb), &pa);
+                let w = csub_l(p0, &pa);
+                // |dp| < 1e-100: the projected segment is a point (t arbitrary in [0, 1]).
+                let t = (dot_l(&w, &dp) / dot_l(&dp, &dp).max(V::splat(1e-200))).unit_clamp();
+                let e = sub_scaled_l(&w, &dp, t);
+                (dot_l(&e, &e) + gap * gap).sqrt() - *radius
+            }
+            LowerBound::Flat {
+                axes,
+                offsets,
+                half,
+                radius,
+            } => box_gaps2(s, axes, offsets, half).sqrt() - *radius,
+            LowerBound::Solid {
+                axes,
+                offsets,
+                half,
+            } => {
+                let g2 = box_gaps2(s, axes, offsets, half);
+                let ball = ball_bound(s, bs);
+                let sep = g2.sqrt().max(ball);
+                let mut r = ball;
+                for l in 0..LANES {
+                    if g2.0[l] > 0.0 {
+                        r.0[l] = sep.0[l];
+                    }
+                }
+                r
+            }
+            LowerBound::Ball => ball_bound(s, bs),
+            LowerBound::None => V::splat(f64::NEG_INFINITY),
+        }
+    }
 }
 
 impl Scene {
-    /// Validates every obstacle (errors name `obstacles[i]...`) and computes the bounding spheres.
+    /// Validates every obstacle (errors name `obstacles[i]...`) and computes the bounding
+    /// spheres and the lower-bound data.
     pub fn new(obstacles: Vec<Obstacle>) -> Result<Scene> {
         for (i, o) in obstacles.iter().enumerate() {
             o.validate(&format!("obstacles[{i}]"))?;
         }
-        let bounds = obstacles.iter().map(Obstacle::bounding_sphere).collect();
-        Ok(Scene { obstacles, bounds })
+        let bounds: Vec<BoundingSphere> = obstacles.iter().map(Obstacle::bounding_sphere).collect();
+        let lower = obstacles
+            .iter()
+            .zip(&bounds)
+            .map(|(o, bs)| LowerBound::of(o, bs))
+            .collect();
+        Ok(Scene {
+            obstacles,
+            bounds,
+            lower,
+        })
     }
 
     /// An empty scene.
@@ -672,6 +1033,7 @@ impl Scene {
         Scene {
             obstacles: Vec::new(),
             bounds: Vec::new(),
+            lower: Vec::new(),
         }
     }
 
@@ -695,23 +1057,45 @@ impl Scene {
         self.obstacles.is_empty()
     }
 
+    /// A lower bound on `obstacles()[k].proximity(a, b).distance`, valid to within 1e-9 m of
+    /// round-off for coordinates up to 1e5 m (−∞ for non-finite or absurdly large ones): the
+    /// point–segment distance for a sphere (exact), the distance to the capsule's axis line
+    /// combined with the gap along the axis for a capsule, the per-axis projection gaps of
+    /// the bounding box of a plate's parallelogram or of a box, the bounding sphere for hulls
+    /// and meshes. Panics if `k` is out of range.
+    pub fn lower_bound(&self, k: usize, a: &P3, b: &P3) -> f64 {
+        let mut s = SegmentLanes::zero();
+        if !s.set(0, a, b) {
+            return f64::NEG_INFINITY;
+        }
+        self.lower[k].eval(&s, &self.bounds[k]).0[0]
+    }
+
     /// The obstacle closest to the segment [a, b], among those whose proximity distance is
     /// below `cutoff`; `None` if there is none. An obstacle is skipped without an exact query
-    /// when the bounding-sphere lower bound |m − c| − h − R (m, h: segment midpoint and half
-    /// length; c, R: obstacle bounding sphere) is not below the best distance found so far
-    /// (or `cutoff`). Allocation-free.
+    /// when its lower bound ([`Scene::lower_bound`]) is not below the best distance found so
+    /// far (or `cutoff`); spheres are evaluated exactly at once. Allocation-free.
     #[inline]
     pub fn closest(&self, a: &P3, b: &P3, cutoff: f64) -> Option<(usize, Proximity)> {
-        let m = nalgebra::center(a, b);
-        let h = 0.5 * (b - a).norm();
+        let mut s = SegmentLanes::zero();
+        let bounded = s.set(0, a, b);
         let mut best = cutoff;
         let mut found = None;
-        for (i, (o, bs)) in self.obstacles.iter().zip(&self.bounds).enumerate() {
-            let reach = best + h + bs.radius + PRUNE_SLACK;
-            if reach <= 0.0 || (m - bs.center).norm_squared() >= reach * reach {
+        for (i, ((o, lb), bs)) in self
+            .obstacles
+            .iter()
+            .zip(&self.lower)
+            .zip(&self.bounds)
+            .enumerate()
+        {
+            if bounded
+                && !matches!(lb, LowerBound::Point { .. })
+                && lb.eval(&s, bs).0[0] >= best + PRUNE_SLACK
+            {
                 continue;
             }
-            if let Some(p) = o.proximity_below_mh(a, b, &m, h, best) {
+            let p = o.proximity(a, b);
+            if p.distance < best {
                 best = p.distance;
                 found = Some((i, p));
             }
@@ -721,14 +1105,17 @@ impl Scene {
 }
 
 const MAX_STACK_SEGMENTS: usize = 16;
-const MAX_STACK_PAIRS: usize = 256;
+/// Rows (group of LANES segments, obstacle) kept on the stack.
+const MAX_STACK_ROWS: usize = 64;
 
 impl Scene {
     /// The pair (segment i, obstacle k) minimising `proximity.distance − radius_i` over `n`
     /// segments given by `segment(i) = (a, b, radius)` (robot capsules); `None` for an empty
-    /// scene or no segments. Two passes: bounding-sphere lower bounds of every pair first
-    /// (kept on the stack), the pair with the least bound evaluated exactly, then only the
-    /// pairs whose bound lies below the best distance so far. Allocation-free.
+    /// scene or no segments. The lower bound ([`Scene::lower_bound`]) of every pair first
+    /// (kept on the stack, computed for LANES segments at once); then the pairs are
+    /// evaluated exactly in increasing order of their bounds until the next bound reaches
+    /// the best distance so far. Same minimum as a brute-force loop over
+    /// [`Obstacle::proximity`]. Allocation-free.
     #[inline]
     pub fn closest_of_segments<F>(&self, n: usize, segment: F) -> Option<(usize, usize, Proximity)>
     where
@@ -738,9 +1125,10 @@ impl Scene {
         if no == 0 || n == 0 {
             return None;
         }
-        let mut best: Option<(usize, usize, Proximity)> = None;
-        let mut best_d = f64::INFINITY;
-        if n > MAX_STACK_SEGMENTS || n * no > MAX_STACK_PAIRS {
+        let groups = n.div_ceil(LANES);
+        if n > MAX_STACK_SEGMENTS || groups * no > MAX_STACK_ROWS {
+            let mut best: Option<(usize, usize, Proximity)> = None;
+            let mut best_d = f64::INFINITY;
             for i in 0..n {
                 let (a, b, r) = segment(i);
                 if let Some((k, p)) = self.closest(&a, &b, best_d + r + PRUNE_SLACK) {
@@ -752,56 +1140,99 @@ impl Scene {
             }
             return best;
         }
-        let mut segs =
-            [(P3::origin(), P3::origin(), P3::origin(), 0.0f64, 0.0f64); MAX_STACK_SEGMENTS];
-        // Squared centre distances (no square roots in the first pass); the lower bound of a
-        // pair is |m − c| − (h + R + r).
-        let mut d2s = [0.0f64; MAX_STACK_PAIRS];
-        let (mut amin, mut kmin) = (0usize, f64::INFINITY);
-        for i in 0..n {
-            let (a, b, r) = segment(i);
-            let m = nalgebra::center(&a, &b);
-            let h = 0.5 * (b - a).norm();
-            segs[i] = (a, b, m, h, r);
-            for (k, bs) in self.bounds.iter().enumerate() {
-                let d2 = (m - bs.center).norm_squared();
-                d2s[i * no + k] = d2;
-                // Heuristic order for the first exact query: d² − (h + R + r)².
-                let sum = h + bs.radius + r;
-                let key = d2 - sum * sum;
-                if key < kmin {
-                    kmin = key;
-                    amin = i * no + k;
+        let rows = groups * no;
+        let mut ends = [(P3::origin(), P3::origin(), 0.0f64); MAX_STACK_SEGMENTS];
+        // Lower bounds of `distance − r`: row g * no + k holds obstacle k against segments
+        // g * LANES + l; padding lanes (segment index ≥ n) hold +∞, unbounded segments −∞.
+        let mut lbs = [V::splat(0.0); MAX_STACK_ROWS];
+        for g in 0..groups {
+            let mut lanes = SegmentLanes::zero();
+            let mut radius = V::splat(0.0);
+            let mut unbounded = [false; LANES];
+            let real = (n - g * LANES).min(LANES);
+            for l in 0..real {
+                let i = g * LANES + l;
+                let (a, b, r) = segment(i);
+                unbounded[l] = !lanes.set(l, &a, &b);
+                ends[i] = (a, b, r);
+                radius.0[l] = r;
+            }
+            let out = &mut lbs[g * no..(g + 1) * no];
+            for ((row, lb), bs) in out.iter_mut().zip(&self.lower).zip(&self.bounds) {
+                // One arm per variant: the match stays outside the vectorised code.
+                *row = match lb {
+                    LowerBound::Point { .. } => lb.eval(&lanes, bs),
+                    LowerBound::Axis { .. } => lb.eval(&lanes, bs),
+                    LowerBound::Flat { .. } => lb.eval(&lanes, bs),
+                    LowerBound::Solid { .. } => lb.eval(&lanes, bs),
+                    LowerBound::Ball => lb.eval(&lanes, bs),
+                    LowerBound::None => V::splat(f64::NEG_INFINITY),
+                } - radius;
+            }
+            for row in out.iter_mut() {
+                for l in real..LANES {
+                    row.0[l] = f64::INFINITY;
                 }
             }
-        }
-        {
-            let (i, k) = (amin / no, amin % no);
-            let (a, b, _, _, r) = segs[i];
-            let p = self.obstacles[k].proximity(&a, &b);
-            best_d = p.distance - r;
-            best = Some((i, k, p));
-        }
-        for i in 0..n {
-            let (a, b, m, h, r) = segs[i];
-            for (k, bs) in self.bounds.iter().enumerate() {
-                let idx = i * no + k;
-                // Prune when |m − c| − (h + R + r) ≥ best.
-                let reach = best_d + PRUNE_SLACK + h + bs.radius + r;
-                if idx == amin || reach <= 0.0 || d2s[idx] >= reach * reach {
-                    continue;
-                }
-                if let Some(p) =
-                    self.obstacles[k].proximity_below_mh(&a, &b, &m, h, best_d + r + PRUNE_SLACK)
-                {
-                    if p.distance - r < best_d {
-                        best_d = p.distance - r;
-                        best = Some((i, k, p));
+            if unbounded.iter().any(|&u| u) {
+                for row in out.iter_mut() {
+                    for l in (0..real).filter(|&l| unbounded[l]) {
+                        row.0[l] = f64::NEG_INFINITY;
                     }
                 }
             }
         }
+        let min_lanes = |x: &V| {
+            let x = &x.0;
+            fmin(fmin(x[0], x[1]), fmin(x[2], x[3]))
+        };
+        let mut rowmin = [0.0f64; MAX_STACK_ROWS];
+        for (m, row) in rowmin.iter_mut().zip(&lbs[..rows]) {
+            *m = min_lanes(row);
+        }
+        // Exact evaluations in increasing order of the bounds (an evaluated pair's bound
+        // becomes +∞); the first one is evaluated unconditionally.
+        let mut best: Option<(usize, usize, Proximity)> = None;
+        let mut best_d = f64::INFINITY;
+        loop {
+            let mut j = 0;
+            for q in 1..rows {
+                if rowmin[q] < rowmin[j] {
+                    j = q;
+                }
+            }
+            if best.is_some() && !(rowmin[j] < best_d + PRUNE_SLACK) {
+                break;
+            }
+            // The least lane (the first on ties; lane 0, always a real segment, unless
+            // another is strictly less).
+            let mut l = 0;
+            for q in 1..LANES {
+                if lbs[j].0[q] < lbs[j].0[l] {
+                    l = q;
+                }
+            }
+            let (g, k) = (j / no, j % no);
+            let i = g * LANES + l;
+            let (a, b, r) = &ends[i];
+            let p = self.obstacles[k].proximity(a, b);
+            if best.is_none() || p.distance - r < best_d {
+                best_d = p.distance - r;
+                best = Some((i, k, p));
+            }
+            lbs[j].0[l] = f64::INFINITY;
+            rowmin[j] = min_lanes(&lbs[j]);
+        }
         best
+    }
+}
+
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
     }
 }
 
@@ -1127,4 +1558,150 @@ pub fn distance_gradient(prox: &Proximity, ja: &[V3], jb: &[V3], out: &mut [f64]
         *o = n.dot(&(a * (1.0 - t) + b * t));
     }
     n != V3::zeros()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn random_scene(rng: &mut impl Rng, n: usize) -> Vec<Obstacle> {
+        let pt = |rng: &mut dyn rand::RngCore, s: f64| {
+            P3::new(
+                rng.random_range(-s..s),
+                rng.random_range(-s..s),
+                rng.random_range(-s..s),
+            )
+        };
+        (0..n)
+            .map(|_| match rng.random_range(0..6) {
+                0 => Obstacle::sphere(pt(rng, 1.0), rng.random_range(0.01..0.3)).unwrap(),
+                1 => {
+                    let a = pt(rng, 1.0);
+                    // Long, short and zero-length capsules.
+                    let b = match rng.random_range(0..3) {
+                        0 => a,
+                        1 => a + pt(rng, 1e-3).coords,
+                        _ => pt(rng, 2.0),
+                    };
+                    Obstacle::capsule(a, b, rng.random_range(0.01..0.3)).unwrap()
+                }
+                2 | 3 => loop {
+                    let (a, b, c) = (pt(rng, 1.0), pt(rng, 1.5), pt(rng, 1.5));
+                    if (b - a).cross(&(c - a)).norm() > 1e-3 {
+                        break Obstacle::plate_from_three_points(
+                            a,
+                            b,
+                            c,
+                            rng.random_range(0.001..0.05),
+                        )
+                        .unwrap();
+                    }
+                },
+                4 => Obstacle::cuboid(
+                    Pose::from_parts(
+                        nalgebra::Translation3::from(pt(rng, 1.0).coords),
+                        nalgebra::Rotation3::from_euler_angles(
+                            rng.random_range(-3.0..3.0),
+                            rng.random_range(-3.0..3.0),
+                            rng.random_range(-3.0..3.0),
+                        ),
+                    ),
+                    V3::new(
+                        rng.random_range(0.02..0.4),
+                        rng.random_range(0.02..0.4),
+                        rng.random_range(0.02..0.4),
+                    ),
+                )
+                .unwrap(),
+                _ => {
+                    let c = pt(rng, 1.0);
+                    let ps: Vec<P3> = (0..6).map(|_| c + pt(rng, 0.3).coords).collect();
+                    Obstacle::convex_hull(&ps).unwrap()
+                }
+            })
+            .collect()
+    }
+
+    fn random_segment(rng: &mut impl Rng) -> (P3, P3) {
+        let a = P3::new(
+            rng.random_range(-1.5..1.5),
+            rng.random_range(-1.5..1.5),
+            rng.random_range(-1.5..1.5),
+        );
+        let b = match rng.random_range(0..4) {
+            0 => a,
+            1 => a + V3::new(1e-7, -2e-7, 0.0),
+            _ => P3::new(
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-1.5..1.5),
+            ),
+        };
+        (a, b)
+    }
+
+    /// Every lower bound lies below the exact distance (within the pruning slack), and is
+    /// tight for spheres.
+    #[test]
+    fn lower_bounds_are_lower_bounds() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..300 {
+            let scene = Scene::new(random_scene(&mut rng, 8)).unwrap();
+            for _ in 0..50 {
+                let (a, b) = random_segment(&mut rng);
+                for (k, o) in scene.obstacles().iter().enumerate() {
+                    let d = o.proximity(&a, &b).distance;
+                    let lb = scene.lower_bound(k, &a, &b);
+                    assert!(lb <= d + 1e-12, "obstacle {o:?}: bound {lb} > distance {d}");
+                    if let Obstacle::Sphere(_) = o {
+                        assert!((lb - d).abs() < 1e-12);
+                    }
+                }
+            }
+        }
+        // Non-finite segments: no bound.
+        let scene = Scene::new(random_scene(&mut rng, 3)).unwrap();
+        let nan = P3::new(f64::NAN, 0.0, 0.0);
+        assert_eq!(scene.lower_bound(0, &nan, &P3::origin()), f64::NEG_INFINITY);
+    }
+
+    /// `closest_of_segments` and `closest` give the brute-force minimum (the same value and
+    /// the same pair up to exact ties), for up to 20 segments (20 takes the per-segment path).
+    #[test]
+    fn closest_of_segments_equals_brute_force() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        for case in 0..400 {
+            let scene = Scene::new(random_scene(&mut rng, 1 + case % 13)).unwrap();
+            let n = 1 + case % 20;
+            let segs: Vec<(P3, P3, f64)> = (0..n)
+                .map(|_| {
+                    let (a, b) = random_segment(&mut rng);
+                    (a, b, rng.random_range(0.0..0.1))
+                })
+                .collect();
+            let mut brute = (f64::INFINITY, usize::MAX, usize::MAX);
+            for (i, (a, b, r)) in segs.iter().enumerate() {
+                for (k, o) in scene.obstacles().iter().enumerate() {
+                    let d = o.proximity(a, b).distance - r;
+                    if d < brute.0 {
+                        brute = (d, i, k);
+                    }
+                }
+                let single = scene
+                    .obstacles()
+                    .iter()
+                    .map(|o| o.proximity(a, b).distance)
+                    .fold(f64::INFINITY, f64::min);
+                assert_eq!(
+                    scene.closest(a, b, f64::INFINITY).unwrap().1.distance,
+                    single
+                );
+            }
+            let (i, k, p) = scene.closest_of_segments(n, |i| segs[i]).unwrap();
+            assert_eq!(p.distance - segs[i].2, brute.0, "case {case}");
+            assert!((i, k) == (brute.1, brute.2) || p.distance - segs[i].2 == brute.0);
+            assert_eq!(p, scene.obstacles()[k].proximity(&segs[i].0, &segs[i].1));
+        }
+    }
 }
