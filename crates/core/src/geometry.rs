@@ -695,11 +695,7 @@ impl V {
     }
     #[inline(always)]
     fn sqrt(self) -> V {
-        let mut r = self.0;
-        for x in r.iter_mut() {
-            *x = x.sqrt();
-        }
-        V(r)
+        V(self.0.map(f64::sqrt))
     }
     #[inline(always)]
     fn unit_clamp(self) -> V {
