@@ -1073,8 +1073,8 @@ impl Scene {
     /// far (or `cutoff`); spheres are evaluated exactly at once. Allocation-free.
     #[inline]
     pub fn closest(&self, a: &P3, b: &P3, cutoff: f64) -> Option<(usize, Proximity)> {
-        let mut s = SegmentLanes::zero();
-        let bounded = s.set(0, a, b);
+        // The segment data, prepared at the first obstacle that is not a sphere.
+        let mut lanes: Option<(SegmentLanes, bool)> = None;
         let mut best = cutoff;
         let mut found = None;
         for (i, ((o, lb), bs)) in self
@@ -1084,11 +1084,15 @@ impl Scene {
             .zip(&self.bounds)
             .enumerate()
         {
-            if bounded
-                && !matches!(lb, LowerBound::Point { .. })
-                && lb.eval(&s, bs).0[0] >= best + PRUNE_SLACK
-            {
-                continue;
+            if !matches!(lb, LowerBound::Point { .. }) {
+                let (s, bounded) = lanes.get_or_insert_with(|| {
+                    let mut s = SegmentLanes::zero();
+                    let bounded = s.set(0, a, b);
+                    (s, bounded)
+                });
+                if *bounded && lb.eval(s, bs).0[0] >= best + PRUNE_SLACK {
+                    continue;
+                }
             }
             let p = o.proximity(a, b);
             if p.distance < best {
