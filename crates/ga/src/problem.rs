@@ -101,7 +101,7 @@ pub struct PlanningProblem {
 }
 
 impl PlanningProblem {
-    /// Validates and assembles a problem.
+    /// Validates and assembles a problem that checks the model's self-collision pairs.
     pub fn new(
         model: Model,
         scene: Scene,
@@ -109,24 +109,35 @@ impl PlanningProblem {
         goal: Vec<f64>,
         limits: Limits,
     ) -> Result<PlanningProblem> {
+        Self::with_self_collision(model, scene, start, goal, limits, true)
+    }
+
+    /// As [`PlanningProblem::new`]; `self_collision = false` ignores the model's
+    /// self-collision pairs everywhere (validation of start and goal included).
+    pub fn with_self_collision(
+        model: Model,
+        scene: Scene,
+        start: Vec<f64>,
+        goal: Vec<f64>,
+        limits: Limits,
+        self_collision: bool,
+    ) -> Result<PlanningProblem> {
         model.validate()?;
         let n = model.dof();
         limits.validate(n)?;
         let motion_bound = MotionBound::new(&model)?;
-        let mut p = PlanningProblem {
+        let self_collision = self_collision && !model.self_collision_pairs.is_empty();
+        let p = PlanningProblem {
             model,
             scene,
             start,
             goal,
             limits,
-            self_collision: true,
+            self_collision,
             motion_bound,
         };
         p.check_configuration("start", &p.start.clone())?;
         p.check_configuration("goal", &p.goal.clone())?;
-        if p.model.self_collision_pairs.is_empty() {
-            p.self_collision = false;
-        }
         Ok(p)
     }
 

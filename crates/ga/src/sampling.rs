@@ -134,7 +134,13 @@ impl Samples {
         writeln!(f, "{}", header.join(",")).map_err(io)?;
         for k in 0..self.t.len() {
             let mut row = vec![format!("{:.9}", self.t[k])];
-            for c in [&self.q[k], &self.qd[k], &self.qdd[k], &self.tau[k], &self.power[k]] {
+            for c in [
+                &self.q[k],
+                &self.qd[k],
+                &self.qdd[k],
+                &self.tau[k],
+                &self.power[k],
+            ] {
                 row.extend(c.iter().map(|v| format!("{v:.9e}")));
             }
             writeln!(f, "{}", row.join(",")).map_err(io)?;

@@ -748,10 +748,12 @@ pub struct PlannerParams {
 impl Scenario {
     /// The `[planner]` table as [`PlannerParams`]; errors name the file and the key.
     pub fn planner_params(&self) -> Result<PlannerParams> {
-        let p: PlannerParams = toml::Value::Table(self.planner.clone()).try_into().map_err(|e: toml::de::Error| Error::Parse {
-            file: self.path.display().to_string(),
-            message: format!("[planner]: {}", e.message()),
-        })?;
+        let p: PlannerParams = toml::Value::Table(self.planner.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| Error::Parse {
+                file: self.path.display().to_string(),
+                message: format!("[planner]: {}", e.message()),
+            })?;
         p.path.validate()?;
         Ok(p)
     }

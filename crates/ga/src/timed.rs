@@ -35,12 +35,19 @@ pub struct SplineMotionCheck {
 /// motion bound per joint). The chords are then checked by [`collision::motion_is_free`]
 /// with that deviation (twice it, for self-collision pairs) as the clearance tolerance, so a
 /// pass guarantees the spline itself touches nothing.
-pub fn verify_spline_motion(problem: &PlanningProblem, spline: &ClampedSpline) -> Result<SplineMotionCheck> {
+pub fn verify_spline_motion(
+    problem: &PlanningProblem,
+    spline: &ClampedSpline,
+) -> Result<SplineMotionCheck> {
     let model = &problem.model;
     let n = model.dof();
     let bound = &problem.motion_bound;
     let rate: Vec<f64> = (0..n)
-        .map(|j| (0..model.segments.len()).map(|s| bound.rate(s, j)).fold(0.0, f64::max))
+        .map(|j| {
+            (0..model.segments.len())
+                .map(|s| bound.rate(s, j))
+                .fold(0.0, f64::max)
+        })
         .collect();
     let opts = MotionOptions {
         tolerance: 2.0 * SPLINE_CHORD_DEVIATION,
@@ -57,14 +64,21 @@ pub fn verify_spline_motion(problem: &PlanningProblem, spline: &ClampedSpline) -
     let times = spline.knot_times().to_vec();
     for (seg, h) in spline.intervals().iter().enumerate() {
         // Σ_j r_j h²/(8 m²) max|q̈_j| ≤ deviation  ⇒  m ≥ h sqrt(Σ_j r_j max|q̈_j| / (8 dev)).
-        let curvature: f64 = (0..n).map(|j| rate[j] * spline.segment_maxima(seg, j).acceleration).sum();
+        let curvature: f64 = (0..n)
+            .map(|j| rate[j] * spline.segment_maxima(seg, j).acceleration)
+            .sum();
         let m = ((h * (curvature / (8.0 * SPLINE_CHORD_DEVIATION)).sqrt()).ceil() as usize).max(1);
         let t0 = times[seg];
         spline.position(t0, &mut qa);
         for k in 1..=m {
-            let t = if k == m { times[seg + 1] } else { t0 + h * k as f64 / m as f64 };
+            let t = if k == m {
+                times[seg + 1]
+            } else {
+                t0 + h * k as f64 / m as f64
+            };
             spline.position(t, &mut qb);
-            let c = collision::motion_is_free(model, &mut d, &problem.scene, bound, &qa, &qb, &opts)?;
+            let c =
+                collision::motion_is_free(model, &mut d, &problem.scene, bound, &qa, &qb, &opts)?;
             out.steps += c.steps;
             out.min_clearance = out.min_clearance.min(c.min_clearance);
             if !c.free {
@@ -80,7 +94,13 @@ pub fn verify_spline_motion(problem: &PlanningProblem, spline: &ClampedSpline) -
 /// Builds the [`PlanResult`] of a timed configuration sequence: metrics measured on the spline
 /// motion (d_s, d_e on dense samples; t_e; peak torque ratio; t_e / t_TOPP) and the full
 /// verification (collision of the spline motion, joint limits along it, every limit).
-pub fn timed_result(problem: &PlanningProblem, method: &str, configs: &[Vec<f64>], timing: &TimingResult, seed: u64) -> Result<PlanResult> {
+pub fn timed_result(
+    problem: &PlanningProblem,
+    method: &str,
+    configs: &[Vec<f64>],
+    timing: &TimingResult,
+    seed: u64,
+) -> Result<PlanResult> {
     let model = &problem.model;
     let spline = &timing.spline;
     let samples = Samples::from_spline(model, spline, 2001)?;
@@ -89,11 +109,20 @@ pub fn timed_result(problem: &PlanningProblem, method: &str, configs: &[Vec<f64>
     let verification = Verification {
         collision_free: motion.free,
         within_joint_limits: samples.q.iter().all(|q| model.within_limits(q)),
-        endpoints_match: configs.first() == Some(&problem.start) && configs.last() == Some(&problem.goal),
+        endpoints_match: configs.first() == Some(&problem.start)
+            && configs.last() == Some(&problem.goal),
         motion_check_steps: motion.steps,
-        limits: timing.limits.iter().map(|c| (c.name.clone(), c.ok)).collect(),
+        limits: timing
+            .limits
+            .iter()
+            .map(|c| (c.name.clone(), c.ok))
+            .collect(),
     };
-    let peak_torque_ratio = problem.limits.torque.as_ref().and_then(|lim| samples.peak_torque_ratio(lim));
+    let peak_torque_ratio = problem
+        .limits
+        .torque
+        .as_ref()
+        .and_then(|lim| samples.peak_torque_ratio(lim));
     let solved = verification.passed();
     Ok(PlanResult {
         method: method.to_string(),
@@ -134,7 +163,14 @@ pub fn time_configurations(
     for (i, q) in configs.iter().enumerate() {
         problem.check_configuration(&format!("knots[{i}]"), q)?;
     }
-    let timing = optimize_timing(configs, Some(&problem.model), &problem.limits, params, seed, cancel)?;
+    let timing = optimize_timing(
+        configs,
+        Some(&problem.model),
+        &problem.limits,
+        params,
+        seed,
+        cancel,
+    )?;
     let mut r = timed_result(problem, "timing", configs, &timing, seed)?;
     r.metrics.t_c = t0.elapsed().as_secs_f64();
     Ok(r)
@@ -156,7 +192,14 @@ pub fn plan_indirect(
             ..path
         });
     }
-    let timing = optimize_timing(&path.q, Some(&problem.model), &problem.limits, timing_params, control.seed, control.cancel.clone())?;
+    let timing = optimize_timing(
+        &path.q,
+        Some(&problem.model),
+        &problem.limits,
+        timing_params,
+        control.seed,
+        control.cancel.clone(),
+    )?;
     let mut r = timed_result(problem, "indirect", &path.q, &timing, control.seed)?;
     r.interrupted |= path.interrupted;
     // The convergence history of the path GA (the time optimizer's is in its own run).

@@ -9,7 +9,9 @@ use pumaga_ga::timing::{ClampedSpline, TimeOptimizerParams};
 use pumaga_ga::{Limits, PlanningProblem};
 
 fn repo(path: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(path)
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
 }
 
 #[test]
@@ -20,7 +22,12 @@ fn tse_wang_timing_is_verified_and_beats_the_thesis() {
     let r = time_configurations(&s.problem, &knots, &params, 0, None).unwrap();
     assert!(r.solved, "{:?}", r.reason);
     assert!(r.verification.passed());
-    let names: Vec<&str> = r.verification.limits.iter().map(|(n, _)| n.as_str()).collect();
+    let names: Vec<&str> = r
+        .verification
+        .limits
+        .iter()
+        .map(|(n, _)| n.as_str())
+        .collect();
     for l in ["velocity", "acceleration", "jerk"] {
         assert!(names.contains(&l), "{names:?}");
     }
@@ -38,11 +45,20 @@ fn spline_check_sees_a_collision_that_the_knot_chords_miss() {
     // placed on the bulge but off the chords must be found.
     let model = pumaga_core::robots::puma560();
     let deg = std::f64::consts::PI / 180.0;
-    let a: Vec<f64> = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0].iter().map(|v| v * deg).collect();
-    let b: Vec<f64> = [120.0, 0.0, 0.0, 0.0, 0.0, 0.0].iter().map(|v| v * deg).collect();
+    let a: Vec<f64> = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        .iter()
+        .map(|v| v * deg)
+        .collect();
+    let b: Vec<f64> = [120.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        .iter()
+        .map(|v| v * deg)
+        .collect();
     // Joint 1 goes 0° → 120° → 120°: the spline leaves 60° with a positive velocity and
     // overshoots it on the second segment (by about 13°).
-    let c: Vec<f64> = [120.0, 0.0, 0.0, 0.0, 10.0, 0.0].iter().map(|v| v * deg).collect();
+    let c: Vec<f64> = [120.0, 0.0, 0.0, 0.0, 10.0, 0.0]
+        .iter()
+        .map(|v| v * deg)
+        .collect();
     let knots = vec![a.clone(), b.clone(), c.clone()];
     let spline = ClampedSpline::new(&knots, &[1.0, 1.0]).unwrap();
     // Find the tool point at the overshoot.
@@ -63,7 +79,8 @@ fn spline_check_sees_a_collision_that_the_knot_chords_miss() {
     pumaga_core::kinematics::forward(&model, &mut d, &q).unwrap();
     let tip = d.tool.translation.vector;
     let scene = Scene::new(vec![Obstacle::sphere(Point3::from(tip), 0.01).unwrap()]).unwrap();
-    let problem = PlanningProblem::new(model, scene, a.clone(), c.clone(), Limits::default()).unwrap();
+    let problem =
+        PlanningProblem::new(model, scene, a.clone(), c.clone(), Limits::default()).unwrap();
     // The chords through the knots stay clear …
     let (v, _) = pumaga_ga::result::verify_path(&problem, &knots).unwrap();
     assert!(v.collision_free, "test set-up: the chords must be free");

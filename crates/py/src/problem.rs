@@ -114,9 +114,15 @@ impl Problem {
                 Some(s) => s.get().scene.clone(),
                 None => CoreScene::empty(),
             };
-            let mut p = PlanningProblem::new(r.model.clone(), core_scene, start, goal, limits)
-                .map_err(to_py_err)?;
-            p.self_collision &= self_collision;
+            let p = PlanningProblem::with_self_collision(
+                r.model.clone(),
+                core_scene,
+                start,
+                goal,
+                limits,
+                self_collision,
+            )
+            .map_err(to_py_err)?;
             let scene = match scene {
                 Some(s) => s.clone().unbind(),
                 None => Py::new(

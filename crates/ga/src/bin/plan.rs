@@ -60,15 +60,20 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
 }
 
 /// Progress output: a bar on a terminal, plain lines otherwise.
-fn progress_reporter(quiet: bool, max_generations: u64) -> Option<Arc<dyn Fn(&pumaga_ga::engine::Progress) + Send + Sync>> {
+fn progress_reporter(
+    quiet: bool,
+    max_generations: u64,
+) -> Option<Arc<dyn Fn(&pumaga_ga::engine::Progress) + Send + Sync>> {
     if quiet {
         return None;
     }
     if std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(max_generations);
         bar.set_style(
-            indicatif::ProgressStyle::with_template("{spinner} gen {pos}/{len} [{elapsed_precise} / ETA {eta}] {msg}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{spinner} gen {pos}/{len} [{elapsed_precise} / ETA {eta}] {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         Some(Arc::new(move |p: &pumaga_ga::engine::Progress| {
             bar.set_position(p.generation);
@@ -80,20 +85,35 @@ fn progress_reporter(quiet: bool, max_generations: u64) -> Option<Arc<dyn Fn(&pu
             let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
             if l.elapsed().as_secs_f64() >= 1.0 {
                 *l = Instant::now();
-                eprintln!("generation {:>5}  best {:.6}  elapsed {:.1} s", p.generation, p.best, p.elapsed.as_secs_f64());
+                eprintln!(
+                    "generation {:>5}  best {:.6}  elapsed {:.1} s",
+                    p.generation,
+                    p.best,
+                    p.elapsed.as_secs_f64()
+                );
             }
         }))
     }
 }
 
-fn run(cli: &Cli, scenario: &Scenario, cancel: Arc<AtomicBool>) -> Result<(PlanResult, Option<Samples>), (u8, String)> {
-    let method = cli.method.clone().unwrap_or_else(|| scenario.method.clone());
+fn run(
+    cli: &Cli,
+    scenario: &Scenario,
+    cancel: Arc<AtomicBool>,
+) -> Result<(PlanResult, Option<Samples>), (u8, String)> {
+    let method = cli
+        .method
+        .clone()
+        .unwrap_or_else(|| scenario.method.clone());
     let seed = cli.seed.unwrap_or(scenario.seed);
     let bad = |e: pumaga_core::Error| (EXIT_BAD_INPUT, e.to_string());
     let mut params = scenario.planner_params().map_err(bad)?;
     if let Some(b) = cli.time_budget {
         if !(b.is_finite() && b > 0.0) {
-            return Err((EXIT_BAD_INPUT, format!("--time-budget: {b} (must be a positive number of seconds)")));
+            return Err((
+                EXIT_BAD_INPUT,
+                format!("--time-budget: {b} (must be a positive number of seconds)"),
+            ));
         }
         params.timing.ga.time_budget = Some(b);
     }
@@ -134,7 +154,12 @@ fn run(cli: &Cli, scenario: &Scenario, cancel: Arc<AtomicBool>) -> Result<(PlanR
 }
 
 /// Plots of the result (a plot that cannot be drawn is a warning, not a failure).
-fn write_plots(cli: &Cli, scenario: &Scenario, result: &PlanResult, samples: Option<&Samples>) -> Vec<PathBuf> {
+fn write_plots(
+    cli: &Cli,
+    scenario: &Scenario,
+    result: &PlanResult,
+    samples: Option<&Samples>,
+) -> Vec<PathBuf> {
     let mut written = Vec::new();
     let mut attempt = |name: &str, r: pumaga_core::Result<()>| match r {
         Ok(()) => written.push(cli.out.join(name)),
@@ -144,14 +169,35 @@ fn write_plots(cli: &Cli, scenario: &Scenario, result: &PlanResult, samples: Opt
     if result.q.is_empty() {
         return written;
     }
-    attempt("scene.png", plot::plot_scene_3d(&problem.model, &problem.scene, &result.q, cli.out.join("scene.png")));
+    attempt(
+        "scene.png",
+        plot::plot_scene_3d(
+            &problem.model,
+            &problem.scene,
+            &result.q,
+            cli.out.join("scene.png"),
+        ),
+    );
     match samples {
-        Some(s) => attempt("profiles.png", plot::plot_joint_profiles(s, &problem.limits, cli.out.join("profiles.png"))),
-        None => attempt("profiles.png", plot::plot_path_profile(&result.q, cli.out.join("profiles.png"))),
+        Some(s) => attempt(
+            "profiles.png",
+            plot::plot_joint_profiles(s, &problem.limits, cli.out.join("profiles.png")),
+        ),
+        None => attempt(
+            "profiles.png",
+            plot::plot_path_profile(&result.q, cli.out.join("profiles.png")),
+        ),
     }
     if !result.history.is_empty() {
-        let label = if result.method == "timing" { "best total time [s]" } else { "best d_s [m]" };
-        attempt("convergence.png", plot::plot_convergence(&result.history, cli.out.join("convergence.png"), label));
+        let label = if result.method == "timing" {
+            "best total time [s]"
+        } else {
+            "best d_s [m]"
+        };
+        attempt(
+            "convergence.png",
+            plot::plot_convergence(&result.history, cli.out.join("convergence.png"), label),
+        );
     }
     written
 }
@@ -166,7 +212,10 @@ fn main() -> ExitCode {
         if n == 0 {
             return fail(EXIT_BAD_INPUT, "--threads: 0 (must be at least 1)");
         }
-        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
             return fail(EXIT_BAD_INPUT, format!("--threads: {e}"));
         }
     }
@@ -212,15 +261,29 @@ fn main() -> ExitCode {
     } else {
         let m = &result.metrics;
         println!("scenario   {} ({})", scenario.name, scenario.path.display());
-        println!("method     {}  seed {}  threads {}", result.method, result.seed, result.threads);
-        println!("solved     {}{}", result.solved, if result.interrupted { " (interrupted)" } else { "" });
+        println!(
+            "method     {}  seed {}  threads {}",
+            result.method, result.seed, result.threads
+        );
+        println!(
+            "solved     {}{}",
+            result.solved,
+            if result.interrupted {
+                " (interrupted)"
+            } else {
+                ""
+            }
+        );
         println!("d_s        {:.4} m", m.d_s);
         println!("d_e        {:.4} m", m.d_e);
         if let Some(te) = m.t_e {
             println!("t_e        {te:.4} s");
         }
         println!("t_c        {:.3} s", m.t_c);
-        println!("clearance  {:.4} m (minimum along the verified motion)", m.min_clearance);
+        println!(
+            "clearance  {:.4} m (minimum along the verified motion)",
+            m.min_clearance
+        );
         println!("configs    {}", m.n_configs);
         println!("written    {}", out_file.display());
         if samples.is_some() {
@@ -233,7 +296,10 @@ fn main() -> ExitCode {
     if result.interrupted {
         ExitCode::from(EXIT_INTERRUPTED)
     } else if !result.solved {
-        fail(EXIT_NO_SOLUTION, result.reason.as_deref().unwrap_or("no solution"))
+        fail(
+            EXIT_NO_SOLUTION,
+            result.reason.as_deref().unwrap_or("no solution"),
+        )
     } else {
         ExitCode::SUCCESS
     }
