@@ -237,14 +237,19 @@ fn main() -> ExitCode {
     if let Err(e) = std::fs::create_dir_all(&cli.out) {
         return fail(EXIT_BAD_INPUT, format!("--out {}: {e}", cli.out.display()));
     }
-    let json = serde_json::json!({
-        "scenario": {
+    // result.json: the scenario first, then the result's own fields (README: "result.json").
+    let mut json = serde_json::Map::new();
+    json.insert(
+        "scenario".into(),
+        serde_json::json!({
             "file": scenario.path.display().to_string(),
             "name": scenario.name,
             "echo": scenario.echo,
-        },
-        "result": result,
-    });
+        }),
+    );
+    if let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(&result) {
+        json.extend(fields);
+    }
     let text = serde_json::to_string_pretty(&json).unwrap_or_default();
     let out_file = cli.out.join("result.json");
     if let Err(e) = std::fs::write(&out_file, &text) {

@@ -1,0 +1,126 @@
+//! The `plan` command line end to end: exit codes, files written, result schema.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn plan(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_plan"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("plan runs")
+}
+
+fn tempdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pumaga-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn path_plan_writes_result_and_plots_and_exits_0() {
+    let out = tempdir("ok");
+    let o = plan(&[
+        "scenarios/default.toml",
+        "--method",
+        "path",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
+    for key in [
+        "scenario",
+        "method",
+        "seed",
+        "threads",
+        "solved",
+        "interrupted",
+        "metrics",
+        "q",
+        "t",
+        "verification",
+        "history",
+    ] {
+        assert!(json.get(key).is_some(), "result.json lacks `{key}`");
+    }
+    assert_eq!(json["method"], "path");
+    assert_eq!(json["solved"], true);
+    assert_eq!(json["verification"]["collision_free"], true);
+    for key in ["d_s", "d_e", "t_c", "t_e", "min_clearance", "n_configs"] {
+        assert!(json["metrics"].get(key).is_some(), "metrics lack `{key}`");
+    }
+    assert!(json["metrics"]["d_s"].as_f64().unwrap() > 3.0);
+    assert!(json["t"].is_null());
+    for f in ["scene.png", "profiles.png", "convergence.png"] {
+        assert!(
+            std::fs::metadata(out.join(f))
+                .map(|m| m.len() > 1000)
+                .unwrap_or(false),
+            "{f} missing"
+        );
+    }
+}
+
+#[test]
+fn timing_method_writes_trajectory_csv() {
+    let out = tempdir("timing");
+    let o = plan(&[
+        "scenarios/thesis/tse_wang.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["method"], "timing");
+    assert_eq!(json["interpolation"], "clamped_cubic");
+    let te = json["metrics"]["t_e"].as_f64().unwrap();
+    assert!(te > 10.0 && te < 17.706, "t_e {te}");
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.starts_with("t,q1,") && header.contains("tau6") && header.ends_with("power6"),
+        "{header}"
+    );
+    assert!(csv.lines().count() > 100);
+}
+
+#[test]
+fn bad_input_exits_2_naming_file_and_key() {
+    let dir = tempdir("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("bad.toml");
+    std::fs::write(
+        &f,
+        "name = \"x\"\nmethod = \"path\"\nunits = { angle = \"grad\", length = \"m\" }\n[robot]\nbuiltin = \"puma560\"\n",
+    )
+    .unwrap();
+    let o = plan(&[f.to_str().unwrap(), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.toml") && err.contains("grad"), "{err}");
+    let o = plan(&["no/such/file.toml", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/file.toml"));
+    let o = plan(&["scenarios/default.toml", "--method", "teleport", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("teleport"));
+}
