@@ -12,7 +12,7 @@ echo "== Python: fresh virtual environment, wheel build, pytest"
 rm -rf .venv
 python3 -m venv .venv
 .venv/bin/python -m pip install --quiet --upgrade pip
-.venv/bin/python -m pip install --quiet "maturin>=1.7,<2" "pytest>=7" "numpy>=1.21"
+.venv/bin/python -m pip install --quiet "maturin>=1.7,<2" "pytest>=7" "numpy>=1.21" "matplotlib>=3.5"
 rm -rf target/wheels
 .venv/bin/maturin build --release --quiet --out target/wheels
 .venv/bin/python -m pip install --quiet --force-reinstall target/wheels/pumaga-*.whl
