@@ -37,6 +37,7 @@ use crate::model::Pose;
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::query;
 use parry3d_f64::shape::{ConvexPolyhedron, Cuboid, Shape, TriMesh};
+use std::mem::MaybeUninit;
 
 type P3 = Point3<f64>;
 type V3 = Vector3<f64>;
@@ -779,42 +780,44 @@ struct SegmentLanes {
     /// Midpoint and half length.
     m: V3L,
     h: V,
+    /// Per world coordinate, min and max of a and b (the segment's bounding box).
+    lo: V3L,
+    hi: V3L,
 }
 
 impl SegmentLanes {
-    /// All lanes: the zero-length segment at the origin.
+    /// Lane `l` holds segment `ends[l]`; also returns per lane whether the bounds apply to it:
+    /// false for non-finite or absurdly large coordinates (its pairs are then evaluated
+    /// exactly). With |a|, |b| < 1e100 every bound is finite (no NaN), and its round-off
+    /// stays far below [`PRUNE_SLACK`] for coordinates up to 1e5 m.
     #[inline(always)]
-    fn zero() -> SegmentLanes {
-        let z = V::splat(0.0);
-        SegmentLanes {
-            a: [z; 3],
-            b: [z; 3],
-            d: [z; 3],
-            inv_dd: z,
-            m: [z; 3],
-            h: z,
-        }
-    }
-
-    /// Sets lane `l` to segment [a, b]; returns whether the bounds apply to it: false for
-    /// non-finite or absurdly large coordinates (its pairs are then evaluated exactly).
-    /// With |a|, |b| < 1e100 every bound is finite (no NaN), and its round-off stays far
-    /// below [`PRUNE_SLACK`] for coordinates up to 1e5 m.
-    #[inline(always)]
-    fn set(&mut self, l: usize, a: &P3, b: &P3) -> bool {
-        let d = b - a;
-        let dd = d.norm_squared();
-        let m = nalgebra::center(a, b);
-        for j in 0..3 {
-            self.a[j].0[l] = a[j];
-            self.b[j].0[l] = b[j];
-            self.d[j].0[l] = d[j];
-            self.m[j].0[l] = m[j];
-        }
+    fn of(ends: &[(P3, P3); LANES]) -> (SegmentLanes, [bool; LANES]) {
+        let coord = |f: &dyn Fn(&(P3, P3)) -> f64| V(std::array::from_fn(|l| f(&ends[l])));
+        let a: V3L = std::array::from_fn(|j| coord(&|e| e.0[j]));
+        let b: V3L = std::array::from_fn(|j| coord(&|e| e.1[j]));
+        let d = sub_l(&b, &a);
+        let dd = dot_l(&d, &d);
+        let m: V3L = std::array::from_fn(|j| (a[j] + b[j]) * 0.5);
+        let lo: V3L = std::array::from_fn(|j| a[j].min(b[j]));
+        let hi: V3L = std::array::from_fn(|j| a[j].max(b[j]));
         // A segment shorter than 1e-100 m is a point (t is then arbitrary in [0, 1]).
-        self.inv_dd.0[l] = 1.0 / dd.max(1e-200);
-        self.h.0[l] = 0.5 * dd.sqrt();
-        a.coords.norm_squared() < 1e200 && b.coords.norm_squared() < 1e200
+        let inv_dd = V::splat(1.0) / dd.max(V::splat(1e-200));
+        let h = dd.sqrt() * 0.5;
+        let bounded =
+            ends.map(|(a, b)| a.coords.norm_squared() < 1e200 && b.coords.norm_squared() < 1e200);
+        (
+            SegmentLanes {
+                a,
+                b,
+                d,
+                inv_dd,
+                m,
+                h,
+                lo,
+                hi,
+            },
+            bounded,
+        )
     }
 }
 
@@ -836,6 +839,21 @@ enum LowerBound {
         z1: f64,
         radius: f64,
     },
+    /// A capsule whose axis is the world axis `k` (up to sign): core {c : c_k ∈ [z0, z1],
+    /// (c_i, c_j) = p0} with (i, j) the other two axes. As `Axis` in world coordinates: the
+    /// distance of p0 to the segment's projection on the (i, j) plane, combined with the gap
+    /// between [min, max] of the segment's k coordinate and [z0, z1]; minus `radius`.
+    AxisAligned {
+        ijk: [usize; 3],
+        p0: [f64; 2],
+        z0: f64,
+        z1: f64,
+        radius: f64,
+    },
+    /// A plate whose parallelogram is an axis-aligned rectangle (edges along world axes): the
+    /// box [lo, hi] (zero thickness along the normal) contains it; as `Flat` with the world
+    /// axes (the projections are the coordinates, no products).
+    Aabb { lo: A3, hi: A3, radius: f64 },
     /// A plate: its parallelogram lies in the flat oriented box (orthonormal `axes`, centre
     /// coordinates `offsets` = axis·centre, `half` extents, `half[2]` ≈ 0 along the normal).
     /// The squared distance of a segment to a box is at least the sum over the axes of the
@@ -893,6 +911,19 @@ impl LowerBound {
             Obstacle::Capsule(c) => {
                 let w = c.b - c.a;
                 let len = w.norm();
+                // Exactly along a world axis: the other two coordinates of a and b agree.
+                let along: Vec<usize> = (0..3).filter(|&j| w[j] != 0.0).collect();
+                if along.len() == 1 {
+                    let k = along[0];
+                    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                    return LowerBound::AxisAligned {
+                        ijk: [i, j, k],
+                        p0: [c.a[i], c.a[j]],
+                        z0: c.a[k].min(c.b[k]),
+                        z1: c.a[k].max(c.b[k]),
+                        radius: c.radius,
+                    };
+                }
                 if len > 1e-100 {
                     let u = w / len;
                     let z0 = u.dot(&c.a.coords);
@@ -909,6 +940,24 @@ impl LowerBound {
                         c: nalgebra::center(&c.a, &c.b).coords.into(),
                         radius: c.radius + 0.5 * len,
                     }
+                }
+            }
+            Obstacle::Plate(p)
+                if [p.u, p.v]
+                    .iter()
+                    .all(|e| e.iter().filter(|&&x| x != 0.0).count() == 1) =>
+            {
+                // Edges along world axes: the corners' bounding box is the flat box.
+                let cs = p.corners_exact();
+                let margin = 1e-12 * p.u.norm().max(p.v.norm());
+                let lo = [0, 1, 2]
+                    .map(|j| cs.iter().map(|c| c[j]).fold(f64::INFINITY, f64::min) - margin);
+                let hi = [0, 1, 2]
+                    .map(|j| cs.iter().map(|c| c[j]).fold(f64::NEG_INFINITY, f64::max) + margin);
+                LowerBound::Aabb {
+                    lo,
+                    hi,
+                    radius: p.half_thickness,
                 }
             }
             Obstacle::Plate(p) => {
@@ -975,6 +1024,34 @@ impl LowerBound {
                 let t = (dot_l(&w, &dp) / dot_l(&dp, &dp).max(V::splat(1e-200))).unit_clamp();
                 let e = sub_scaled_l(&w, &dp, t);
                 (dot_l(&e, &e) + gap * gap).sqrt() - *radius
+            }
+            LowerBound::AxisAligned {
+                ijk: [i, j, k],
+                p0,
+                z0,
+                z1,
+                radius,
+            } => {
+                let (i, j, k) = (*i, *j, *k);
+                let gap = (s.lo[k] - *z1)
+                    .max(V::splat(*z0) - s.hi[k])
+                    .max(V::splat(0.0));
+                let (wi, wj) = (V::splat(p0[0]) - s.a[i], V::splat(p0[1]) - s.a[j]);
+                let (di, dj) = (s.d[i], s.d[j]);
+                let t =
+                    ((wi * di + wj * dj) / (di * di + dj * dj).max(V::splat(1e-200))).unit_clamp();
+                let (ei, ej) = (wi - di * t, wj - dj * t);
+                (ei * ei + ej * ej + gap * gap).sqrt() - *radius
+            }
+            LowerBound::Aabb { lo, hi, radius } => {
+                let mut g2 = V::splat(0.0);
+                for j in 0..3 {
+                    let g = (s.lo[j] - hi[j])
+                        .max(V::splat(lo[j]) - s.hi[j])
+                        .max(V::splat(0.0));
+                    g2 = g2 + g * g;
+                }
+                g2.sqrt() - *radius
             }
             LowerBound::Flat {
                 axes,
@@ -1060,8 +1137,8 @@ impl Scene {
     /// the bounding box of a plate's parallelogram or of a box, the bounding sphere for hulls
     /// and meshes. Panics if `k` is out of range.
     pub fn lower_bound(&self, k: usize, a: &P3, b: &P3) -> f64 {
-        let mut s = SegmentLanes::zero();
-        if !s.set(0, a, b) {
+        let (s, bounded) = SegmentLanes::of(&[(*a, *b); LANES]);
+        if !bounded[0] {
             return f64::NEG_INFINITY;
         }
         self.lower[k].eval(&s, &self.bounds[k]).0[0]
@@ -1086,9 +1163,8 @@ impl Scene {
         {
             if !matches!(lb, LowerBound::Point { .. }) {
                 let (s, bounded) = lanes.get_or_insert_with(|| {
-                    let mut s = SegmentLanes::zero();
-                    let bounded = s.set(0, a, b);
-                    (s, bounded)
+                    let (s, bounded) = SegmentLanes::of(&[(*a, *b); LANES]);
+                    (s, bounded[0])
                 });
                 if *bounded && lb.eval(s, bs).0[0] >= best + PRUNE_SLACK {
                     continue;
@@ -1141,55 +1217,67 @@ impl Scene {
             return best;
         }
         let rows = groups * no;
-        let mut ends = [(P3::origin(), P3::origin(), 0.0f64); MAX_STACK_SEGMENTS];
         // Lower bounds of `distance − r`: row g * no + k holds obstacle k against segments
         // g * LANES + l; padding lanes (segment index ≥ n) hold +∞, unbounded segments −∞.
-        let mut lbs = [V::splat(0.0); MAX_STACK_ROWS];
+        // Only rows[..rows] are written and read: no zeroing of the whole array.
+        let mut lbs = [const { MaybeUninit::<V>::uninit() }; MAX_STACK_ROWS];
+        let mut rowmin = [const { MaybeUninit::<f64>::uninit() }; MAX_STACK_ROWS];
+        let min_lanes = |x: &V| {
+            let x = &x.0;
+            fmin(fmin(x[0], x[1]), fmin(x[2], x[3]))
+        };
         for g in 0..groups {
-            let mut lanes = SegmentLanes::zero();
-            let mut radius = V::splat(0.0);
-            let mut unbounded = [false; LANES];
             let real = (n - g * LANES).min(LANES);
-            for l in 0..real {
-                let i = g * LANES + l;
-                let (a, b, r) = segment(i);
-                unbounded[l] = !lanes.set(l, &a, &b);
-                ends[i] = (a, b, r);
-                radius.0[l] = r;
+            // Padding lanes repeat the group's last segment (their rows are set to +∞).
+            let ends: [(P3, P3, f64); LANES] =
+                std::array::from_fn(|l| segment(g * LANES + l.min(real - 1)));
+            let (lanes, bounded) = SegmentLanes::of(&ends.map(|(a, b, _)| (a, b)));
+            let radius = V(ends.map(|e| e.2));
+            // +∞ for padding lanes, −∞ for unbounded ones, else 0 (added to the bounds).
+            let mut fix = V::splat(0.0);
+            for l in 0..LANES {
+                if l >= real {
+                    fix.0[l] = f64::INFINITY;
+                } else if !bounded[l] {
+                    fix.0[l] = f64::NEG_INFINITY;
+                }
             }
+            let fixed = fix != V::splat(0.0);
             let out = &mut lbs[g * no..(g + 1) * no];
-            for ((row, lb), bs) in out.iter_mut().zip(&self.lower).zip(&self.bounds) {
+            let outmin = &mut rowmin[g * no..(g + 1) * no];
+            for (((row, m), lb), bs) in out
+                .iter_mut()
+                .zip(outmin.iter_mut())
+                .zip(&self.lower)
+                .zip(&self.bounds)
+            {
                 // One arm per variant: the match stays outside the vectorised code.
-                *row = match lb {
+                let mut v = match lb {
                     LowerBound::Point { .. } => lb.eval(&lanes, bs),
                     LowerBound::Axis { .. } => lb.eval(&lanes, bs),
+                    LowerBound::AxisAligned { .. } => lb.eval(&lanes, bs),
+                    LowerBound::Aabb { .. } => lb.eval(&lanes, bs),
                     LowerBound::Flat { .. } => lb.eval(&lanes, bs),
                     LowerBound::Solid { .. } => lb.eval(&lanes, bs),
                     LowerBound::Ball => lb.eval(&lanes, bs),
                     LowerBound::None => V::splat(f64::NEG_INFINITY),
                 } - radius;
-            }
-            for row in out.iter_mut() {
-                for l in real..LANES {
-                    row.0[l] = f64::INFINITY;
-                }
-            }
-            if unbounded.iter().any(|&u| u) {
-                for row in out.iter_mut() {
-                    for l in (0..real).filter(|&l| unbounded[l]) {
-                        row.0[l] = f64::NEG_INFINITY;
+                if fixed {
+                    for l in 0..LANES {
+                        if fix.0[l] != 0.0 {
+                            v.0[l] = fix.0[l];
+                        }
                     }
                 }
+                row.write(v);
+                m.write(min_lanes(&v));
             }
         }
-        let min_lanes = |x: &V| {
-            let x = &x.0;
-            fmin(fmin(x[0], x[1]), fmin(x[2], x[3]))
-        };
-        let mut rowmin = [0.0f64; MAX_STACK_ROWS];
-        for (m, row) in rowmin.iter_mut().zip(&lbs[..rows]) {
-            *m = min_lanes(row);
-        }
+        // SAFETY: every row g * no + k < rows was written above (g < groups, k < no).
+        let lbs: &mut [V] =
+            unsafe { &mut *(&mut lbs[..rows] as *mut [MaybeUninit<V>] as *mut [V]) };
+        let rowmin: &mut [f64] =
+            unsafe { &mut *(&mut rowmin[..rows] as *mut [MaybeUninit<f64>] as *mut [f64]) };
         // Exact evaluations in increasing order of the bounds (an evaluated pair's bound
         // becomes +∞); the first one is evaluated unconditionally.
         let mut best: Option<(usize, usize, Proximity)> = None;
@@ -1214,8 +1302,8 @@ impl Scene {
             }
             let (g, k) = (j / no, j % no);
             let i = g * LANES + l;
-            let (a, b, r) = &ends[i];
-            let p = self.obstacles[k].proximity(a, b);
+            let (a, b, r) = segment(i);
+            let p = self.obstacles[k].proximity(&a, &b);
             if best.is_none() || p.distance - r < best_d {
                 best_d = p.distance - r;
                 best = Some((i, k, p));
@@ -1574,7 +1662,28 @@ mod tests {
             )
         };
         (0..n)
-            .map(|_| match rng.random_range(0..6) {
+            .map(|_| match rng.random_range(0..8) {
+                // Axis-aligned capsules and plates (their own lower bounds).
+                6 => {
+                    let a = pt(rng, 1.0);
+                    let mut b = a;
+                    b[rng.random_range(0..3)] += rng.random_range(-2.0..2.0);
+                    Obstacle::capsule(a, b, rng.random_range(0.01..0.3)).unwrap()
+                }
+                7 => {
+                    let c0 = pt(rng, 1.0);
+                    let k = rng.random_range(0..3);
+                    let (mut u, mut v) = (V3::zeros(), V3::zeros());
+                    u[(k + 1) % 3] =
+                        rng.random_range(0.05..1.5) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                    v[(k + 2) % 3] =
+                        rng.random_range(0.05..1.5) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                    Obstacle::plate_from_corners(
+                        [c0, c0 + u, c0 + u + v, c0 + v],
+                        rng.random_range(0.001..0.05),
+                    )
+                    .unwrap()
+                }
                 0 => Obstacle::sphere(pt(rng, 1.0), rng.random_range(0.01..0.3)).unwrap(),
                 1 => {
                     let a = pt(rng, 1.0);
