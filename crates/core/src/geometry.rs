@@ -803,8 +803,8 @@ impl SegmentLanes {
         // A segment shorter than 1e-100 m is a point (t is then arbitrary in [0, 1]).
         let inv_dd = V::splat(1.0) / dd.max(V::splat(1e-200));
         let h = dd.sqrt() * 0.5;
-        let bounded =
-            ends.map(|(a, b)| a.coords.norm_squared() < 1e200 && b.coords.norm_squared() < 1e200);
+        let (aa, bb) = (dot_l(&a, &a), dot_l(&b, &b));
+        let bounded = std::array::from_fn(|l| aa.0[l] < 1e200 && bb.0[l] < 1e200);
         (
             SegmentLanes {
                 a,
@@ -994,6 +994,51 @@ impl LowerBound {
             }
             Obstacle::ConvexHull(_) | Obstacle::Mesh(_) => LowerBound::Ball,
         }
+    }
+
+    /// A finer bound than [`LowerBound::eval`] for one segment, for the flat boxes (plates):
+    /// the least of the box-gap bounds of the segment's four quarters (every point of the
+    /// segment lies in one of them; each quarter's projections are narrower, so its gaps are
+    /// wider); −∞ for the other obstacles (NaN for non-finite segments: never prunes).
+    #[inline]
+    fn refined(&self, a: &P3, b: &P3) -> f64 {
+        // Projections of a and b on the box axes and the box intervals.
+        let (sa, sb, lo, hi, radius) = match self {
+            LowerBound::Aabb { lo, hi, radius } => {
+                (a.coords.into(), b.coords.into(), *lo, *hi, *radius)
+            }
+            LowerBound::Flat {
+                axes,
+                offsets,
+                half,
+                radius,
+            } => {
+                let pa: A3 = std::array::from_fn(|j| {
+                    axes[j][0] * a[0] + axes[j][1] * a[1] + axes[j][2] * a[2] - offsets[j]
+                });
+                let pb: A3 = std::array::from_fn(|j| {
+                    axes[j][0] * b[0] + axes[j][1] * b[1] + axes[j][2] * b[2] - offsets[j]
+                });
+                (pa, pb, half.map(|h| -h), *half, *radius)
+            }
+            _ => return f64::NEG_INFINITY,
+        };
+        let sa: A3 = sa;
+        let sb: A3 = sb;
+        const PIECES: usize = 4;
+        let mut least = f64::INFINITY;
+        for q in 0..PIECES {
+            let (t0, t1) = (q as f64 / PIECES as f64, (q + 1) as f64 / PIECES as f64);
+            let mut g2 = 0.0;
+            for j in 0..3 {
+                let w = sb[j] - sa[j];
+                let (x0, x1) = (sa[j] + w * t0, sa[j] + w * t1);
+                let g = (x0.min(x1) - hi[j]).max(lo[j] - x0.max(x1)).max(0.0);
+                g2 += g * g;
+            }
+            least = least.min(g2);
+        }
+        least.sqrt() - radius
     }
 
     /// The lower bound for each lane's segment (`bs`: the obstacle's bounding sphere).
@@ -1233,16 +1278,23 @@ impl Scene {
                 std::array::from_fn(|l| segment(g * LANES + l.min(real - 1)));
             let (lanes, bounded) = SegmentLanes::of(&ends.map(|(a, b, _)| (a, b)));
             let radius = V(ends.map(|e| e.2));
-            // +∞ for padding lanes, −∞ for unbounded ones, else 0 (added to the bounds).
-            let mut fix = V::splat(0.0);
-            for l in 0..LANES {
+            // Padding lanes become +∞ (max with `pad`), unbounded ones −∞ (min with `unb`);
+            // NaN bounds of unbounded lanes are replaced too (`max`/`min` return the second
+            // operand when the comparison fails).
+            let pad = V(std::array::from_fn(|l| {
                 if l >= real {
-                    fix.0[l] = f64::INFINITY;
-                } else if !bounded[l] {
-                    fix.0[l] = f64::NEG_INFINITY;
+                    f64::INFINITY
+                } else {
+                    f64::NEG_INFINITY
                 }
-            }
-            let fixed = fix != V::splat(0.0);
+            }));
+            let unb = V(std::array::from_fn(|l| {
+                if l < real && !bounded[l] {
+                    f64::NEG_INFINITY
+                } else {
+                    f64::INFINITY
+                }
+            }));
             let out = &mut lbs[g * no..(g + 1) * no];
             let outmin = &mut rowmin[g * no..(g + 1) * no];
             for (((row, m), lb), bs) in out
@@ -1252,7 +1304,7 @@ impl Scene {
                 .zip(&self.bounds)
             {
                 // One arm per variant: the match stays outside the vectorised code.
-                let mut v = match lb {
+                let v = match lb {
                     LowerBound::Point { .. } => lb.eval(&lanes, bs),
                     LowerBound::Axis { .. } => lb.eval(&lanes, bs),
                     LowerBound::AxisAligned { .. } => lb.eval(&lanes, bs),
@@ -1262,13 +1314,7 @@ impl Scene {
                     LowerBound::Ball => lb.eval(&lanes, bs),
                     LowerBound::None => V::splat(f64::NEG_INFINITY),
                 } - radius;
-                if fixed {
-                    for l in 0..LANES {
-                        if fix.0[l] != 0.0 {
-                            v.0[l] = fix.0[l];
-                        }
-                    }
-                }
+                let v = v.max(pad).min(unb);
                 row.write(v);
                 m.write(min_lanes(&v));
             }
@@ -1280,36 +1326,65 @@ impl Scene {
             unsafe { &mut *(&mut rowmin[..rows] as *mut [MaybeUninit<f64>] as *mut [f64]) };
         // Exact evaluations in increasing order of the bounds (an evaluated pair's bound
         // becomes +∞); the first one is evaluated unconditionally.
-        let mut best: Option<(usize, usize, Proximity)> = None;
+        type Best = Option<(usize, usize, Proximity)>;
+        let evaluate =
+            |j: usize, lbs: &mut [V], rowmin: &mut [f64], best: &mut Best, best_d: &mut f64| {
+                // The least lane (the first on ties; lane 0, always a real segment, unless
+                // another is strictly less).
+                let mut l = 0;
+                for q in 1..LANES {
+                    if lbs[j].0[q] < lbs[j].0[l] {
+                        l = q;
+                    }
+                }
+                lbs[j].0[l] = f64::INFINITY;
+                rowmin[j] = min_lanes(&lbs[j]);
+                let (g, k) = (j / no, j % no);
+                let i = g * LANES + l;
+                let (a, b, r) = segment(i);
+                // A finer bound for the flat boxes, before the exact query.
+                if best.is_some() && self.lower[k].refined(&a, &b) - r >= *best_d + PRUNE_SLACK {
+                    return;
+                }
+                let p = self.obstacles[k].proximity(&a, &b);
+                if best.is_none() || p.distance - r < *best_d {
+                    *best_d = p.distance - r;
+                    *best = Some((i, k, p));
+                }
+            };
+        let mut best: Best = None;
         let mut best_d = f64::INFINITY;
+        let mut j = 0;
+        for q in 1..rows {
+            if rowmin[q] < rowmin[j] {
+                j = q;
+            }
+        }
+        evaluate(j, lbs, rowmin, &mut best, &mut best_d);
+        // Only the rows whose bound is below the first distance can hold the minimum (the
+        // best distance only decreases).
+        let mut cand = [0u8; MAX_STACK_ROWS];
+        let mut nc = 0;
+        for q in 0..rows {
+            if rowmin[q] < best_d + PRUNE_SLACK {
+                cand[nc] = q as u8;
+                nc += 1;
+            }
+        }
         loop {
-            let mut j = 0;
-            for q in 1..rows {
-                if rowmin[q] < rowmin[j] {
+            let mut j = usize::MAX;
+            let mut least = best_d + PRUNE_SLACK;
+            for &q in &cand[..nc] {
+                let q = q as usize;
+                if rowmin[q] < least {
+                    least = rowmin[q];
                     j = q;
                 }
             }
-            if best.is_some() && !(rowmin[j] < best_d + PRUNE_SLACK) {
+            if j == usize::MAX {
                 break;
             }
-            // The least lane (the first on ties; lane 0, always a real segment, unless
-            // another is strictly less).
-            let mut l = 0;
-            for q in 1..LANES {
-                if lbs[j].0[q] < lbs[j].0[l] {
-                    l = q;
-                }
-            }
-            let (g, k) = (j / no, j % no);
-            let i = g * LANES + l;
-            let (a, b, r) = segment(i);
-            let p = self.obstacles[k].proximity(&a, &b);
-            if best.is_none() || p.distance - r < best_d {
-                best_d = p.distance - r;
-                best = Some((i, k, p));
-            }
-            lbs[j].0[l] = f64::INFINITY;
-            rowmin[j] = min_lanes(&lbs[j]);
+            evaluate(j, lbs, rowmin, &mut best, &mut best_d);
         }
         best
     }
