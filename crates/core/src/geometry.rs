@@ -1235,7 +1235,9 @@ impl Scene {
     /// scene or no segments. The lower bound ([`Scene::lower_bound`]) of every pair first
     /// (kept on the stack, computed for LANES segments at once); then the pairs are
     /// evaluated exactly in increasing order of their bounds until the next bound reaches
-    /// the best distance so far. Same minimum as a brute-force loop over
+    /// the best distance so far (a plate pair is first re-checked against the finer
+    /// quarter-segment bound). Only the rows below the first exact distance are revisited.
+    /// Same minimum as a brute-force loop over
     /// [`Obstacle::proximity`]. Allocation-free.
     #[inline]
     pub fn closest_of_segments<F>(&self, n: usize, segment: F) -> Option<(usize, usize, Proximity)>
