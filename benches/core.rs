@@ -69,6 +69,32 @@ fn collision_benches(c: &mut Criterion) {
     c.bench_function("clearance_puma560_10_primitives", |b| {
         b.iter(|| black_box(collision::clearance(&m, black_box(&d), &scene)))
     });
+    // The same relative geometry with nothing axis-aligned: scene and robot base turned 30°.
+    let angle = 30f64.to_radians();
+    let scene_r = pumaga_bench::ten_primitives_rotated(angle);
+    let mut mr = puma560();
+    mr.base = pumaga_core::Pose::from_parts(
+        pumaga_core::nalgebra::Translation3::identity(),
+        pumaga_core::nalgebra::Rotation3::from_axis_angle(
+            &pumaga_core::nalgebra::Vector3::z_axis(),
+            angle,
+        ),
+    );
+    let mut dr = Data::new(&mr);
+    kinematics::forward_unchecked(&mr, &mut dr, &q);
+    let (c0, c1) = (
+        collision::clearance(&m, &d, &scene),
+        collision::clearance(&mr, &dr, &scene_r),
+    );
+    assert!(
+        (c0.distance - c1.distance).abs() < 1e-9,
+        "{} vs {}",
+        c0.distance,
+        c1.distance
+    );
+    c.bench_function("clearance_puma560_10_primitives_rotated", |b| {
+        b.iter(|| black_box(collision::clearance(&mr, black_box(&dr), &scene_r)))
+    });
     c.bench_function("fk_and_clearance_puma560_10_primitives", |b| {
         b.iter(|| {
             kinematics::forward_unchecked(&m, &mut d, black_box(&q));

@@ -64,6 +64,30 @@ pub fn ten_primitives() -> Scene {
     Scene::new(o).unwrap()
 }
 
+/// [`ten_primitives`] turned by `angle` about the world z axis (so that no cylisphere or plate
+/// is axis-aligned any more); with the robot's base turned by the same angle the relative
+/// geometry, and so the clearance, is that of the original.
+pub fn ten_primitives_rotated(angle: f64) -> Scene {
+    let r = pumaga_core::nalgebra::Rotation3::from_axis_angle(
+        &pumaga_core::nalgebra::Vector3::z_axis(),
+        angle,
+    );
+    let o = ten_primitives()
+        .obstacles()
+        .iter()
+        .map(|o| match o {
+            Obstacle::Sphere(s) => Obstacle::sphere(r * s.center, s.radius).unwrap(),
+            Obstacle::Capsule(c) => Obstacle::capsule(r * c.a, r * c.b, c.radius).unwrap(),
+            Obstacle::Plate(p) => {
+                Obstacle::plate_from_corners(p.corners().map(|c| r * c), p.half_thickness())
+                    .unwrap()
+            }
+            _ => unreachable!("the fixture has spheres, capsules and plates only"),
+        })
+        .collect();
+    Scene::new(o).unwrap()
+}
+
 /// Example 1's three spheres.
 pub fn three_spheres() -> Scene {
     Scene::new(vec![

@@ -41,7 +41,7 @@ def run(scenario, seed, threads):
         if p.returncode not in (0, 3):
             sys.exit(f"{' '.join(cmd)} failed ({p.returncode}): {p.stderr}")
         wall, rss_kb = p.stderr.strip().splitlines()[-1].split()
-        r = json.loads(p.stdout)["result"]
+        r = json.loads(p.stdout)
         return {
             "solved": r["solved"] and r["verification"]["collision_free"],
             "d_s": r["metrics"]["d_s"],
