@@ -36,7 +36,7 @@ use crate::error::{Error, Result};
 use crate::model::Pose;
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::query;
-use parry3d_f64::shape::{ConvexPolyhedron, Cuboid, Shape, TriMesh};
+use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh};
 use std::mem::MaybeUninit;
 
 type P3 = Point3<f64>;
@@ -1679,8 +1679,7 @@ pub fn segment_box(a: &P3, b: &P3, x: &BoxObstacle) -> Proximity {
         }
     }
     if separated {
-        let cub = Cuboid::new(x.half_extents);
-        return parry_proximity(a, b, &pa, &pb, &cub, Some(&x.pose));
+        return segment_box_separated(a, b, &pa, &pb, x);
     }
     let (depth, n, t) = best;
     // The witness on the segment: its extreme point along −n (an endpoint; for an axis
@@ -1693,6 +1692,70 @@ pub fn segment_box(a: &P3, b: &P3, x: &BoxObstacle) -> Proximity {
         on_obstacle: on_segment + n_world * depth,
         t,
         normal: n_world,
+    }
+}
+
+/// Exact distance between a segment and a box it does not intersect (box frame: `pa`, `pb`).
+/// The closest pair has an endpoint of the segment or a point of a box edge among its two
+/// points (a face-interior witness with an interior segment point means the segment is
+/// parallel to that face, and sliding along it reaches an endpoint or an edge at the same
+/// distance), so the minimum over the two endpoint–box distances and the twelve
+/// segment–edge distances is exact.
+fn segment_box_separated(a: &P3, b: &P3, pa: &P3, pb: &P3, x: &BoxObstacle) -> Proximity {
+    let he = x.half_extents;
+    let clamp = |p: &P3| {
+        P3::new(
+            p.x.clamp(-he.x, he.x),
+            p.y.clamp(-he.y, he.y),
+            p.z.clamp(-he.z, he.z),
+        )
+    };
+    // (squared distance, t on the segment, point on the segment, point on the box), box frame.
+    let mut best = (f64::INFINITY, 0.0, *pa, *pa);
+    for (t, p) in [(0.0, pa), (1.0, pb)] {
+        let c = clamp(p);
+        let d2 = (p - c).norm_squared();
+        if d2 < best.0 {
+            best = (d2, t, *p, c);
+        }
+    }
+    let corner = |i: usize, j: usize, k: usize| {
+        P3::new(
+            if i == 0 { -he.x } else { he.x },
+            if j == 0 { -he.y } else { he.y },
+            if k == 0 { -he.z } else { he.z },
+        )
+    };
+    for u in 0..2 {
+        for v in 0..2 {
+            for (e0, e1) in [
+                (corner(0, u, v), corner(1, u, v)),
+                (corner(u, 0, v), corner(u, 1, v)),
+                (corner(u, v, 0), corner(u, v, 1)),
+            ] {
+                let (t, _, c1, c2) = closest_segment_segment(pa, pb, &e0, &e1);
+                let d2 = (c1 - c2).norm_squared();
+                if d2 < best.0 {
+                    best = (d2, t, c1, c2);
+                }
+            }
+        }
+    }
+    let (d2, t, _, c) = best;
+    let distance = d2.sqrt();
+    let on_segment = a + (b - a) * t;
+    let on_obstacle = x.pose * c;
+    let normal = if distance > 0.0 {
+        (on_segment - on_obstacle) / distance
+    } else {
+        V3::zeros()
+    };
+    Proximity {
+        distance,
+        on_segment,
+        on_obstacle,
+        t,
+        normal,
     }
 }
 
@@ -1714,6 +1777,11 @@ pub fn segment_mesh(a: &P3, b: &P3, m: &Mesh) -> Proximity {
 /// envelope theorem this holds whatever the obstacle witness does as t varies, provided the
 /// minimising pair is unique. Writes zeros and returns `false` when the normal is undefined
 /// (the segment touches the obstacle core).
+///
+/// Limitation: for a segment that penetrates a box, hull or mesh, the depth comes from a
+/// separating axis that may itself turn with the segment (an edge × segment axis); this formula
+/// then ignores the axis' rotation and is only approximate. It is exact for separated boxes and
+/// for spheres, cylispheres and plates, penetrating or not.
 #[inline]
 pub fn distance_gradient(prox: &Proximity, ja: &[V3], jb: &[V3], out: &mut [f64]) -> bool {
     debug_assert!(ja.len() == out.len() && jb.len() == out.len());

@@ -508,8 +508,11 @@ proptest! {
         };
         let d0 = dist(&mut d, &q);
         let prox = obs.proximity(&d.points[s.a], &d.points[s.b]);
-        // Stay away from the non-smooth set where the axis touches the core.
-        prop_assume!(prox.normal.norm() > 0.5 && d0 > -0.005);
+        // Stay away from the non-smooth set where the axis touches the core. A box's
+        // penetration depth comes from a separating axis that may turn with the segment, where
+        // `distance_gradient` is documented as approximate: boxes are checked while separated.
+        let penetration_ok = !matches!(obs, Obstacle::Box(_));
+        prop_assume!(prox.normal.norm() > 0.5 && d0 > if penetration_ok { -0.005 } else { 1e-4 });
         let mut ja = [Vector3::zeros(); 6];
         let mut jb = [Vector3::zeros(); 6];
         kinematics::point_jacobian(&m, &d, s.a, &mut ja);
