@@ -10,6 +10,7 @@
 pub mod adjacency;
 pub mod engine;
 pub mod path;
+pub mod planner;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod problem;
@@ -21,5 +22,6 @@ pub mod timing;
 pub mod workspace;
 
 pub use path::RunControl;
+pub use planner::{plan, Method, PlannerParams};
 pub use problem::{Limits, PlanningProblem};
 pub use result::{Metrics, PlanResult, Verification};

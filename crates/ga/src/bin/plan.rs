@@ -7,13 +7,11 @@
 //! Exit codes: 0 solved, 2 bad input, 3 no solution, 130 interrupted.
 
 use clap::Parser;
-use pumaga_ga::path::{plan_path, RunControl};
+use pumaga_ga::planner::{plan, sample_result, Method};
 use pumaga_ga::plot;
 use pumaga_ga::sampling::Samples;
 use pumaga_ga::scenario::{load_scenario, Scenario};
-use pumaga_ga::timed::{plan_indirect, time_configurations};
-use pumaga_ga::timing::ClampedSpline;
-use pumaga_ga::PlanResult;
+use pumaga_ga::{PlanResult, RunControl};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -107,7 +105,9 @@ fn run(
         .unwrap_or_else(|| scenario.method.clone());
     let seed = cli.seed.unwrap_or(scenario.seed);
     let bad = |e: pumaga_core::Error| (EXIT_BAD_INPUT, e.to_string());
-    let mut params = scenario.planner_params().map_err(bad)?;
+    let method = Method::parse("--method", &method)
+        .map_err(|e| (EXIT_BAD_INPUT, format!("{}: {e}", scenario.path.display())))?;
+    let params = scenario.planner_params().map_err(bad)?;
     if let Some(b) = cli.time_budget {
         if !(b.is_finite() && b > 0.0) {
             return Err((
@@ -115,7 +115,6 @@ fn run(
                 format!("--time-budget: {b} (must be a positive number of seconds)"),
             ));
         }
-        params.timing.ga.time_budget = Some(b);
     }
     let control = RunControl {
         seed,
@@ -124,32 +123,16 @@ fn run(
         progress: progress_reporter(cli.quiet, params.path.ga.max_generations),
     };
     let problem = &scenario.problem;
-    let result = match method.as_str() {
-        "path" => plan_path(problem, &params.path, &control).map_err(bad)?,
-        "indirect" => plan_indirect(problem, &params.path, &params.timing, &control).map_err(bad)?,
-        "timing" => {
-            let knots = scenario
-                .knots
-                .clone()
-                .unwrap_or_else(|| vec![problem.start.clone(), problem.goal.clone()]);
-            time_configurations(problem, &knots, &params.timing, seed, Some(cancel)).map_err(bad)?
-        }
-        other => {
-            return Err((
-                EXIT_BAD_INPUT,
-                format!("{}: method `{other}` is not available in this build (available: path, indirect, timing)", scenario.path.display()),
-            ))
-        }
-    };
-    // Timed results: sample the spline again for trajectory.csv.
-    let samples = match (&result.t, result.solved || result.interrupted) {
-        (Some(t), true) if result.q.len() == t.len() && t.len() >= 2 => {
-            let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-            let spline = ClampedSpline::new(&result.q, &h).map_err(bad)?;
-            Some(Samples::from_spline(&problem.model, &spline, 1001).map_err(bad)?)
-        }
-        _ => None,
-    };
+    let result = plan(
+        problem,
+        method,
+        &params,
+        scenario.knots.as_deref(),
+        &control,
+    )
+    .map_err(bad)?;
+    // Timed results: sample the trajectory again for trajectory.csv.
+    let samples = sample_result(&problem.model, &result, 1001).map_err(bad)?;
     Ok((result, samples))
 }
 

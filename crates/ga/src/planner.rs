@@ -1,0 +1,126 @@
+//! One entry point for every planning method (OMPL style: a [`PlanningProblem`] apart from
+//! the planner and its termination condition; every method returns the same [`PlanResult`]).
+//! The `plan` binary and the Python module both dispatch through [`plan`].
+
+use crate::path::{plan_path, RunControl};
+use crate::problem::PlanningProblem;
+use crate::result::PlanResult;
+use crate::sampling::Samples;
+pub use crate::scenario::PlannerParams;
+use crate::timed::{plan_indirect, time_configurations};
+use crate::timing::ClampedSpline;
+use pumaga_core::{Error, Model, Result};
+use std::fmt;
+use std::str::FromStr;
+
+/// A planning method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// Shortest collision-free path by the path GA (§3.2); untimed.
+    Path,
+    /// Path GA, then the spline GA time optimizer over its configurations (§3.3).
+    Indirect,
+    /// Times a given configuration sequence (the problem's knots) with the time optimizer (§3.4).
+    Timing,
+}
+
+impl Method {
+    /// Every method this build offers, in the order the CLI lists them.
+    pub const ALL: &'static [Method] = &[Method::Path, Method::Indirect, Method::Timing];
+
+    /// The name used in scenarios, on the command line and in `result.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Path => "path",
+            Method::Indirect => "indirect",
+            Method::Timing => "timing",
+        }
+    }
+
+    /// The names of [`Method::ALL`], comma separated (for error messages).
+    pub fn available() -> String {
+        Method::ALL
+            .iter()
+            .map(|m| m.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Parses a method name; the error names `field` and the value.
+    pub fn parse(field: &str, name: &str) -> Result<Method> {
+        Method::ALL
+            .iter()
+            .copied()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| {
+                Error::invalid(
+                    field,
+                    name,
+                    format!("unknown method (available: {})", Method::available()),
+                )
+            })
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Method> {
+        Method::parse("method", s)
+    }
+}
+
+/// Plans `problem` with `method`. `knots` is the configuration sequence the `timing` method
+/// times (default: start and goal). A time budget in `control` also bounds the time
+/// optimizer's GA.
+pub fn plan(
+    problem: &PlanningProblem,
+    method: Method,
+    params: &PlannerParams,
+    knots: Option<&[Vec<f64>]>,
+    control: &RunControl,
+) -> Result<PlanResult> {
+    let mut params = params.clone();
+    if let Some(b) = control.time_budget {
+        if !(b.is_finite() && b > 0.0) {
+            return Err(Error::invalid(
+                "time_budget",
+                b,
+                "must be a positive number of seconds",
+            ));
+        }
+        params.timing.ga.time_budget = Some(b);
+    }
+    match method {
+        Method::Path => plan_path(problem, &params.path, control),
+        Method::Indirect => plan_indirect(problem, &params.path, &params.timing, control),
+        Method::Timing => {
+            let default = [problem.start.clone(), problem.goal.clone()];
+            let knots = knots.unwrap_or(&default);
+            time_configurations(
+                problem,
+                knots,
+                &params.timing,
+                control.seed,
+                control.cancel.clone(),
+            )
+        }
+    }
+}
+
+/// Samples a timed result at `n ≥ 2` equally spaced times (t, q, q̇, q̈, τ, power); `None`
+/// for an untimed result or one without a returned trajectory.
+pub fn sample_result(model: &Model, result: &PlanResult, n: usize) -> Result<Option<Samples>> {
+    let Some(t) = &result.t else { return Ok(None) };
+    if !(result.solved || result.interrupted) || result.q.len() != t.len() || t.len() < 2 {
+        return Ok(None);
+    }
+    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let spline = ClampedSpline::new(&result.q, &h)?;
+    Samples::from_spline(model, &spline, n).map(Some)
+}
