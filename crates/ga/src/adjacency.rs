@@ -51,7 +51,7 @@ use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, OnceLock, RwLock};
 
 use crate::engine::{GaParams, GaRng, Offspring, Problem, SteadyState};
 
@@ -178,8 +178,10 @@ pub struct Adjacency<'p> {
     max_point_step: f64,
     start: Arc<Node>,
     goal: Arc<Node>,
-    /// Sharded by key hash to keep lock contention between islands low.
-    cache: Vec<RwLock<HashMap<Key, Option<Arc<Node>>>>>,
+    /// Sharded by key hash to keep lock contention between islands low. Each entry is a
+    /// once-cell: a thread that asks for an adjacency another thread is solving waits for it
+    /// instead of solving it twice.
+    cache: Vec<RwLock<HashMap<Key, Arc<OnceLock<Option<Arc<Node>>>>>>>,
     opts: MotionOptions,
     /// Smallest radius of the capsules ending at the tool point: a grid point closer than
     /// this to an obstacle admits no configuration.
@@ -287,7 +289,11 @@ impl<'p> Adjacency<'p> {
     pub fn cache_len(&self) -> usize {
         self.cache
             .iter()
-            .map(|c| c.read().map(|c| c.len()).unwrap_or(0))
+            .map(|c| {
+                c.read()
+                    .map(|c| c.values().filter(|v| v.get().is_some()).count())
+                    .unwrap_or(0)
+            })
             .sum()
     }
 
@@ -326,16 +332,21 @@ impl<'p> Adjacency<'p> {
         let shard = &self.cache[((key.2 ^ (key.1 as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)) >> 58)
             as usize
             % SHARDS];
-        if let Some(v) = shard.read().ok().and_then(|c| c.get(&key).cloned()) {
-            return v;
-        }
-        let ga = self.params.ga_fallback
-            && (!self.params.ga_goal_ward_only || self.grid.is_goal_ward(prev_cell, cell));
-        let v = self.solve_uncached(ws, prev, cell, key, ga).map(Arc::new);
-        if let Ok(mut c) = shard.write() {
-            c.entry(key).or_insert_with(|| v.clone());
-        }
-        v
+        let entry = shard.read().ok().and_then(|c| c.get(&key).cloned());
+        let entry = match entry {
+            Some(e) => e,
+            None => match shard.write() {
+                Ok(mut c) => c.entry(key).or_default().clone(),
+                Err(_) => Arc::new(OnceLock::new()),
+            },
+        };
+        entry
+            .get_or_init(|| {
+                let ga = self.params.ga_fallback
+                    && (!self.params.ga_goal_ward_only || self.grid.is_goal_ward(prev_cell, cell));
+                self.solve_uncached(ws, prev, cell, key, ga).map(Arc::new)
+            })
+            .clone()
     }
 
     /// Conditions 2 (and limits) for the candidate `q` after `prev`: joint limits, joint step,

@@ -641,7 +641,7 @@ pub fn refine_path(
     }
     let before = len(configs);
     let mut relaxed = configs.clone();
-    relax(adj, &mut ws, &mut relaxed, sweeps, cancel);
+    relax(adj, &mut relaxed, sweeps, cancel);
     if len(&relaxed) < before {
         *configs = relaxed;
     }
@@ -655,26 +655,144 @@ fn sig_points(model: &pumaga_core::Model, d: &mut Data, q: &[f64], out: &mut [Po
     }
 }
 
+/// Per-thread buffers of [`relax`].
+struct RelaxWs {
+    d: Data,
+    adj: AdjWorkspace,
+    qm: Vec<f64>,
+    pm: Vec<Point3<f64>>,
+    q: Vec<f64>,
+    g: Vec<f64>,
+    p: Vec<Point3<f64>>,
+}
+
+impl RelaxWs {
+    fn new(adj: &Adjacency) -> Self {
+        let model = &adj.problem().model;
+        let (n, m) = (model.dof(), model.significant_points.len());
+        RelaxWs {
+            d: Data::new(model),
+            adj: adj.workspace(),
+            qm: vec![0.0; n],
+            pm: vec![Point3::origin(); m],
+            q: vec![0.0; n],
+            g: vec![0.0; n],
+            p: vec![Point3::origin(); m],
+        }
+    }
+
+    /// Local cost of a configuration `qk` (points `pk`) between `a` and `b`: the chords of
+    /// its two motions, each through its joint-space midpoint (so that curved point motions
+    /// are not cut short).
+    fn local(
+        &mut self,
+        model: &pumaga_core::Model,
+        a: (&[f64], &[Point3<f64>]),
+        qk: &[f64],
+        pk: &[Point3<f64>],
+        b: (&[f64], &[Point3<f64>]),
+    ) -> f64 {
+        let mut f = 0.0;
+        for (qo, po) in [a, b] {
+            for (j, m) in self.qm.iter_mut().enumerate() {
+                *m = 0.5 * (qo[j] + qk[j]);
+            }
+            sig_points(model, &mut self.d, &self.qm, &mut self.pm);
+            for j in 0..po.len() {
+                f += (self.pm[j] - po[j]).norm() + (pk[j] - self.pm[j]).norm();
+            }
+        }
+        f
+    }
+}
+
+/// One relaxation move of configuration k (between its fixed neighbours `a` and `b`):
+/// `Some((q, points, gain))` when accepted; `h` is the adaptive step, updated in place.
+#[allow(clippy::too_many_arguments)]
+fn relax_move(
+    adj: &Adjacency,
+    rw: &mut RelaxWs,
+    smoothing: bool,
+    h: &mut f64,
+    a: (&[f64], &[Point3<f64>]),
+    qk: &[f64],
+    pk: &[Point3<f64>],
+    b: (&[f64], &[Point3<f64>]),
+) -> Option<(Vec<f64>, Vec<Point3<f64>>, f64)> {
+    const RELAX_CLEARANCE: f64 = 0.002;
+    const EPS: f64 = 1e-7;
+    let problem = adj.problem();
+    let model = &problem.model;
+    let n = model.dof();
+    let f0 = rw.local(model, a, qk, pk, b);
+    let mut q = std::mem::take(&mut rw.q);
+    let mut p = std::mem::take(&mut rw.p);
+    let mut g = std::mem::take(&mut rw.g);
+    q.copy_from_slice(qk);
+    for j in 0..n {
+        q[j] += EPS;
+        sig_points(model, &mut rw.d, &q, &mut p);
+        g[j] = (rw.local(model, a, &q, &p, b) - f0) / EPS;
+        q[j] -= EPS;
+    }
+    let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut out = None;
+    if gn < 1e-12 {
+        *h = 0.0;
+    } else {
+        // Alternate sweeps: descent step, or a smoothing step toward the joint-space
+        // midpoint of the neighbours (escapes the wrist's shallow valleys).
+        for j in 0..n {
+            q[j] = if smoothing {
+                qk[j] + 0.5 * (0.5 * (a.0[j] + b.0[j]) - qk[j])
+            } else {
+                qk[j] - *h * g[j] / gn
+            };
+        }
+        let mut ok = model.within_limits(&q);
+        let mut f1 = f0;
+        if ok {
+            sig_points(model, &mut rw.d, &q, &mut p);
+            f1 = rw.local(model, a, &q, &p, b);
+            ok = f1 < f0 - 1e-12;
+        }
+        if ok {
+            kinematics::forward_unchecked(model, &mut rw.d, &q);
+            ok = pumaga_core::collision::clearance(model, &rw.d, &problem.scene).distance
+                >= RELAX_CLEARANCE
+                && adj.motion_free(&mut rw.adj, a.0, &q)
+                && adj.motion_free(&mut rw.adj, &q, b.0);
+        }
+        if ok {
+            *h = (*h * 1.5).min(0.2);
+            out = Some((q.clone(), p.clone(), f0 - f1));
+        } else if !smoothing {
+            *h *= 0.5;
+        }
+    }
+    rw.q = q;
+    rw.p = p;
+    rw.g = g;
+    out
+}
+
 /// Joint-space relaxation of eq. 3.6 off the grid: the path is first densified (joint-linear
 /// interpolants so that no significant point moves more than `RELAX_STEP` between
 /// consecutive configurations), then each intermediate configuration takes normalised
 /// finite-difference descent steps on its two chords, each through its joint-space midpoint
 /// (adaptive step per configuration), alternating with smoothing steps halfway toward the
-/// midpoint of its neighbours. A
-/// step is accepted only if it stays within the joint limits, keeps a clearance of at least
-/// `RELAX_CLEARANCE` and both adjacent motions pass the conservative motion check.
-fn relax(
-    adj: &Adjacency,
-    ws: &mut AdjWorkspace,
-    configs: &mut Vec<Vec<f64>>,
-    sweeps: usize,
-    cancel: Option<&AtomicBool>,
-) {
+/// midpoint of its neighbours. A step is accepted only if it stays within the joint limits,
+/// keeps a clearance of at least `RELAX_CLEARANCE` and both adjacent motions pass the
+/// conservative motion check.
+///
+/// Each sweep is red–black: first every odd configuration moves (its neighbours, even, are
+/// fixed), then every even one. The moves of one colour are independent, so they run in
+/// parallel with rayon and the result is the same for any number of threads.
+fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, cancel: Option<&AtomicBool>) {
+    use rayon::prelude::*;
     const RELAX_STEP: f64 = 0.03;
-    const RELAX_CLEARANCE: f64 = 0.002;
     let problem = adj.problem();
     let model = &problem.model;
-    let n = model.dof();
     let m = model.significant_points.len();
     let mut d = Data::new(model);
     // Densify.
@@ -716,99 +834,48 @@ fn relax(
             p
         })
         .collect();
-    // Local cost of configuration k at `qk` (points `pk`): the chords of its two motions,
-    // each through its joint-space midpoint (so that curved point motions are not cut short).
-    let mut qm = vec![0.0; n];
-    let mut pm = vec![Point3::origin(); m];
-    let mut local = |d: &mut Data,
-                     qa: &[f64],
-                     a: &[Point3<f64>],
-                     qk: &[f64],
-                     pk: &[Point3<f64>],
-                     qb: &[f64],
-                     b: &[Point3<f64>]|
-     -> f64 {
-        let mut f = 0.0;
-        for (qo, po) in [(qa, a), (qb, b)] {
-            for j in 0..n {
-                qm[j] = 0.5 * (qo[j] + qk[j]);
-            }
-            sig_points(model, d, &qm, &mut pm);
-            for j in 0..m {
-                f += (pm[j] - po[j]).norm() + (pk[j] - pm[j]).norm();
-            }
-        }
-        f
-    };
     let mut h = vec![0.05; kn];
-    let mut q = vec![0.0; n];
-    let mut g = vec![0.0; n];
-    let mut p = vec![Point3::origin(); m];
-    let eps = 1e-7;
     let mut quiet = 0;
     for sweep in 0..sweeps {
         if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             break;
         }
+        let smoothing = sweep % 2 == 1;
         let mut gain = 0.0;
-        for k in 1..kn - 1 {
-            if h[k] < 1e-5 && sweep % 2 == 0 {
-                continue;
-            }
-            let (qa, qb) = (dense[k - 1].clone(), dense[k + 1].clone());
-            let f0 = local(
-                &mut d,
-                &qa,
-                &pts[k - 1],
-                &dense[k],
-                &pts[k],
-                &qb,
-                &pts[k + 1],
-            );
-            q.copy_from_slice(&dense[k]);
-            for j in 0..n {
-                q[j] += eps;
-                sig_points(model, &mut d, &q, &mut p);
-                g[j] = (local(&mut d, &qa, &pts[k - 1], &q, &p, &qb, &pts[k + 1]) - f0) / eps;
-                q[j] -= eps;
-            }
-            let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if gn < 1e-12 {
-                h[k] = 0.0;
-                continue;
-            }
-            // Alternate sweeps: descent step, or a smoothing step toward the joint-space
-            // midpoint of the neighbours (escapes the wrist's shallow valleys).
-            if sweep % 2 == 1 {
-                for j in 0..n {
-                    q[j] = dense[k][j] + 0.5 * (0.5 * (qa[j] + qb[j]) - dense[k][j]);
+        for colour in [1, 2] {
+            let moves: Vec<(usize, f64, Option<(Vec<f64>, Vec<Point3<f64>>, f64)>)> = (colour
+                ..kn - 1)
+                .step_by(2)
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .map_init(
+                    || RelaxWs::new(adj),
+                    |rw, k| {
+                        let mut hk = h[k];
+                        if hk < 1e-5 && !smoothing {
+                            return (k, hk, None);
+                        }
+                        let mv = relax_move(
+                            adj,
+                            rw,
+                            smoothing,
+                            &mut hk,
+                            (&dense[k - 1], &pts[k - 1]),
+                            &dense[k],
+                            &pts[k],
+                            (&dense[k + 1], &pts[k + 1]),
+                        );
+                        (k, hk, mv)
+                    },
+                )
+                .collect();
+            for (k, hk, mv) in moves {
+                h[k] = hk;
+                if let Some((q, p, g)) = mv {
+                    gain += g;
+                    dense[k] = q;
+                    pts[k] = p;
                 }
-            } else {
-                for j in 0..n {
-                    q[j] = dense[k][j] - h[k] * g[j] / gn;
-                }
-            }
-            let mut ok = model.within_limits(&q);
-            let mut f1 = f0;
-            if ok {
-                sig_points(model, &mut d, &q, &mut p);
-                f1 = local(&mut d, &qa, &pts[k - 1], &q, &p, &qb, &pts[k + 1]);
-                ok = f1 < f0 - 1e-12;
-            }
-            if ok {
-                kinematics::forward_unchecked(model, &mut d, &q);
-                ok = pumaga_core::collision::clearance(model, &d, &problem.scene).distance
-                    >= RELAX_CLEARANCE
-                    && adj.motion_free(ws, &qa, &q)
-                    && adj.motion_free(ws, &q, &qb);
-            }
-            if ok {
-                gain += f0 - f1;
-                dense[k].copy_from_slice(&q);
-                pts[k].copy_from_slice(&p);
-                h[k] = (h[k] * 1.5).min(0.2);
-            } else if sweep % 2 == 0 {
-                h[k] *= 0.5;
             }
         }
         quiet = if gain < 1e-6 { quiet + 1 } else { 0 };
