@@ -9,6 +9,7 @@
 
 pub mod adjacency;
 pub mod engine;
+pub mod example2;
 pub mod path;
 pub mod planner;
 #[cfg(feature = "plot")]
