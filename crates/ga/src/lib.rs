@@ -17,6 +17,7 @@ pub mod problem;
 pub mod result;
 pub mod sampling;
 pub mod scenario;
+pub mod search;
 pub mod timed;
 pub mod timing;
 pub mod workspace;

@@ -7,6 +7,7 @@ use crate::problem::PlanningProblem;
 use crate::result::PlanResult;
 use crate::sampling::Samples;
 pub use crate::scenario::PlannerParams;
+use crate::search::{plan_search, SearchKind};
 use crate::timed::{plan_indirect, time_configurations};
 use crate::timing::ClampedSpline;
 use pumaga_core::{Error, Model, Result};
@@ -22,11 +23,24 @@ pub enum Method {
     Indirect,
     /// Times a given configuration sequence (the problem's knots) with the time optimizer (§3.4).
     Timing,
+    /// A* over the lattice of adjacent configurations (Rubio et al.; [`crate::search`]).
+    AStar,
+    /// Uniform cost search over the same lattice.
+    UniformCost,
+    /// Greedy best-first search over the same lattice.
+    Greedy,
 }
 
 impl Method {
     /// Every method this build offers, in the order the CLI lists them.
-    pub const ALL: &'static [Method] = &[Method::Path, Method::Indirect, Method::Timing];
+    pub const ALL: &'static [Method] = &[
+        Method::Path,
+        Method::Indirect,
+        Method::Timing,
+        Method::AStar,
+        Method::UniformCost,
+        Method::Greedy,
+    ];
 
     /// The name used in scenarios, on the command line and in `result.json`.
     pub fn name(self) -> &'static str {
@@ -34,6 +48,9 @@ impl Method {
             Method::Path => "path",
             Method::Indirect => "indirect",
             Method::Timing => "timing",
+            Method::AStar => "astar",
+            Method::UniformCost => "uniform_cost",
+            Method::Greedy => "greedy",
         }
     }
 
@@ -108,6 +125,21 @@ pub fn plan(
                 &params.timing,
                 control.seed,
                 control.cancel.clone(),
+            )
+        }
+        Method::AStar | Method::UniformCost | Method::Greedy => {
+            let kind = match method {
+                Method::AStar => SearchKind::AStar,
+                Method::UniformCost => SearchKind::UniformCost,
+                _ => SearchKind::Greedy,
+            };
+            plan_search(
+                problem,
+                kind,
+                &params.search,
+                &params.path.workspace,
+                &params.path.adjacency,
+                control,
             )
         }
     }

@@ -736,13 +736,16 @@ fn missing(key: &str) -> Error {
 
 /// Parameters of every planning method, from a scenario's `[planner]` table: `[planner.path]`
 /// ([`crate::path::PathParams`]) and `[planner.timing]`
-/// ([`crate::timing::TimeOptimizerParams`]); each method reads the sections it uses, the
-/// rest keep their defaults.
+/// ([`crate::timing::TimeOptimizerParams`]) and `[planner.search]`
+/// ([`crate::search::SearchParams`]; the graph searches also use `[planner.path]`'s
+/// `workspace` and `adjacency`); each method reads the sections it uses, the rest keep their
+/// defaults.
 #[derive(Debug, Clone, Default, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerParams {
     pub path: crate::path::PathParams,
     pub timing: crate::timing::TimeOptimizerParams,
+    pub search: crate::search::SearchParams,
 }
 
 impl Scenario {
@@ -755,6 +758,7 @@ impl Scenario {
                 message: format!("[planner]: {}", e.message()),
             })?;
         p.path.validate()?;
+        p.search.validate()?;
         Ok(p)
     }
 }
