@@ -235,12 +235,20 @@ def run_pumaga(env: Env, method: str, seed: int, plan_bin: Path, time_budget: fl
 # OMPL.
 
 
+_OMPL_SEEDED = False
+
+
 def run_ompl(env: Env, planner: str, seed: int, bitstar_time: float, rrt_time: float) -> dict:
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
 
-    ou.RNG.setSeed(seed + 1)
+    global _OMPL_SEEDED
+    if not _OMPL_SEEDED:
+        # OMPL's seed can be set once per process, before any sampling: the runs of one
+        # invocation are reproducible as a sequence (same --seeds, same order).
+        ou.RNG.setSeed(seed + 1)
+        _OMPL_SEEDED = True
     ou.setLogLevel(ou.LOG_WARN)
     n = len(env.start)
     space = ob.RealVectorStateSpace(n)
