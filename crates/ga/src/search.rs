@@ -10,16 +10,24 @@
 //! [`Adjacency`] solver and cache as the GA (§3.1: closed-form IK, numerical IK, fallback GA;
 //! conditions 1–3 with the conservative motion check). The lattice is built lazily: a
 //! state's successors are solved when it is expanded. Because C^k depends on C^p (the IK
-//! branch), two states may share a grid point with different configurations; the state key
-//! is (grid point, 64-bit hash of the configuration's bits). The step into the goal grid
-//! point lands on C^f exactly (as in the path GA), so the goal test is "the goal grid point".
+//! branch, the numerical IK's starting point), a grid point may carry many configurations.
+//! [`SearchParams::states`] chooses the state: `Configuration` keys it by (grid point,
+//! configuration binned by `merge_tolerance`; 0 = bit-identical) — with tolerance 0 this is
+//! the exact lattice, but it grows without bound (the numerical IK gives slightly different
+//! configurations from slightly different predecessors: on Example 1, thousands per grid
+//! point); `Cell` (the default) keys it by the grid point alone, whose configuration is that
+//! of its cheapest predecessor found before its expansion — finite and fast, but the lattice
+//! then depends on the order of expansion, so the guarantees below hold only on the exact
+//! lattice (A* may even return a shorter path than uniform cost on the cell lattice, and
+//! uniform cost may dead-end where A* does not: Example 3). The step into the goal grid point
+//! lands on C^f exactly (as in the path GA), so the goal test is "the goal grid point".
 //!
 //! **Costs** (eq. 3.6): a step costs Σ_k |γ_k(C^k) − γ_k(C^p)| over the significant points
 //! γ1..γ4, the GA's objective; a path's cost is its chord sum. The heuristic of A* is
 //! h = Σ_k |γ_k(C) − γ_k(C^f)|: by the triangle inequality the chord sum of any path from C to
 //! C^f is at least h, so h is admissible, and |h(a) − h(b)| ≤ cost(a, b) makes it consistent
-//! — A* with a closed set returns a cheapest lattice path, the same cost as uniform cost
-//! search. Weighted A* (f = g + w·h, w > 1) trades that guarantee for speed (cost ≤ w × the
+//! — on the exact lattice A* with a closed set returns a cheapest lattice path, the same
+//! cost as uniform cost search, expanding no more states. Weighted A* (f = g + w·h, w > 1) trades that guarantee for speed (cost ≤ w × the
 //! optimum). Greedy best-first orders by h alone.
 //!
 //! **Budgets.** `max_nodes` expansions over the whole run, the time budget and the
