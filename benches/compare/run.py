@@ -359,16 +359,27 @@ def main() -> int:
     for env in envs:
         for planner in planners:
             for seed in seeds:
-                if planner in PUMAGA_METHODS:
-                    r = run_pumaga(env, planner, seed, plan_bin, a.time_budget)
-                else:
-                    r = run_ompl(env, planner, seed, a.bitstar_time, a.rrt_time)
+                try:
+                    if planner in PUMAGA_METHODS:
+                        r = run_pumaga(env, planner, seed, plan_bin, a.time_budget)
+                    elif planner in OMPL_METHODS:
+                        r = run_ompl(env, planner, seed, a.bitstar_time, a.rrt_time)
+                    else:
+                        raise ValueError(f"unknown planner {planner!r}")
+                except ValueError:
+                    raise
+                except Exception as e:  # a peer's failure is a failed run, not a crash
+                    r = {"solved": False, "reason": f"{type(e).__name__}: {e}", "t_c": None}
                 q = r.get("q") or []
                 ok = bool(r["solved"]) and env.verify(q)
                 if ok:
                     r["d_s"], r["d_e"] = env.lengths(q)
                     if r.get("t_e") is None and not a.no_topp:
-                        r["t_e"] = topp_time(env, q)
+                        try:
+                            r["t_e"] = topp_time(env, q)
+                        except Exception as e:
+                            print(f"TOPP-RA failed: {e}", file=sys.stderr)
+                            r["t_e"] = None
                 else:
                     r["d_s"] = r["d_e"] = r["t_e"] = None
                 rec = {
@@ -417,4 +428,9 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    rc = main()
+    # The ompl 2.0 nanobind module reports spurious reference leaks at interpreter exit;
+    # everything is written and flushed, so leave without the teardown.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(rc)
