@@ -18,6 +18,7 @@ pub mod problem;
 pub mod result;
 pub mod sampling;
 pub mod scenario;
+pub mod search;
 pub mod timed;
 pub mod timing;
 pub mod workspace;
