@@ -1,12 +1,15 @@
 //! The `pumaga._native` extension module (see the `pumaga` Python package).
 //!
 //! Layout: `convert` (array conversion, error mapping, panic guard), `robot`
-//! (`Robot`), `scene` (`Scene`), `scenario` (`Scenario`, `load_scenario`). Planners add a
-//! module with their `#[pyfunction]`s and register them in [`_native`]; they raise
-//! [`PlanningError`] when no plan is found.
+//! (`Robot`), `scene` (`Scene`), `scenario` (`Scenario`, `load_scenario`), `problem`
+//! (`Problem`), `plan` (`plan`, `time_optimal`: every method through
+//! `pumaga_ga::planner::plan`), `result` (`Result`). Planners raise [`PlanningError`] when
+//! no plan is found.
 
 mod convert;
+mod plan;
 mod problem;
+mod result;
 mod robot;
 mod scenario;
 mod scene;
@@ -16,6 +19,7 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
 pub use problem::Problem;
+pub use result::PlanResultPy;
 pub use robot::Robot;
 pub use scenario::Scenario;
 pub use scene::Scene;
@@ -41,7 +45,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scene>()?;
     m.add_class::<Scenario>()?;
     m.add_class::<Problem>()?;
+    m.add_class::<PlanResultPy>()?;
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::time_optimal, m)?)?;
     m.add_function(wrap_pyfunction!(_test_panic, m)?)?;
     m.add("PlanningError", m.py().get_type::<PlanningError>())?;
     Ok(())

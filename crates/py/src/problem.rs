@@ -45,7 +45,7 @@ const LIMIT_KEYS: [&str; 6] = [
 
 /// Limits from a dict with optional keys velocity, acceleration, jerk, torque, power ((dof,)
 /// arrays) and energy (float); None values mean unlimited.
-fn limits_from_dict(d: &Bound<'_, PyDict>, dof: usize) -> PyResult<Limits> {
+pub(crate) fn limits_from_dict(d: &Bound<'_, PyDict>, dof: usize) -> PyResult<Limits> {
     for k in d.keys() {
         let name: String = k
             .extract()
