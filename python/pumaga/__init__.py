@@ -12,29 +12,40 @@ Units are SI and radians throughout; arrays go in and come out as numpy float64 
   input of the planners.
 - :func:`load_scenario` — a scenario file as a :class:`Scenario` (robot, scene, start,
   goal, limits, planner parameters; ``scenario.problem`` is its :class:`Problem`).
+- :func:`plan` — plans a scenario, a problem or robot + start + goal + scene with any
+  method ("path", "indirect", "timing", ...) and returns a :class:`Result` (``.q``, ``.t``,
+  ``.metrics``, ``.verification``, ``.sample(dt)``, ``.to_json()``).
+- :func:`time_optimal` — minimum-time timing of a sequence of knots under limits.
 - :class:`PlanningError` — raised by the planners when they find no valid plan.
 - :mod:`pumaga.plot` — optional matplotlib helpers (``pip install pumaga[plot]``).
 
 Errors: invalid input raises ``ValueError`` naming the argument; a missing file raises
 ``FileNotFoundError``; an internal error raises ``RuntimeError`` (never a Rust panic).
+Planning releases the GIL; Ctrl-C stops a running plan with ``KeyboardInterrupt``.
 """
 
 from ._native import (
     PlanningError,
     Problem,
+    Result,
     Robot,
     Scenario,
     Scene,
     __version__,
     load_scenario,
+    plan,
+    time_optimal,
 )
 
 __all__ = [
     "PlanningError",
     "Problem",
+    "Result",
     "Robot",
     "Scenario",
     "Scene",
     "__version__",
     "load_scenario",
+    "plan",
+    "time_optimal",
 ]

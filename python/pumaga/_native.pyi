@@ -4,7 +4,19 @@ Units: SI and radians. Array arguments accept anything numpy.asarray turns into 
 """
 
 import os
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, TypedDict, Union, final
+from typing import (
+    Any,
+    Callable,
+    Dict,
+    List,
+    Mapping,
+    Optional,
+    Sequence,
+    Tuple,
+    TypedDict,
+    Union,
+    final,
+)
 
 import numpy as np
 import numpy.typing as npt
@@ -12,10 +24,13 @@ import numpy.typing as npt
 __all__ = [
     "PlanningError",
     "Problem",
+    "Result",
     "Robot",
     "Scenario",
     "Scene",
     "load_scenario",
+    "plan",
+    "time_optimal",
     "_test_panic",
     "__version__",
 ]
@@ -27,7 +42,11 @@ _FloatArray = npt.NDArray[np.float64]
 _PathLike = Union[str, "os.PathLike[str]"]
 
 class PlanningError(Exception):
-    """A planner found no valid plan (no collision-free path, limits not met, ...)."""
+    """A planner found no valid plan (no collision-free path, limits not met, ...).
+
+    ``err.result`` holds the unsolved :class:`Result` when the planner returned one."""
+
+    result: "Result"
 
 class _Closest(TypedDict):
     distance: float
@@ -233,5 +252,127 @@ class Scenario:
 
 def load_scenario(path: _PathLike) -> Scenario:
     """Reads and validates a scenario file (scenarios/README.md)."""
+
+class _Metrics(TypedDict):
+    d_s: Optional[float]
+    d_e: Optional[float]
+    t_c: float
+    t_e: Optional[float]
+    min_clearance: Optional[float]
+    peak_torque_ratio: Optional[_FloatArray]
+    t_topp: Optional[float]
+    te_over_ttopp: Optional[float]
+    n_configs: int
+
+class _Verification(TypedDict):
+    collision_free: Optional[bool]
+    within_joint_limits: Optional[bool]
+    endpoints_match: bool
+    motion_check_steps: int
+    limits: Dict[str, bool]
+    passed: bool
+
+class _Samples(TypedDict):
+    t: _FloatArray
+    q: _FloatArray
+    qd: _FloatArray
+    qdd: _FloatArray
+    tau: Optional[_FloatArray]
+    power: Optional[_FloatArray]
+
+@final
+class Result:
+    """The result of :func:`plan` or :func:`time_optimal` (immutable)."""
+
+    @property
+    def q(self) -> _FloatArray:
+        """Configurations (N, dof), radians; (0, dof) when no path was found."""
+    @property
+    def t(self) -> Optional[_FloatArray]:
+        """Knot times (N,) of a timed result, seconds; None for a path."""
+    @property
+    def solved(self) -> bool:
+        """True when a verified result is returned."""
+    @property
+    def interrupted(self) -> bool:
+        """True when the run was cancelled (best verified result so far)."""
+    @property
+    def reason(self) -> Optional[str]:
+        """Why the planner failed, or None."""
+    @property
+    def method(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def threads(self) -> int:
+        """Worker threads used (the result does not depend on it)."""
+    @property
+    def interpolation(self) -> Optional[str]:
+        """"clamped_cubic" (or "topp") for a timed result, None for a path."""
+    @property
+    def duration(self) -> Optional[float]:
+        """t_e of a timed result, seconds."""
+    @property
+    def metrics(self) -> _Metrics:
+        """d_s, d_e (eq. 3.6, m), t_c, t_e (s), min_clearance (m), peak_torque_ratio,
+        t_topp, te_over_ttopp, n_configs."""
+    @property
+    def verification(self) -> _Verification:
+        """Checks passed before the result was returned."""
+    @property
+    def history(self) -> List[_FloatArray]:
+        """Per GA generation, the best objective of each island (Graph 3.8)."""
+    def sample(self, dt: float) -> _Samples:
+        """Samples a timed result every dt seconds or less (ceil(t_e/dt) + 1 times): t, q,
+        qd, qdd, tau (inverse dynamics), power. ValueError for a path or dt <= 0."""
+    def to_json(self, indent: Optional[int] = 2) -> str:
+        """JSON in the schema of the CLI's result.json."""
+
+def plan(
+    target: Union[Robot, Scenario, Problem],
+    start: Optional[_ArrayLike] = None,
+    goal: Optional[_ArrayLike] = None,
+    scene: Optional[Scene] = None,
+    method: Optional[str] = None,
+    *,
+    limits: Union[Mapping[str, Any], Problem, Scenario, None] = None,
+    seed: Optional[int] = None,
+    threads: Optional[int] = None,
+    time_budget: Optional[float] = None,
+    progress: Union[bool, Callable[[int, float], Any], None] = False,
+    raise_on_failure: bool = True,
+    self_collision: Optional[bool] = None,
+    knots: Optional[_ArrayLike] = None,
+    **params: Mapping[str, Any],
+) -> Result:
+    """Plans a motion: ``plan(scenario)``, ``plan(problem)`` or
+    ``plan(robot, start, goal, scene)``.
+
+    method: "path" (§3.2, untimed), "indirect" (§3.3), "timing" (§3.4, times ``knots``),
+    or any method this build adds (default: the scenario's, else "path"). limits: dict of
+    velocity/acceleration/jerk/torque/power ((dof,) arrays) and energy (float). seed fixes
+    the result; threads sizes the worker pool (same result for any value). progress: True
+    prints a line per epoch to stderr, a callable(generation, best) is called instead.
+    ``**params``: planner tables as dicts (``path={...}``, ``timing={...}``), merged over a
+    scenario's ``[planner]``. Raises ValueError for bad input (naming the argument or key),
+    PlanningError when no solution is found (unless raise_on_failure=False),
+    KeyboardInterrupt on Ctrl-C."""
+
+def time_optimal(
+    q_knots: _ArrayLike,
+    limits: Union[Mapping[str, Any], Problem, Scenario, None] = None,
+    robot: Optional[Robot] = None,
+    method: str = "spline-ga",
+    seed: int = 0,
+    *,
+    threads: Optional[int] = None,
+    time_budget: Optional[float] = None,
+    raise_on_failure: bool = True,
+    timing: Optional[Mapping[str, Any]] = None,
+) -> Result:
+    """Minimum-time timing of the clamped spline through q_knots (k, dof) under limits.
+
+    method "spline-ga": the GA time optimizer (§3.4); torque/power/energy limits need a
+    robot. method "topp": only when this build offers it (ValueError otherwise)."""
 
 def _test_panic() -> None: ...

@@ -23,10 +23,13 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// How often the calling thread checks for signals (Ctrl-C) while a planner runs.
 const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// `progress=True` prints at most one line per this interval (the first report at once).
+const STDERR_INTERVAL: Duration = Duration::from_secs(1);
 
 // ---------------------------------------------------------------------------------------
 // Planner parameters: Python dicts → TOML values → PlannerParams (serde).
@@ -315,23 +318,34 @@ impl Run {
         let slot = self.error.clone();
         match arg {
             ProgressArg::None => None,
-            ProgressArg::Stderr => Some(Arc::new(move |p: &Progress| {
-                Python::attach(|py| {
-                    let line = format!(
-                        "pumaga: generation {:>5}  best {:.6}  elapsed {:.1} s\n",
-                        p.generation,
-                        p.best,
-                        p.elapsed.as_secs_f64()
-                    );
-                    let r = py
-                        .import("sys")
-                        .and_then(|s| s.getattr("stderr"))
-                        .and_then(|e| e.call_method1("write", (line,)).map(|_| ()));
-                    if let Err(e) = r {
-                        Run::fail(&cancel, &slot, e);
+            ProgressArg::Stderr => {
+                let last: Mutex<Option<Instant>> = Mutex::new(None);
+                Some(Arc::new(move |p: &Progress| {
+                    // The first report, then at most one line per STDERR_INTERVAL.
+                    {
+                        let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
+                        if l.is_some_and(|t| t.elapsed() < STDERR_INTERVAL) {
+                            return;
+                        }
+                        *l = Some(Instant::now());
                     }
-                })
-            })),
+                    Python::attach(|py| {
+                        let line = format!(
+                            "pumaga: generation {:>5}  best {:.6}  elapsed {:.1} s\n",
+                            p.generation,
+                            p.best,
+                            p.elapsed.as_secs_f64()
+                        );
+                        let r = py
+                            .import("sys")
+                            .and_then(|s| s.getattr("stderr"))
+                            .and_then(|e| e.call_method1("write", (line,)).map(|_| ()));
+                        if let Err(e) = r {
+                            Run::fail(&cancel, &slot, e);
+                        }
+                    })
+                }))
+            }
             ProgressArg::Callable(f) => Some(Arc::new(move |p: &Progress| {
                 if cancel.load(Ordering::Relaxed) {
                     return;
@@ -458,8 +472,32 @@ fn scenario_json(s: &pumaga_ga::scenario::Scenario) -> serde_json::Value {
     })
 }
 
-/// Plans a motion and returns a `Result` (see `python/pumaga/_native.pyi` for the full
-/// documentation).
+/// Plans a motion and returns a `pumaga.Result`.
+///
+/// `plan(scenario)` plans a loaded scenario with its own method, seed and `[planner]` tables;
+/// `plan(problem)` a `Problem`; `plan(robot, start, goal, scene=None)` builds the problem
+/// (start and goal (dof,) radians; the robot's own limits unless `limits` is given).
+///
+/// - `method`: "path" (GA path, §3.2, untimed), "indirect" (path, then the GA time
+///   optimizer, §3.3), "timing" (times `knots`, §3.4), or any method this build adds;
+///   default: the scenario's, else "path".
+/// - `limits`: dict with keys velocity, acceleration, jerk, torque, power ((dof,) SI) and
+///   energy (J); absent or None = unlimited. Or a Problem / Scenario (its limits).
+/// - `seed`: fixes the result (default: the scenario's, else 0). `threads`: size of the
+///   worker pool (default: all cores); the result does not depend on it.
+/// - `time_budget`: wall-clock seconds for the GA (the result then depends on the machine).
+/// - `progress`: True prints a line per GA epoch to stderr; a callable(generation, best) is
+///   called instead (an exception in it stops the run and is raised).
+/// - `raise_on_failure`: raise `PlanningError` when no solution is found (default), else
+///   return the unsolved result (`solved=False`, `reason`).
+/// - `self_collision`: check the model's self-collision pairs (default True / the
+///   problem's). `knots`: (k, dof) configurations for method "timing".
+/// - `**params`: planner tables as dicts, as in a scenario's `[planner.*]` tables:
+///   `path={...}`, `timing={...}`; merged over the scenario's. Unknown keys raise ValueError.
+///
+/// The GIL is released while planning; Ctrl-C stops the planner and raises
+/// KeyboardInterrupt (its `result` attribute holds the best result so far). Bad input
+/// raises ValueError naming the argument.
 #[pyfunction]
 #[pyo3(signature = (target, start=None, goal=None, scene=None, method=None, *, limits=None,
     seed=None, threads=None, time_budget=None, progress=None, raise_on_failure=true,
@@ -661,7 +699,20 @@ fn topp_params(mut timing: toml::Table) -> PyResult<toml::Table> {
     }
 }
 
-/// Minimum-time timing of a knot sequence (see `python/pumaga/_native.pyi`).
+/// Minimum-time timing of the clamped cubic spline through `q_knots` ((k, dof) radians, at
+/// rest at both ends) under `limits` (dict as for `plan`; default: the robot's limits).
+///
+/// - `method="spline-ga"`: the GA time optimizer of thesis §3.4 (plus local refinement).
+///   Kinematic limits (velocity, acceleration, jerk) work without a robot; torque, power and
+///   energy need `robot`. With a robot the knots are checked (joint limits, self-collision)
+///   and the result is fully verified (motion check of the spline, every limit).
+/// - `method="topp"`: time-optimal path parameterization of the knot spline, when this
+///   build's time optimizer offers `interpolation = "topp"` (ValueError otherwise).
+/// - `seed`, `threads`, `time_budget`, `raise_on_failure`: as for `plan`;
+///   `timing={...}`: the time optimizer's parameters (`[planner.timing]` of a scenario).
+///
+/// Returns a `pumaga.Result` (method "timing"); without a robot its d_s, d_e, clearance and
+/// torques are None.
 #[pyfunction]
 #[pyo3(signature = (q_knots, limits=None, robot=None, method=None, seed=None, *,
     threads=None, time_budget=None, raise_on_failure=true, **params))]
@@ -814,7 +865,10 @@ pub fn time_optimal(
                 let l = &limits;
                 let r = run.execute(py, threads, move || {
                     let threads = rayon::current_num_threads();
-                    let tr = optimize_timing(k, None, l, &tp, seed, Some(cancel))?;
+                    let tr = optimize_timing(k, None, l, &tp, seed, Some(cancel)).map_err(|e| {
+                        let e = crate::convert::rename_field(e, "model", "robot");
+                        crate::convert::rename_field(e, "knots", "q_knots")
+                    })?;
                     let endpoints_match = true;
                     let verification = Verification {
                         collision_free: false,
