@@ -351,8 +351,9 @@ def plan(
     method: "path" (§3.2, untimed), "indirect" (§3.3), "timing" (§3.4, times ``knots``),
     or any method this build adds (default: the scenario's, else "path"). limits: dict of
     velocity/acceleration/jerk/torque/power ((dof,) arrays) and energy (float). seed fixes
-    the result; threads sizes the worker pool (same result for any value). progress: True
-    prints a line per epoch to stderr, a callable(generation, best) is called instead.
+    the result; threads sizes the worker pool (same result for any value). progress: a
+    callable(generation, best) called after every epoch of the path GA, or True to print
+    those reports to stderr (at most one line a second).
     ``**params``: planner tables as dicts (``path={...}``, ``timing={...}``), merged over a
     scenario's ``[planner]``. Raises ValueError for bad input (naming the argument or key),
     PlanningError when no solution is found (unless raise_on_failure=False),

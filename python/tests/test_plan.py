@@ -167,6 +167,11 @@ def test_plan_indirect(e1, indirect_result):
     assert ratio.shape == (6,) and np.all(ratio <= 1 + 1e-9) and ratio.max() > 0.5
     np.testing.assert_array_equal(r.q[0], e1.start)
     np.testing.assert_array_equal(r.q[-1], e1.goal)
+    # Deterministic by seed, for any thread count (path GA and time-optimizer GA).
+    r1 = pumaga.plan(e1, method="indirect", timing=FAST_TIMING, threads=1)
+    assert r1.threads == 1
+    np.testing.assert_array_equal(r1.q, r.q)
+    np.testing.assert_array_equal(r1.t, r.t)
 
 
 def test_sample_agrees_with_rnea(e1, indirect_result):

@@ -486,8 +486,10 @@ fn scenario_json(s: &pumaga_ga::scenario::Scenario) -> serde_json::Value {
 /// - `seed`: fixes the result (default: the scenario's, else 0). `threads`: size of the
 ///   worker pool (default: all cores); the result does not depend on it.
 /// - `time_budget`: wall-clock seconds for the GA (the result then depends on the machine).
-/// - `progress`: True prints a line per GA epoch to stderr; a callable(generation, best) is
-///   called instead (an exception in it stops the run and is raised).
+/// - `progress`: a callable(generation, best) is called after the GA's initial population
+///   and after every epoch of the path GA (best d_s so far, m); an exception in it stops the
+///   run and is raised. True prints those reports to stderr (the first at once, then at most
+///   one a second). The time optimizer does not report progress.
 /// - `raise_on_failure`: raise `PlanningError` when no solution is found (default), else
 ///   return the unsolved result (`solved=False`, `reason`).
 /// - `self_collision`: check the model's self-collision pairs (default True / the
