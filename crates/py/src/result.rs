@@ -257,7 +257,7 @@ impl PlanResultPy {
                 )));
             };
             let steps = (te / dt).ceil();
-            if !(steps < MAX_SAMPLES as f64) {
+            if steps.is_nan() || steps >= MAX_SAMPLES as f64 {
                 return Err(arg_err(
                     "dt",
                     format!("{dt} s gives more than {MAX_SAMPLES} samples of a {te} s trajectory"),
