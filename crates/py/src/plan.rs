@@ -406,7 +406,9 @@ impl Run {
             py.detach(|| worker.join())
         });
         match outcome {
-            Ok(Ok(r)) => r.map_err(plan_err),
+            Ok(Ok(Ok(v))) => Ok(v),
+            // A pending KeyboardInterrupt (or callback exception) takes precedence.
+            Ok(Ok(Err(e))) => Err(self.take_error().unwrap_or_else(|| plan_err(e))),
             Ok(Err(p)) | Err(p) => Err(panic_err(p)),
         }
     }
@@ -489,7 +491,8 @@ fn scenario_json(s: &pumaga_ga::scenario::Scenario) -> serde_json::Value {
 /// - `progress`: a callable(generation, best) is called after the GA's initial population
 ///   and after every epoch of the path GA (best d_s so far, m); an exception in it stops the
 ///   run and is raised. True prints those reports to stderr (the first at once, then at most
-///   one a second). The time optimizer does not report progress.
+///   one a second). The callback runs on the planner's worker thread (holding the GIL);
+///   the time optimizer does not report progress.
 /// - `raise_on_failure`: raise `PlanningError` when no solution is found (default), else
 ///   return the unsolved result (`solved=False`, `reason`).
 /// - `self_collision`: check the model's self-collision pairs (default True / the
