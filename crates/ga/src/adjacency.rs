@@ -278,6 +278,12 @@ impl<'p> Adjacency<'p> {
         &self.goal
     }
 
+    /// Smallest radius of the capsules ending at the tool point (a grid point closer than
+    /// this to an obstacle admits no configuration), metres.
+    pub(crate) fn tool_radius(&self) -> f64 {
+        self.tool_radius
+    }
+
     /// The significant-point step bound of eq. 3.1 in use, metres.
     pub fn max_point_step(&self) -> f64 {
         self.max_point_step
@@ -570,13 +576,7 @@ impl Problem for AdjGa<'_, '_> {
 
     /// Genes drawn in the narrowed interval (eq. 3.4).
     fn create(&self, _ws: &mut Data, rng: &mut GaRng) -> Option<Vec<f64>> {
-        Some(
-            self.lo
-                .iter()
-                .zip(&self.hi)
-                .map(|(&l, &h)| if h > l { rng.random_range(l..=h) } else { l })
-                .collect(),
-        )
+        Some(genes_in_interval(&self.lo, &self.hi, rng))
     }
 
     /// Eq. 3.2 plus a penalty on the tool's distance to the grid point; +∞ in collision or
@@ -616,32 +616,57 @@ impl Problem for AdjGa<'_, '_> {
         kid2: &mut Vec<f64>,
         rng: &mut GaRng,
     ) -> Offspring {
-        let n = mom.len();
-        if n < 2 {
-            return Offspring::None;
-        }
-        let c = rng.random_range(1..n);
-        kid1.clear();
-        kid1.extend_from_slice(&mom[..c]);
-        kid1.extend_from_slice(&dad[c..]);
-        kid2.clear();
-        kid2.extend_from_slice(&dad[..c]);
-        kid2.extend_from_slice(&mom[c..]);
-        Offspring::Two
+        single_point_crossover(mom, dad, kid1, kid2, rng)
     }
 
     /// Eq. 3.5 on one random gene: gene += u·(RV − RV), with u ∈ [0, 1] and the RVs drawn in
     /// the narrowed interval, clamped into it.
     fn mutate(&self, _ws: &mut Data, g: &mut Vec<f64>, rng: &mut GaRng) -> bool {
-        let i = rng.random_range(0..g.len());
-        let (l, h) = (self.lo[i], self.hi[i]);
-        if h <= l {
-            return false;
-        }
-        let u: f64 = rng.random_range(0.0..=1.0);
-        let a = rng.random_range(l..=h);
-        let b = rng.random_range(l..=h);
-        g[i] = (g[i] + u * (a - b)).clamp(l, h);
-        true
+        mutate_gene(g, &self.lo, &self.hi, rng)
     }
+}
+
+/// Genes drawn uniformly in the narrowed interval `[lo, hi]` (eq. 3.4).
+pub(crate) fn genes_in_interval(lo: &[f64], hi: &[f64], rng: &mut GaRng) -> Vec<f64> {
+    lo.iter()
+        .zip(hi)
+        .map(|(&l, &h)| if h > l { rng.random_range(l..=h) } else { l })
+        .collect()
+}
+
+/// Single-point crossover of two real chromosomes (Figure 3.3).
+pub(crate) fn single_point_crossover(
+    mom: &[f64],
+    dad: &[f64],
+    kid1: &mut Vec<f64>,
+    kid2: &mut Vec<f64>,
+    rng: &mut GaRng,
+) -> Offspring {
+    let n = mom.len();
+    if n < 2 {
+        return Offspring::None;
+    }
+    let c = rng.random_range(1..n);
+    kid1.clear();
+    kid1.extend_from_slice(&mom[..c]);
+    kid1.extend_from_slice(&dad[c..]);
+    kid2.clear();
+    kid2.extend_from_slice(&dad[..c]);
+    kid2.extend_from_slice(&mom[c..]);
+    Offspring::Two
+}
+
+/// Eq. 3.5 on one random gene: gene += u·(RV − RV), with u ∈ [0, 1] and the RVs drawn in
+/// `[lo, hi]`, clamped into it. False when that gene's interval is empty.
+pub(crate) fn mutate_gene(g: &mut [f64], lo: &[f64], hi: &[f64], rng: &mut GaRng) -> bool {
+    let i = rng.random_range(0..g.len());
+    let (l, h) = (lo[i], hi[i]);
+    if h <= l {
+        return false;
+    }
+    let u: f64 = rng.random_range(0.0..=1.0);
+    let a = rng.random_range(l..=h);
+    let b = rng.random_range(l..=h);
+    g[i] = (g[i] + u * (a - b)).clamp(l, h);
+    true
 }

@@ -6,6 +6,7 @@
 //! - [`result`]: the result type every planner returns, its metrics and verification.
 //! - [`scenario`]: scenario files (TOML): robot, obstacles, start, goal, limits, method.
 //! - [`timing`]: clamped cubic splines and time-optimal path parameterisation.
+//! - [`trajectory`]: the direct trajectory planner of chapter 4.
 
 pub mod adjacency;
 pub mod engine;
@@ -19,6 +20,7 @@ pub mod sampling;
 pub mod scenario;
 pub mod timed;
 pub mod timing;
+pub mod trajectory;
 pub mod workspace;
 
 pub use path::RunControl;

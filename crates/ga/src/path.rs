@@ -70,7 +70,31 @@ impl RunControl {
         }
     }
 
-    fn cancelled(&self) -> bool {
+    /// An island GA over `problem` with `params`, seeded, cancellable, reporting progress,
+    /// its time budget cut to what is left of `time_budget` since `t0`.
+    pub(crate) fn island_ga<'a, P: Problem>(
+        &self,
+        problem: &'a P,
+        params: GaParams,
+        t0: Instant,
+    ) -> IslandGa<'a, P> {
+        let mut ga_params = params;
+        if let Some(b) = self.time_budget {
+            let left = (b - t0.elapsed().as_secs_f64()).max(0.0);
+            ga_params.time_budget = Some(ga_params.time_budget.map_or(left, |t| t.min(left)));
+        }
+        let mut ga = IslandGa::new(problem, ga_params).seed(self.seed);
+        if let Some(c) = &self.cancel {
+            ga = ga.cancel_flag(c.clone());
+        }
+        if let Some(f) = &self.progress {
+            let f = f.clone();
+            ga = ga.on_progress(move |p| f(p));
+        }
+        ga
+    }
+
+    pub(crate) fn cancelled(&self) -> bool {
         self.cancel
             .as_ref()
             .is_some_and(|c| c.load(Ordering::Relaxed))
@@ -200,9 +224,9 @@ pub fn chord_length(g: &PathGenome) -> f64 {
         .sum()
 }
 
-/// Per-island scratch memory of the path GA.
-pub struct PathWorkspace {
-    adj: AdjWorkspace,
+/// Per-island scratch memory of the path GA (`W`: the adjacency solver's own workspace).
+pub struct PathWorkspace<W = AdjWorkspace> {
+    adj: W,
     nbrs: Vec<(u32, bool)>,
     weights: Vec<f64>,
     /// `mark[c] == stamp`: grid point c is on the path being built.
@@ -218,9 +242,38 @@ pub struct PathWorkspace {
     stamp: u32,
     cands: Vec<(usize, usize)>,
     tmp: PathGenome,
+    backtracks: u64,
 }
 
-impl PathWorkspace {
+impl<W> PathWorkspace<W> {
+    /// A workspace for a grid of `n` points around the solver workspace `adj`.
+    pub(crate) fn new(n: usize, adj: W) -> Self {
+        PathWorkspace {
+            adj,
+            nbrs: Vec::with_capacity(26),
+            weights: Vec::with_capacity(26),
+            mark: vec![0; n],
+            dead: vec![0; n],
+            pos: vec![0; n],
+            pos_stamp: vec![0; n],
+            dead_count: vec![0; n],
+            stamp: 0,
+            cands: Vec::new(),
+            tmp: PathGenome::default(),
+            backtracks: 0,
+        }
+    }
+
+    /// The adjacency solver's workspace.
+    pub(crate) fn solver(&mut self) -> &mut W {
+        &mut self.adj
+    }
+
+    /// Dead ends backtracked by the creations run with this workspace (§4.2.1.1).
+    pub fn backtracks(&self) -> u64 {
+        self.backtracks
+    }
+
     fn next_stamp(&mut self) -> u32 {
         self.stamp = self.stamp.wrapping_add(1);
         if self.stamp == 0 {
@@ -241,7 +294,68 @@ pub struct PathProblem<'a, 'p> {
     pub params: PathParams,
 }
 
-impl PathProblem<'_, '_> {
+/// What the grid-chromosome operators (ramification, crossover at intersection
+/// configurations, incremental-and-quantum mutation) need from an adjacent-configuration
+/// solver: the path's [`Adjacency`] (§3.1) or the trajectory's (§4.1).
+pub(crate) trait StepSolver: Sync {
+    /// The solver's per-island workspace.
+    type Ws: Send;
+    /// The grid.
+    fn grid(&self) -> &Grid;
+    /// The node of C^i.
+    fn start_node(&self) -> &Arc<Node>;
+    /// C^k adjacent to `prev` (at `prev_cell`) with its tool at `cell`, or `None`.
+    fn solve_step(
+        &self,
+        ws: &mut Self::Ws,
+        prev_cell: u32,
+        prev: &Node,
+        cell: u32,
+    ) -> Option<Arc<Node>>;
+    /// True when the existing configuration `q` is adjacent to `prev` (an intersection
+    /// configuration joins two chromosomes).
+    fn joins(&self, ws: &mut Self::Ws, prev: &Node, q: &[f64]) -> bool;
+}
+
+impl StepSolver for Adjacency<'_> {
+    type Ws = AdjWorkspace;
+    fn grid(&self) -> &Grid {
+        Adjacency::grid(self)
+    }
+    fn start_node(&self) -> &Arc<Node> {
+        self.start()
+    }
+    fn solve_step(
+        &self,
+        ws: &mut AdjWorkspace,
+        prev_cell: u32,
+        prev: &Node,
+        cell: u32,
+    ) -> Option<Arc<Node>> {
+        self.solve(ws, prev_cell, prev, cell)
+    }
+    fn joins(&self, ws: &mut AdjWorkspace, prev: &Node, q: &[f64]) -> bool {
+        self.check(ws, prev, q).is_some()
+    }
+}
+
+/// The operators of the grid chromosome over any [`StepSolver`] (shared by the path GA and
+/// the trajectory GA of §4.2).
+pub(crate) struct GridOps<'a, S> {
+    pub(crate) adj: &'a S,
+    pub(crate) params: &'a PathParams,
+}
+
+impl<'p> PathProblem<'_, 'p> {
+    fn ops(&self) -> GridOps<'_, Adjacency<'p>> {
+        GridOps {
+            adj: self.adj,
+            params: &self.params,
+        }
+    }
+}
+
+impl<S: StepSolver> GridOps<'_, S> {
     fn grid(&self) -> &Grid {
         self.adj.grid()
     }
@@ -253,7 +367,7 @@ impl PathProblem<'_, '_> {
     /// the grid points already in `out`.
     fn resolve_tail(
         &self,
-        ws: &mut PathWorkspace,
+        ws: &mut PathWorkspace<S::Ws>,
         out: &mut PathGenome,
         src: &PathGenome,
         from: usize,
@@ -275,17 +389,13 @@ impl PathProblem<'_, '_> {
                 let prev = out.nodes.last().expect("junction").clone();
                 // Intersection configuration: src's own configuration, if adjacent to the
                 // new predecessor, joins the paths at once.
-                if self
-                    .adj
-                    .check(&mut ws.adj, &prev, &src.nodes[k].q)
-                    .is_some()
-                {
+                if self.adj.joins(&mut ws.adj, &prev, &src.nodes[k].q) {
                     synced = true;
                     out.push(cell, src.nodes[k].clone());
                     ws.mark[cell as usize] = stamp;
                     continue;
                 }
-                let Some(node) = self.adj.solve(&mut ws.adj, last_cell, &prev, cell) else {
+                let Some(node) = self.adj.solve_step(&mut ws.adj, last_cell, &prev, cell) else {
                     return false;
                 };
                 if node.q == src.nodes[k].q {
@@ -303,7 +413,7 @@ impl PathProblem<'_, '_> {
     /// Child = `a[..=i]` + `b[j..]` re-solved; into `kid`.
     fn splice(
         &self,
-        ws: &mut PathWorkspace,
+        ws: &mut PathWorkspace<S::Ws>,
         a: &PathGenome,
         i: usize,
         b: &PathGenome,
@@ -321,7 +431,7 @@ impl PathProblem<'_, '_> {
 
     /// Intersections of `a` with `b` (eq. 3.9): (i, j) with b's grid point j equal to
     /// (junction continues at j + 1) or neighbouring (continues at j) a's grid point i.
-    fn intersections(&self, ws: &mut PathWorkspace, a: &PathGenome, b: &PathGenome) {
+    fn intersections(&self, ws: &mut PathWorkspace<S::Ws>, a: &PathGenome, b: &PathGenome) {
         ws.cands.clear();
         let stamp = ws.next_stamp();
         for (i, &c) in a.cells.iter().enumerate() {
@@ -355,7 +465,7 @@ impl PathProblem<'_, '_> {
 
     fn cross_one(
         &self,
-        ws: &mut PathWorkspace,
+        ws: &mut PathWorkspace<S::Ws>,
         a: &PathGenome,
         b: &PathGenome,
         kid: &mut PathGenome,
@@ -376,34 +486,18 @@ impl PathProblem<'_, '_> {
     }
 }
 
-impl Problem for PathProblem<'_, '_> {
-    type Genome = PathGenome;
-    type Workspace = PathWorkspace;
-
-    fn workspace(&self) -> PathWorkspace {
-        let n = self.grid().len();
-        PathWorkspace {
-            adj: self.adj.workspace(),
-            nbrs: Vec::with_capacity(26),
-            weights: Vec::with_capacity(26),
-            mark: vec![0; n],
-            dead: vec![0; n],
-            pos: vec![0; n],
-            pos_stamp: vec![0; n],
-            dead_count: vec![0; n],
-            stamp: 0,
-            cands: Vec::new(),
-            tmp: PathGenome::default(),
-        }
-    }
-
+impl<S: StepSolver> GridOps<'_, S> {
     /// Random ramification without repetition, biased toward the goal, with backtracking.
-    fn create(&self, ws: &mut PathWorkspace, rng: &mut GaRng) -> Option<PathGenome> {
+    pub(crate) fn create(
+        &self,
+        ws: &mut PathWorkspace<S::Ws>,
+        rng: &mut GaRng,
+    ) -> Option<PathGenome> {
         let grid = self.grid();
         let goal = grid.goal_id();
         let stamp = ws.next_stamp();
         let mut g = PathGenome::default();
-        g.push(grid.start_id(), self.adj.start().clone());
+        g.push(grid.start_id(), self.adj.start_node().clone());
         ws.mark[grid.start_id() as usize] = stamp;
         let mut steps = 0;
         while *g.cells.last().unwrap() != goal {
@@ -442,7 +536,7 @@ impl Problem for PathProblem<'_, '_> {
                 ws.weights[k] = 0.0;
                 let c = ws.nbrs[k].0;
                 let prev = g.nodes.last().unwrap().clone();
-                if let Some(node) = self.adj.solve(&mut ws.adj, last, &prev, c) {
+                if let Some(node) = self.adj.solve_step(&mut ws.adj, last, &prev, c) {
                     g.push(c, node);
                     ws.mark[c as usize] = stamp;
                     found = true;
@@ -454,6 +548,7 @@ impl Problem for PathProblem<'_, '_> {
                 if g.len() == 1 {
                     return None;
                 }
+                ws.backtracks += 1;
                 ws.dead[last as usize] = stamp;
                 ws.dead_count[last as usize] =
                     ws.dead_count[last as usize].saturating_add(1).min(20);
@@ -465,16 +560,10 @@ impl Problem for PathProblem<'_, '_> {
         Some(g)
     }
 
-    fn evaluate(&self, _ws: &mut PathWorkspace, g: &PathGenome) -> f64 {
-        if g.len() < 2 || g.cells.last() != Some(&self.grid().goal_id()) {
-            return f64::INFINITY;
-        }
-        chord_length(g)
-    }
-
-    fn crossover(
+    /// Crossover at intersection configurations (eq. 3.7–3.12).
+    pub(crate) fn crossover(
         &self,
-        ws: &mut PathWorkspace,
+        ws: &mut PathWorkspace<S::Ws>,
         mom: &PathGenome,
         dad: &PathGenome,
         kid1: &mut PathGenome,
@@ -502,7 +591,12 @@ impl Problem for PathProblem<'_, '_> {
     }
 
     /// §3.2.1 mutation (incremental and quantum), or deletion of an intermediate point.
-    fn mutate(&self, ws: &mut PathWorkspace, g: &mut PathGenome, rng: &mut GaRng) -> bool {
+    pub(crate) fn mutate(
+        &self,
+        ws: &mut PathWorkspace<S::Ws>,
+        g: &mut PathGenome,
+        rng: &mut GaRng,
+    ) -> bool {
         let n = g.len();
         if n < 3 {
             return false;
@@ -555,7 +649,7 @@ impl Problem for PathProblem<'_, '_> {
                 if ws.mark[id as usize] == on_path {
                     continue;
                 }
-                let Some(node) = self.adj.solve(&mut ws.adj, a, &g.nodes[i - 1], id) else {
+                let Some(node) = self.adj.solve_step(&mut ws.adj, a, &g.nodes[i - 1], id) else {
                     continue;
                 };
                 let stamp = ws.next_stamp();
@@ -579,16 +673,12 @@ impl Problem for PathProblem<'_, '_> {
         }
         self.finish_mutation(ws, g, tmp, ok)
     }
-
-    fn same(&self, a: &PathGenome, b: &PathGenome) -> bool {
-        a.cells == b.cells
-    }
 }
 
-impl PathProblem<'_, '_> {
+impl<S: StepSolver> GridOps<'_, S> {
     fn finish_mutation(
         &self,
-        ws: &mut PathWorkspace,
+        ws: &mut PathWorkspace<S::Ws>,
         g: &mut PathGenome,
         mut tmp: PathGenome,
         ok: bool,
@@ -598,6 +688,48 @@ impl PathProblem<'_, '_> {
         }
         ws.tmp = tmp;
         ok
+    }
+}
+
+impl Problem for PathProblem<'_, '_> {
+    type Genome = PathGenome;
+    type Workspace = PathWorkspace;
+
+    fn workspace(&self) -> PathWorkspace {
+        PathWorkspace::new(self.adj.grid().len(), self.adj.workspace())
+    }
+
+    /// Random ramification without repetition, biased toward the goal, with backtracking.
+    fn create(&self, ws: &mut PathWorkspace, rng: &mut GaRng) -> Option<PathGenome> {
+        self.ops().create(ws, rng)
+    }
+
+    fn evaluate(&self, _ws: &mut PathWorkspace, g: &PathGenome) -> f64 {
+        if g.len() < 2 || g.cells.last() != Some(&self.adj.grid().goal_id()) {
+            return f64::INFINITY;
+        }
+        chord_length(g)
+    }
+
+    fn crossover(
+        &self,
+        ws: &mut PathWorkspace,
+        mom: &PathGenome,
+        dad: &PathGenome,
+        kid1: &mut PathGenome,
+        kid2: &mut PathGenome,
+        rng: &mut GaRng,
+    ) -> Offspring {
+        self.ops().crossover(ws, mom, dad, kid1, kid2, rng)
+    }
+
+    /// §3.2.1 mutation (incremental and quantum), or deletion of an intermediate point.
+    fn mutate(&self, ws: &mut PathWorkspace, g: &mut PathGenome, rng: &mut GaRng) -> bool {
+        self.ops().mutate(ws, g, rng)
+    }
+
+    fn same(&self, a: &PathGenome, b: &PathGenome) -> bool {
+        a.cells == b.cells
     }
 }
 
@@ -820,10 +952,20 @@ fn relax(
 }
 
 /// Tool point of `q`.
-fn tool_point(problem: &PlanningProblem, q: &[f64]) -> Result<Point3<f64>> {
+pub(crate) fn tool_point(problem: &PlanningProblem, q: &[f64]) -> Result<Point3<f64>> {
     let mut d = Data::new(&problem.model);
     kinematics::forward(&problem.model, &mut d, q)?;
     Ok(Point3::from(d.tool.translation.vector))
+}
+
+/// The grid of §2.4.1 between the start and goal tool points (before any extension).
+pub(crate) fn initial_grid(problem: &PlanningProblem, ws: &WorkspaceParams) -> Result<Grid> {
+    let p_start = tool_point(problem, &problem.start)?;
+    let p_goal = tool_point(problem, &problem.goal)?;
+    let d = ws
+        .increment
+        .unwrap_or_else(|| increment_for(&problem.model, &problem.scene, ws.increment_factor));
+    Grid::new(p_start, p_goal, d, ws.margin, ws.max_points)
 }
 
 /// Plans a collision-free path from C^i to C^f with the GA of §3.2 (see the module doc).
@@ -846,22 +988,7 @@ pub fn plan_path(
         threads: rayon::current_num_threads(),
         ..PlanResult::default()
     };
-    let p_start = tool_point(problem, &problem.start)?;
-    let p_goal = tool_point(problem, &problem.goal)?;
-    let d = params.workspace.increment.unwrap_or_else(|| {
-        increment_for(
-            &problem.model,
-            &problem.scene,
-            params.workspace.increment_factor,
-        )
-    });
-    let mut grid = Grid::new(
-        p_start,
-        p_goal,
-        d,
-        params.workspace.margin,
-        params.workspace.max_points,
-    )?;
+    let mut grid = initial_grid(problem, &params.workspace)?;
     let finish = |mut result: PlanResult, mut configs: Vec<Vec<f64>>| -> Result<PlanResult> {
         if configs.len() == 1 {
             configs.push(configs[0].clone());
@@ -909,20 +1036,7 @@ pub fn plan_path(
             adj: &adj,
             params: *params,
         };
-        let mut ga_params = params.ga;
-        if let Some(b) = control.time_budget {
-            let left = (b - t0.elapsed().as_secs_f64()).max(0.0);
-            ga_params.time_budget = Some(ga_params.time_budget.map_or(left, |t| t.min(left)));
-        }
-        let mut ga = IslandGa::new(&pp, ga_params).seed(control.seed);
-        if let Some(c) = &control.cancel {
-            ga = ga.cancel_flag(c.clone());
-        }
-        if let Some(f) = &control.progress {
-            let f = f.clone();
-            ga = ga.on_progress(move |p| f(p));
-        }
-        match ga.run() {
+        match control.island_ga(&pp, params.ga, t0).run() {
             Ok(r) if r.is_feasible() => {
                 result.history = r.history.clone();
                 result.interrupted = r.termination == Termination::Cancelled;

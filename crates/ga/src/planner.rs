@@ -9,6 +9,7 @@ use crate::sampling::Samples;
 pub use crate::scenario::PlannerParams;
 use crate::timed::{plan_indirect, time_configurations};
 use crate::timing::ClampedSpline;
+use crate::trajectory::{plan_trajectory, CubicSequence};
 use pumaga_core::{Error, Model, Result};
 use std::fmt;
 use std::str::FromStr;
@@ -22,11 +23,20 @@ pub enum Method {
     Indirect,
     /// Times a given configuration sequence (the problem's knots) with the time optimizer (§3.4).
     Timing,
+    /// The direct method of chapter 4: the trajectory GA over rest-to-rest cubics between
+    /// adjacent configurations (§4.1–4.2), then the spline time optimizer over its
+    /// configurations.
+    Trajectory,
 }
 
 impl Method {
     /// Every method this build offers, in the order the CLI lists them.
-    pub const ALL: &'static [Method] = &[Method::Path, Method::Indirect, Method::Timing];
+    pub const ALL: &'static [Method] = &[
+        Method::Path,
+        Method::Indirect,
+        Method::Timing,
+        Method::Trajectory,
+    ];
 
     /// The name used in scenarios, on the command line and in `result.json`.
     pub fn name(self) -> &'static str {
@@ -34,6 +44,7 @@ impl Method {
             Method::Path => "path",
             Method::Indirect => "indirect",
             Method::Timing => "timing",
+            Method::Trajectory => "trajectory",
         }
     }
 
@@ -99,6 +110,7 @@ pub fn plan(
     match method {
         Method::Path => plan_path(problem, &params.path, control),
         Method::Indirect => plan_indirect(problem, &params.path, &params.timing, control),
+        Method::Trajectory => plan_trajectory(problem, &params.trajectory, &params.timing, control),
         Method::Timing => {
             let default = [problem.start.clone(), problem.goal.clone()];
             let knots = knots.unwrap_or(&default);
@@ -119,6 +131,10 @@ pub fn sample_result(model: &Model, result: &PlanResult, n: usize) -> Result<Opt
     let Some(t) = &result.t else { return Ok(None) };
     if !(result.solved || result.interrupted) || result.q.len() != t.len() || t.len() < 2 {
         return Ok(None);
+    }
+    if result.interpolation.as_deref() == Some("rest_to_rest_cubic") {
+        let seq = CubicSequence::from_knot_times(&result.q, t)?;
+        return seq.samples_uniform(model, n).map(Some);
     }
     let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     let spline = ClampedSpline::new(&result.q, &h)?;

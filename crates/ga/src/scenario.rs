@@ -735,14 +735,16 @@ fn missing(key: &str) -> Error {
 }
 
 /// Parameters of every planning method, from a scenario's `[planner]` table: `[planner.path]`
-/// ([`crate::path::PathParams`]) and `[planner.timing]`
-/// ([`crate::timing::TimeOptimizerParams`]); each method reads the sections it uses, the
+/// ([`crate::path::PathParams`]), `[planner.timing]`
+/// ([`crate::timing::TimeOptimizerParams`]) and `[planner.trajectory]`
+/// ([`crate::trajectory::TrajectoryParams`]); each method reads the sections it uses, the
 /// rest keep their defaults.
 #[derive(Debug, Clone, Default, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerParams {
     pub path: crate::path::PathParams,
     pub timing: crate::timing::TimeOptimizerParams,
+    pub trajectory: crate::trajectory::TrajectoryParams,
 }
 
 impl Scenario {
@@ -755,6 +757,7 @@ impl Scenario {
                 message: format!("[planner]: {}", e.message()),
             })?;
         p.path.validate()?;
+        p.trajectory.validate()?;
         Ok(p)
     }
 }

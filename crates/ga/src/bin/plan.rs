@@ -29,7 +29,8 @@ const EXIT_INTERRUPTED: u8 = 130;
 struct Cli {
     /// Scenario file (TOML, see scenarios/README.md).
     scenario: PathBuf,
-    /// Planning method; default: the scenario's `method`.
+    /// Planning method: path, indirect, timing or trajectory (the direct method of
+    /// chapter 4); default: the scenario's `method`.
     #[arg(long)]
     method: Option<String>,
     /// Seed of every random stream; default: the scenario's `seed`.
@@ -172,7 +173,7 @@ fn write_plots(
         ),
     }
     if !result.history.is_empty() {
-        let label = if result.method == "timing" {
+        let label = if result.method == "timing" || result.method == "trajectory" {
             "best total time [s]"
         } else {
             "best d_s [m]"

@@ -1,0 +1,100 @@
+//! The trajectory GA of thesis §4.2 as an engine [`Problem`].
+//!
+//! - **Individual** (Figure 4.3): a sequence of genes (grid point, configuration C, time
+//!   t_pk to reach C from the previous gene), C^i first, C^f last; variable length. The
+//!   configurations are held in a [`PathGenome`]; each gene's t_pk is the minimum time of
+//!   the rest-to-rest cubic from the previous configuration ([`super::cubic::min_time`]),
+//!   a pure function of the two configurations, cached by the adjacency solver.
+//! - **Creation**: ramification without repetition from C^i over the path GA's directions
+//!   (the seven goal-ward directions X, Y, Z, XY, XZ, YZ, XYZ, and the others with a small
+//!   weight), each step by the adjacent-configuration builder of §4.1; when no adjacent
+//!   configuration exists (obstacles or dynamic incompatibility) the last configuration is
+//!   dropped and the search continues from the previous one (the backtracking of
+//!   §4.2.1.1); a creation that backtracks to C^i fails, and when no individual can be
+//!   created the planner extends the workspace and starts again.
+//! - **Objective** eq. 4.15: `t = Σ t_pk`.
+//! - **Crossover** and **mutation**: those of the path GA (§3.2.1, Figure 3.3), with the
+//!   trajectory adjacency (the junction configurations must be adjacent, dynamically
+//!   included).
+//! - Islands with stepping-stone migration ([`crate::engine::IslandGa`]).
+
+use super::adjacency::{TrajWorkspace, TrajectoryAdjacency};
+use crate::engine::{GaRng, Offspring, Problem};
+use crate::path::{GridOps, PathGenome, PathParams, PathWorkspace, StepSolver};
+
+/// The trajectory GA of §4.2.
+pub struct TrajectoryProblem<'a, 'p> {
+    /// The adjacent-configuration solver of §4.1 (grid and caches).
+    pub adj: &'a TrajectoryAdjacency<'p>,
+    /// Ramification, crossover and mutation parameters (those of the path GA; only
+    /// `other_direction_weight`, `max_create_steps` and `deletion_probability` are used).
+    pub params: PathParams,
+}
+
+impl<'p> TrajectoryProblem<'_, 'p> {
+    fn ops(&self) -> GridOps<'_, TrajectoryAdjacency<'p>> {
+        GridOps {
+            adj: self.adj,
+            params: &self.params,
+        }
+    }
+
+    /// The step times t_pk of `g` (one per motion).
+    pub fn step_times(&self, ws: &mut PathWorkspace<TrajWorkspace>, g: &PathGenome) -> Vec<f64> {
+        g.nodes
+            .windows(2)
+            .map(|w| self.adj.step_time(ws.solver(), &w[0].q, &w[1].q))
+            .collect()
+    }
+}
+
+impl Problem for TrajectoryProblem<'_, '_> {
+    type Genome = PathGenome;
+    type Workspace = PathWorkspace<TrajWorkspace>;
+
+    fn workspace(&self) -> PathWorkspace<TrajWorkspace> {
+        PathWorkspace::new(self.adj.grid().len(), self.adj.workspace())
+    }
+
+    /// Ramification without repetition with backtracking (§4.2.1.1).
+    fn create(&self, ws: &mut PathWorkspace<TrajWorkspace>, rng: &mut GaRng) -> Option<PathGenome> {
+        self.ops().create(ws, rng)
+    }
+
+    /// Eq. 4.15: Σ t_pk; +∞ for a sequence that does not reach C^f.
+    fn evaluate(&self, ws: &mut PathWorkspace<TrajWorkspace>, g: &PathGenome) -> f64 {
+        if g.len() < 2 || g.cells.last() != Some(&self.adj.grid().goal_id()) {
+            return f64::INFINITY;
+        }
+        let mut t = 0.0;
+        for w in g.nodes.windows(2) {
+            t += self.adj.step_time(ws.solver(), &w[0].q, &w[1].q);
+        }
+        t
+    }
+
+    fn crossover(
+        &self,
+        ws: &mut PathWorkspace<TrajWorkspace>,
+        mom: &PathGenome,
+        dad: &PathGenome,
+        kid1: &mut PathGenome,
+        kid2: &mut PathGenome,
+        rng: &mut GaRng,
+    ) -> Offspring {
+        self.ops().crossover(ws, mom, dad, kid1, kid2, rng)
+    }
+
+    fn mutate(
+        &self,
+        ws: &mut PathWorkspace<TrajWorkspace>,
+        g: &mut PathGenome,
+        rng: &mut GaRng,
+    ) -> bool {
+        self.ops().mutate(ws, g, rng)
+    }
+
+    fn same(&self, a: &PathGenome, b: &PathGenome) -> bool {
+        a.cells == b.cells && a.nodes.iter().zip(&b.nodes).all(|(x, y)| x.q == y.q)
+    }
+}
