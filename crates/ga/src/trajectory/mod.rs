@@ -63,6 +63,15 @@ pub struct TrajectoryParams {
     pub verify_samples: usize,
     /// Run the second stage (clamped spline + time optimizer).
     pub spline: bool,
+    /// Off-grid shortcuts of the GA's best under its own objective eq. 4.15 before the
+    /// second stage: a chain of rest-to-rest steps is replaced by the direct one when that
+    /// motion is collision-free and takes less time (fewer stops). Both the raw and the
+    /// shortcut sequences are verified; the better result is returned.
+    pub shortcut: bool,
+    /// Largest joint displacement between consecutive spline knots, rad: longer steps of the
+    /// sequence are split joint-linearly before the time optimizer (the spline through
+    /// collinear knots stays on their line; more knots give the timing more freedom).
+    pub knot_spacing: f64,
 }
 
 impl Default for TrajectoryParams {
@@ -84,6 +93,8 @@ impl Default for TrajectoryParams {
             deletion_probability: 0.2,
             verify_samples: 64,
             spline: true,
+            shortcut: true,
+            knot_spacing: 0.25,
         }
     }
 }
@@ -93,6 +104,13 @@ impl TrajectoryParams {
     pub fn validate(&self) -> Result<()> {
         self.ga.validate()?;
         self.adjacency.validate()?;
+        if !(self.knot_spacing.is_finite() && self.knot_spacing > 0.0) {
+            return Err(Error::invalid(
+                "trajectory.knot_spacing",
+                self.knot_spacing,
+                "must be a positive number of radians",
+            ));
+        }
         if self.verify_samples == 0 {
             return Err(Error::invalid(
                 "trajectory.verify_samples",
@@ -246,35 +264,68 @@ pub fn plan_trajectory_detailed(
         report.result = r;
         return Ok(report);
     };
-    // First stage's own trajectory: the rest-to-rest cubics, re-timed and verified.
+    let te = |r: &PlanResult| {
+        if r.solved {
+            r.metrics.t_e.unwrap_or(f64::INFINITY)
+        } else {
+            f64::INFINITY
+        }
+    };
+    // First stage's own trajectory: the rest-to-rest cubics, re-timed and verified; and the
+    // same after the off-grid shortcuts under eq. 4.15.
+    let adj = TrajectoryAdjacency::new(problem, grid.clone(), params.adjacency)?;
     let mut cubic = cubic_result(problem, &configs, params.verify_samples, control.seed)?;
+    let short = if params.shortcut && !control.cancelled() {
+        shortcut(&adj, &configs)
+    } else {
+        configs.clone()
+    };
+    if short != configs {
+        let c = cubic_result(problem, &short, params.verify_samples, control.seed)?;
+        if te(&c) < te(&cubic) {
+            cubic = c;
+        }
+    }
     cubic.history = history.clone();
     cubic.interrupted = interrupted;
-    // Second stage: the clamped spline through the configurations, time-optimised.
-    let spline = if params.spline && !control.cancelled() {
-        match optimize_timing(
-            &configs,
-            Some(&problem.model),
-            &problem.limits,
-            &timing,
-            control.seed,
-            control.cancel.clone(),
-        ) {
-            Ok(t) => {
-                let mut r = timed_result(problem, "trajectory", &configs, &t, control.seed)?;
-                r.history = history.clone();
-                r.interrupted |= interrupted;
-                Some(r)
+    // Second stage: the clamped spline through the configurations (the shortcut sequence
+    // first; the raw GA sequence, which hugs a collision-free polyline more closely, if the
+    // first spline fails verification), time-optimised and verified.
+    let mut spline: Option<PlanResult> = None;
+    if params.spline {
+        let mut tries = vec![short.clone()];
+        if short != configs {
+            tries.push(configs.clone());
+        }
+        for seq in tries {
+            if control.cancelled() {
+                break;
             }
-            Err(e) => {
-                report.spline_error = Some(e.to_string());
-                None
+            let knots = densify(&seq, params.knot_spacing);
+            match optimize_timing(
+                &knots,
+                Some(&problem.model),
+                &problem.limits,
+                &timing,
+                control.seed,
+                control.cancel.clone(),
+            ) {
+                Ok(t) => {
+                    let mut r = timed_result(problem, "trajectory", &knots, &t, control.seed)?;
+                    r.history = history.clone();
+                    r.interrupted |= interrupted;
+                    let done = r.solved;
+                    if spline.as_ref().is_none_or(|s| te(&r) < te(s)) {
+                        spline = Some(r);
+                    }
+                    if done {
+                        break;
+                    }
+                }
+                Err(e) => report.spline_error = Some(e.to_string()),
             }
         }
-    } else {
-        None
-    };
-    let te = |r: &PlanResult| r.metrics.t_e.unwrap_or(f64::INFINITY);
+    }
     let mut best = match &spline {
         Some(s) if s.solved && (!cubic.solved || te(s) <= te(&cubic)) => s.clone(),
         Some(s) if !cubic.solved => {
@@ -294,10 +345,64 @@ pub fn plan_trajectory_detailed(
     Ok(report)
 }
 
+/// Off-grid shortcuts under eq. 4.15: from each configuration, the farthest later one whose
+/// direct rest-to-rest step is collision-free (conservative motion check) and faster than
+/// the chain of steps it replaces.
+pub fn shortcut(adj: &TrajectoryAdjacency, configs: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut ws = adj.workspace();
+    let mut mws = adj.base().workspace();
+    let n = configs.len();
+    let step: Vec<f64> = configs
+        .windows(2)
+        .map(|w| adj.step_time(&mut ws, &w[0], &w[1]))
+        .collect();
+    let mut out = vec![configs[0].clone()];
+    let mut i = 0;
+    while i + 1 < n {
+        let mut next = i + 1;
+        let mut chain: f64 = step[i..].iter().sum();
+        for j in (i + 2..n).rev() {
+            let t = adj.step_time(&mut ws, &configs[i], &configs[j]);
+            if t < chain && adj.base().motion_free(&mut mws, &configs[i], &configs[j]) {
+                next = j;
+                break;
+            }
+            chain -= step[j - 1];
+        }
+        out.push(configs[next].clone());
+        i = next;
+    }
+    out
+}
+
+/// Splits every step of `configs` joint-linearly so that no joint moves more than
+/// `spacing` between consecutive knots.
+pub fn densify(configs: &[Vec<f64>], spacing: f64) -> Vec<Vec<f64>> {
+    let mut out = vec![configs[0].clone()];
+    for w in configs.windows(2) {
+        let longest = w[0]
+            .iter()
+            .zip(&w[1])
+            .map(|(a, b)| (b - a).abs())
+            .fold(0.0, f64::max);
+        let k = ((longest / spacing).ceil() as usize).max(1);
+        for s in 1..k {
+            let u = s as f64 / k as f64;
+            out.push(
+                w[0].iter()
+                    .zip(&w[1])
+                    .map(|(a, b)| a + u * (b - a))
+                    .collect(),
+            );
+        }
+        out.push(w[1].clone());
+    }
+    out
+}
+
 /// The verified [`PlanResult`] of the rest-to-rest cubic sequence through `configs`: each
-/// step's t_pk computed with `samples` intervals and golden-section refinement, the motion
-/// checked on the joint-space polyline (the cubics' geometric path), every limit checked on
-/// the steps sampled at `samples` intervals. `interpolation = "rest_to_rest_cubic"`.
+/// step's t_pk computed with `samples` intervals and golden-section refinement
+/// ([`min_time`]), then [`verify_cubic_sequence`].
 pub fn cubic_result(
     problem: &PlanningProblem,
     configs: &[Vec<f64>],
@@ -315,35 +420,66 @@ pub fn cubic_result(
         .windows(2)
         .map(|w| min_time(model, &problem.limits, &mut ws, &w[0], &w[1], &opts))
         .collect();
-    let (mut v, min_c) = verify_path(problem, configs)?;
-    let (d_s, d_e) = path_lengths(model, configs, METRIC_RESOLUTION);
-    let mut r = PlanResult {
+    let mut r = if let Some(k) = durations.iter().position(|t| !t.is_finite()) {
+        let (v, min_c) = verify_path(problem, configs)?;
+        let mut r = untimed(problem, configs, seed);
+        r.verification = v;
+        r.metrics.min_clearance = min_c;
+        r.reason = Some(format!(
+            "step {k} of the cubic sequence has no dynamically feasible duration"
+        ));
+        r
+    } else {
+        verify_cubic_sequence(
+            problem,
+            &CubicSequence::new(configs, &durations)?,
+            samples,
+            seed,
+        )?
+    };
+    r.metrics.t_c = t0.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+fn untimed(problem: &PlanningProblem, configs: &[Vec<f64>], seed: u64) -> PlanResult {
+    let (d_s, d_e) = path_lengths(&problem.model, configs, METRIC_RESOLUTION);
+    PlanResult {
         method: "trajectory".into(),
         seed,
         threads: rayon::current_num_threads(),
         q: configs.to_vec(),
         interpolation: Some("rest_to_rest_cubic".into()),
+        metrics: Metrics {
+            d_s,
+            d_e,
+            n_configs: configs.len(),
+            ..Metrics::default()
+        },
         ..PlanResult::default()
-    };
-    r.metrics = Metrics {
-        d_s,
-        d_e,
-        min_clearance: min_c,
-        n_configs: configs.len(),
-        ..Metrics::default()
-    };
-    if let Some(k) = durations.iter().position(|t| !t.is_finite()) {
-        r.verification = v;
-        r.reason = Some(format!(
-            "step {k} of the cubic sequence has no dynamically feasible duration"
-        ));
-        r.metrics.t_c = t0.elapsed().as_secs_f64();
-        return Ok(r);
     }
-    let seq = CubicSequence::new(configs, &durations)?;
+}
+
+/// Verifies a rest-to-rest cubic sequence against `problem`: the conservative motion check
+/// of the joint-space polyline through its knots (the cubics' geometric path), joint limits,
+/// exact endpoints, and every limit ([`cubic::sequence_limit_checks`] on the steps sampled at
+/// `samples` intervals, both ends of each step included). Returns the timed [`PlanResult`]
+/// (`interpolation = "rest_to_rest_cubic"`, `t` = knot times), `solved` when every check
+/// passed.
+pub fn verify_cubic_sequence(
+    problem: &PlanningProblem,
+    seq: &CubicSequence,
+    samples: usize,
+    seed: u64,
+) -> Result<PlanResult> {
+    let t0 = Instant::now();
+    let model = &problem.model;
+    let configs = seq.knots();
+    let (mut v, min_c) = verify_path(problem, configs)?;
     let s = seq.samples(model, samples)?;
-    let checks = cubic::sequence_limit_checks(&seq, &problem.limits, &s);
+    let checks = cubic::sequence_limit_checks(seq, &problem.limits, &s);
     v.limits = checks.iter().map(|(n, ok, _)| (n.clone(), *ok)).collect();
+    let mut r = untimed(problem, configs, seed);
+    r.metrics.min_clearance = min_c;
     r.metrics.t_e = Some(seq.duration());
     r.metrics.peak_torque_ratio = problem
         .limits

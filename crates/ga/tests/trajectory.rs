@@ -1,0 +1,452 @@
+//! Tests of the direct trajectory planner (thesis chapter 4, issue #5): the minimum time of
+//! the rest-to-rest cubic, the §4.1 adjacency, backtracking and workspace extension, the
+//! verification of cubic sequences, an end-to-end plan and determinism across thread counts.
+
+use proptest::prelude::*;
+use pumaga_core::dynamics;
+use pumaga_core::geometry::{Obstacle, Scene};
+use pumaga_core::kinematics::{self, Data};
+use pumaga_core::nalgebra::Point3;
+use pumaga_core::robots::puma560;
+use pumaga_core::Model;
+use pumaga_ga::engine::{GaParams, GaRng, Problem};
+use pumaga_ga::path::{PathParams, RunControl};
+use pumaga_ga::planner::{plan, sample_result, Method, PlannerParams};
+use pumaga_ga::timing::TimeOptimizerParams;
+use pumaga_ga::trajectory::{
+    cubic_result, min_time, plan_trajectory, plan_trajectory_detailed, verify_cubic_sequence,
+    CubicSequence, CubicWorkspace, MinTimeOptions, TrajectoryAdjacency, TrajectoryParams,
+    TrajectoryProblem,
+};
+use pumaga_ga::workspace::{increment_for, Grid, WorkspaceParams};
+use pumaga_ga::{Limits, PlanningProblem};
+use rand::SeedableRng;
+
+fn deg(v: [f64; 6]) -> Vec<f64> {
+    v.iter().map(|x| x.to_radians()).collect()
+}
+
+fn ex1_start() -> Vec<f64> {
+    deg([59.09, -145.38, 13.03, 1.13, 31.68, 0.0])
+}
+
+fn ex1_goal() -> Vec<f64> {
+    deg([-34.65, -169.14, 58.56, 0.0, 15.78, 0.0])
+}
+
+fn puma_limits(model: &Model) -> Limits {
+    Limits::from_model(model)
+}
+
+/// Peak |τ_i| / τ_max,i of the rest-to-rest cubic q0 → q1 of duration `t`, by full RNEA (with
+/// gravity) on `n` equal intervals — independent of the split used by `min_time`.
+fn peak_torque_ratio(model: &Model, q0: &[f64], q1: &[f64], t: f64, n: usize) -> f64 {
+    let lim = model
+        .joints
+        .iter()
+        .map(|j| j.limits.torque.unwrap())
+        .collect::<Vec<_>>();
+    let seq = CubicSequence::new(&[q0.to_vec(), q1.to_vec()], &[t]).unwrap();
+    let mut d = dynamics::Data::new(model);
+    let dof = model.dof();
+    let (mut q, mut qd, mut qdd, mut tau) = (
+        vec![0.0; dof],
+        vec![0.0; dof],
+        vec![0.0; dof],
+        vec![0.0; dof],
+    );
+    let mut peak = 0.0f64;
+    for k in 0..=n {
+        seq.evaluate_step(0, k as f64 / n as f64, &mut q, &mut qd, &mut qdd);
+        dynamics::rnea(model, &mut d, &q, &qd, &qdd, &mut tau).unwrap();
+        for i in 0..dof {
+            peak = peak.max(tau[i].abs() / lim[i]);
+        }
+    }
+    peak
+}
+
+#[test]
+fn cubic_shape_matches_eq_4_8() {
+    // q(t) = a + c t² + d t³ with c = 3Δ/T², d = −2Δ/T³ (eq. 4.8): check q, q̇, q̈ at t.
+    let (q0, q1, t_total) = (vec![0.3], vec![-0.5], 0.7);
+    let seq = CubicSequence::new(&[q0.clone(), q1.clone()], &[t_total]).unwrap();
+    let dlt = q1[0] - q0[0];
+    let (c, d) = (3.0 * dlt / t_total.powi(2), -2.0 * dlt / t_total.powi(3));
+    for &t in &[0.0, 0.1, 0.35, 0.6, 0.7] {
+        let (mut q, mut qd, mut qdd) = ([0.0], [0.0], [0.0]);
+        seq.evaluate_qva(t, &mut q, &mut qd, &mut qdd);
+        assert!((q[0] - (q0[0] + c * t * t + d * t * t * t)).abs() < 1e-12);
+        assert!((qd[0] - (2.0 * c * t + 3.0 * d * t * t)).abs() < 1e-12);
+        assert!((qdd[0] - (2.0 * c + 6.0 * d * t)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn t_pk_is_the_minimal_torque_feasible_time() {
+    let model = puma560();
+    let limits = puma_limits(&model);
+    let q0 = ex1_start();
+    let mut q1 = q0.clone();
+    q1[0] -= 0.12;
+    q1[1] += 0.08;
+    q1[2] -= 0.1;
+    q1[4] += 0.05;
+    let mut ws = CubicWorkspace::new(&model);
+    let opts = MinTimeOptions {
+        samples: 64,
+        refine: true,
+    };
+    let t = min_time(&model, &limits, &mut ws, &q0, &q1, &opts);
+    assert!(t.is_finite() && t > 0.0, "t_pk = {t}");
+    // The found time meets every torque limit on a grid 30 times finer …
+    let at = peak_torque_ratio(&model, &q0, &q1, t, 2000);
+    assert!(at <= 1.0 + 1e-7, "peak ratio at t_pk: {at}");
+    // … and is tight: 1 % shorter violates a torque limit.
+    let shorter = peak_torque_ratio(&model, &q0, &q1, t / 1.01, 2000);
+    assert!(shorter > 1.0, "peak ratio at t_pk/1.01: {shorter}");
+    // The GA's coarse sampling is a lower bound of the refined time, and close to it.
+    let coarse = min_time(
+        &model,
+        &limits,
+        &mut ws,
+        &q0,
+        &q1,
+        &MinTimeOptions::default(),
+    );
+    assert!(
+        coarse <= t * (1.0 + 1e-12) && coarse > 0.95 * t,
+        "{coarse} vs {t}"
+    );
+}
+
+#[test]
+fn t_pk_kinematic_limits_are_closed_form() {
+    let model = puma560();
+    let q0 = vec![0.0; 6];
+    let q1 = vec![0.2, -0.4, 0.1, 0.0, 0.0, 0.3];
+    let mut ws = CubicWorkspace::new(&model);
+    let o = MinTimeOptions::default();
+    let vel = Limits {
+        velocity: Some(vec![2.0; 6]),
+        ..Limits::default()
+    };
+    // max |q̇| = 1.5 |Δq| / T (at mid-step).
+    let t = min_time(&model, &vel, &mut ws, &q0, &q1, &o);
+    assert!((t - 1.5 * 0.4 / 2.0).abs() < 1e-12);
+    let acc = Limits {
+        acceleration: Some(vec![3.0; 6]),
+        ..Limits::default()
+    };
+    // max |q̈| = 6 |Δq| / T² (at the ends).
+    let t = min_time(&model, &acc, &mut ws, &q0, &q1, &o);
+    assert!((t - (6.0 * 0.4 / 3.0f64).sqrt()).abs() < 1e-12);
+    // Standing still takes no time.
+    assert_eq!(min_time(&model, &vel, &mut ws, &q0, &q0, &o), 0.0);
+}
+
+#[test]
+fn gravity_beyond_a_torque_limit_makes_a_step_infeasible() {
+    let model = puma560();
+    let mut limits = puma_limits(&model);
+    // Joint 2 holds ≈ 76.6 N·m at Example 1's start (DESIGN.md): a 50 N·m limit cannot.
+    limits.torque.as_mut().unwrap()[1] = 50.0;
+    let q0 = ex1_start();
+    let mut q1 = q0.clone();
+    q1[0] += 0.05;
+    let mut ws = CubicWorkspace::new(&model);
+    let t = min_time(
+        &model,
+        &limits,
+        &mut ws,
+        &q0,
+        &q1,
+        &MinTimeOptions::default(),
+    );
+    assert!(t.is_infinite());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    #[test]
+    fn t_pk_is_tight_for_random_steps(
+        d in proptest::collection::vec(-0.25f64..0.25, 6),
+        base in proptest::collection::vec(-0.8f64..0.8, 3),
+    ) {
+        let model = puma560();
+        let limits = puma_limits(&model);
+        let mut q0 = ex1_start();
+        for i in 0..3 { q0[i] += base[i]; }
+        let q1: Vec<f64> = q0.iter().zip(&d).map(|(a, b)| a + b).collect();
+        let mut ws = CubicWorkspace::new(&model);
+        let opts = MinTimeOptions { samples: 64, refine: true };
+        let t = min_time(&model, &limits, &mut ws, &q0, &q1, &opts);
+        prop_assume!(t.is_finite() && t > 0.0);
+        prop_assert!(peak_torque_ratio(&model, &q0, &q1, t, 1000) <= 1.0 + 1e-6);
+        prop_assert!(peak_torque_ratio(&model, &q0, &q1, t / 1.01, 1000) > 1.0);
+    }
+}
+
+fn tool(model: &Model, q: &[f64]) -> Point3<f64> {
+    let mut d = Data::new(model);
+    kinematics::forward(model, &mut d, q).unwrap();
+    Point3::from(d.tool.translation.vector)
+}
+
+fn problem(obstacles: Vec<Obstacle>, start: Vec<f64>, goal: Vec<f64>) -> PlanningProblem {
+    let model = puma560();
+    let limits = Limits::from_model(&model);
+    PlanningProblem::new(model, Scene::new(obstacles).unwrap(), start, goal, limits).unwrap()
+}
+
+#[test]
+fn adjacency_meets_the_conditions_of_4_1() {
+    let p = problem(vec![], ex1_start(), ex1_goal());
+    let (a, b) = (tool(&p.model, &p.start), tool(&p.model, &p.goal));
+    let grid = Grid::new(a, b, increment_for(&p.model, &p.scene, 0.9), 1, 1_000_000).unwrap();
+    let adj = TrajectoryAdjacency::new(&p, grid.clone(), Default::default()).unwrap();
+    let mut ws = adj.workspace();
+    let start = adj.base().start().clone();
+    let mut nbrs = Vec::new();
+    grid.neighbours(grid.start_id(), &mut nbrs);
+    let mut solved = 0;
+    for &(c, _) in &nbrs {
+        let Some(node) = adj.solve(&mut ws, grid.start_id(), &start, c) else {
+            continue;
+        };
+        solved += 1;
+        // Condition 1: the tool on the grid point (within 0.02 m, §4.1.4).
+        let e = (tool(&p.model, &node.q) - grid.position(c)).norm();
+        assert!(e <= 0.02, "tool {e} m from the grid point");
+        // Condition 2: significant points within the step bound (eq. 4.1), finite t_pk.
+        for (x, y) in node.points.iter().zip(&start.points) {
+            assert!((x - y).norm() <= adj.base().max_point_step() + 1e-12);
+        }
+        let t = adj.step_time(&mut ws, &start.q, &node.q);
+        assert!(t.is_finite() && t > 0.0);
+        // Cached: the same call gives the same configuration.
+        let again = adj.solve(&mut ws, grid.start_id(), &start, c).unwrap();
+        assert_eq!(again.q, node.q);
+    }
+    assert!(
+        solved >= 7,
+        "only {solved} of the start's neighbours solved"
+    );
+}
+
+/// Example 1's start and goal with a sphere just below the tool plane at the middle of the
+/// prism, wide enough to cut the one-layer grid (Example 1's start and goal tool points share
+/// their height, so without margin the grid is flat): no trajectory exists on the initial
+/// grid; the extended grid has layers above the sphere.
+fn walled() -> PlanningProblem {
+    let model = puma560();
+    let (a, b) = (tool(&model, &ex1_start()), tool(&model, &ex1_goal()));
+    let mid = Point3::from((a.coords + b.coords) * 0.5);
+    let w = (b - a).abs();
+    let r_plane = 0.5 * w.x.min(w.y) + 0.02;
+    let depth = 0.12;
+    let c = Point3::new(mid.x, mid.y, mid.z - depth);
+    let sphere = Obstacle::sphere(c, (r_plane * r_plane + depth * depth).sqrt()).unwrap();
+    problem(vec![sphere], ex1_start(), ex1_goal())
+}
+
+fn fast_params() -> TrajectoryParams {
+    TrajectoryParams {
+        ga: GaParams {
+            population_size: 8,
+            islands: 2,
+            replacement: 3,
+            migration_count: 2,
+            max_generations: 8,
+            create_attempts: 6,
+            ..GaParams::default()
+        },
+        ..TrajectoryParams::default()
+    }
+}
+
+fn fast_timing() -> TimeOptimizerParams {
+    TimeOptimizerParams {
+        ga: GaParams {
+            population_size: 10,
+            islands: 2,
+            migration_count: 2,
+            max_generations: 15,
+            ..GaParams::default()
+        },
+        refine_evaluations: 2000,
+        refine_starts: 1,
+        topp_grid_intervals: 300,
+        ..TimeOptimizerParams::default()
+    }
+}
+
+#[test]
+fn backtracking_then_extension_when_the_grid_is_cut() {
+    let p = walled();
+    let params = TrajectoryParams {
+        workspace: WorkspaceParams {
+            margin: 0,
+            extension_cells: 2,
+            max_extensions: 2,
+            ..WorkspaceParams::default()
+        },
+        ..fast_params()
+    };
+    // On the initial (flat) grid every creation backtracks to C^i and fails.
+    let a = tool(&p.model, &p.start);
+    let b = tool(&p.model, &p.goal);
+    let d = increment_for(&p.model, &p.scene, 0.9);
+    let grid = Grid::new(a, b, d, 0, 1_000_000).unwrap();
+    assert_eq!(grid.dims()[2], 1, "the initial grid is flat");
+    let adj = TrajectoryAdjacency::new(&p, grid, params.adjacency).unwrap();
+    let tp = TrajectoryProblem {
+        adj: &adj,
+        params: PathParams::default(),
+    };
+    let mut ws = tp.workspace();
+    let mut rng = GaRng::seed_from_u64(1);
+    for _ in 0..3 {
+        assert!(tp.create(&mut ws, &mut rng).is_none());
+    }
+    assert!(ws.backtracks() > 0, "no backtracking happened");
+    // The planner extends the workspace and finds a verified trajectory.
+    let rep = plan_trajectory_detailed(&p, &params, &fast_timing(), &RunControl::seed(3)).unwrap();
+    assert!(rep.extensions >= 1, "solved without extension");
+    assert!(rep.result.solved, "{:?}", rep.result.reason);
+    assert!(rep.result.verification.passed());
+}
+
+#[test]
+fn verification_rejects_infeasible_cubic_sequences() {
+    let p = problem(vec![], ex1_start(), ex1_goal());
+    let mut mid = p.start.clone();
+    for i in 0..6 {
+        mid[i] = 0.5 * (p.start[i] + p.goal[i]);
+    }
+    let configs = vec![p.start.clone(), mid.clone(), p.goal.clone()];
+    let ok = cubic_result(&p, &configs, 64, 0).unwrap();
+    assert!(ok.solved, "{:?}", ok.reason);
+    let t = ok.t.clone().unwrap();
+    let durations: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    // 5 % faster than the minimum times: the torque check must fail.
+    let fast: Vec<f64> = durations.iter().map(|h| h / 1.05).collect();
+    let seq = CubicSequence::new(&configs, &fast).unwrap();
+    let r = verify_cubic_sequence(&p, &seq, 64, 0).unwrap();
+    assert!(!r.solved);
+    assert!(r.verification.collision_free);
+    assert!(r
+        .verification
+        .limits
+        .iter()
+        .any(|(n, ok)| n == "torque" && !ok));
+    // An obstacle on the way: the motion check must fail.
+    let mut d = Data::new(&p.model);
+    kinematics::forward(&p.model, &mut d, &mid).unwrap();
+    let wrist = d.points[p.model.significant_points[2]];
+    let blocked = problem(
+        vec![Obstacle::sphere(wrist, 0.05).unwrap()],
+        p.start.clone(),
+        p.goal.clone(),
+    );
+    let seq = CubicSequence::new(&configs, &durations).unwrap();
+    let r = verify_cubic_sequence(&blocked, &seq, 64, 0).unwrap();
+    assert!(!r.solved && !r.verification.collision_free);
+}
+
+/// A short move of Example 1's start (joint 1 by 25°).
+fn small_problem() -> PlanningProblem {
+    let start = ex1_start();
+    let mut goal = start.clone();
+    goal[0] -= 25f64.to_radians();
+    goal[2] += 10f64.to_radians();
+    problem(vec![], start, goal)
+}
+
+#[test]
+fn end_to_end_small_plan_is_verified() {
+    let p = small_problem();
+    let rep =
+        plan_trajectory_detailed(&p, &fast_params(), &fast_timing(), &RunControl::seed(0)).unwrap();
+    let r = &rep.result;
+    assert!(r.solved, "{:?}", r.reason);
+    assert_eq!(r.method, "trajectory");
+    assert_eq!(r.q.first(), Some(&p.start));
+    assert_eq!(r.q.last(), Some(&p.goal));
+    let te = r.metrics.t_e.unwrap();
+    let cubic = rep.cubic.as_ref().unwrap();
+    assert!(cubic.solved);
+    // The first-stage sequence: Σ t_pk (eq. 4.15) with the finer torque check is at least
+    // the GA's figure (coarser sampling) and close to it.
+    let ct = cubic.metrics.t_e.unwrap();
+    assert!(ct >= rep.ga_time * (1.0 - 1e-9) && ct <= rep.ga_time * 1.05);
+    // The returned result is the better of the verified stages.
+    assert!(te <= ct + 1e-12);
+    if let Some(s) = &rep.spline {
+        if s.solved {
+            assert!(te <= s.metrics.t_e.unwrap() + 1e-12);
+        }
+    }
+    // Samples of the returned result are within the torque limits.
+    let s = sample_result(&p.model, r, 500).unwrap().unwrap();
+    let lim = p.limits.torque.as_ref().unwrap();
+    for row in &s.tau {
+        for (x, l) in row.iter().zip(lim) {
+            assert!(x.abs() <= l * (1.0 + 1e-6), "{x} > {l}");
+        }
+    }
+    // The cubic sequence samples too (through the planner's sampler).
+    let s = sample_result(&p.model, cubic, 500).unwrap().unwrap();
+    assert_eq!(s.q.first(), Some(&p.start));
+}
+
+#[test]
+fn planner_dispatch_knows_trajectory() {
+    assert_eq!(
+        Method::parse("m", "trajectory").unwrap(),
+        Method::Trajectory
+    );
+    let p = small_problem();
+    let params = PlannerParams {
+        trajectory: fast_params(),
+        timing: fast_timing(),
+        ..PlannerParams::default()
+    };
+    let r = plan(&p, Method::Trajectory, &params, None, &RunControl::seed(1)).unwrap();
+    assert!(r.solved, "{:?}", r.reason);
+    assert_eq!(r.method, "trajectory");
+}
+
+#[test]
+fn same_seed_same_result_with_1_and_4_threads() {
+    let p = small_problem();
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                plan_trajectory(&p, &fast_params(), &fast_timing(), &RunControl::seed(7)).unwrap()
+            })
+    };
+    let (a, b) = (run(1), run(4));
+    assert_eq!(a.q, b.q);
+    assert_eq!(a.t, b.t);
+    assert_eq!(a.metrics.t_e, b.metrics.t_e);
+    assert_eq!(a.history, b.history);
+}
+
+#[test]
+fn bad_parameters_are_errors_naming_the_field() {
+    let p = small_problem();
+    let params = TrajectoryParams {
+        verify_samples: 0,
+        ..TrajectoryParams::default()
+    };
+    let e = plan_trajectory(&p, &params, &fast_timing(), &RunControl::seed(0)).unwrap_err();
+    assert!(e.to_string().contains("verify_samples"), "{e}");
+    let mut params = TrajectoryParams::default();
+    params.adjacency.position_tolerance = -1.0;
+    let e = plan_trajectory(&p, &params, &fast_timing(), &RunControl::seed(0)).unwrap_err();
+    assert!(e.to_string().contains("position_tolerance"), "{e}");
+}
