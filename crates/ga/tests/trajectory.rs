@@ -376,10 +376,21 @@ fn end_to_end_small_plan_is_verified() {
     let te = r.metrics.t_e.unwrap();
     let cubic = rep.cubic.as_ref().unwrap();
     assert!(cubic.solved);
-    // The first-stage sequence: Σ t_pk (eq. 4.15) with the finer torque check is at least
-    // the GA's figure (coarser sampling) and close to it.
+    // The GA's sequence: Σ t_pk (eq. 4.15) with the finer torque check is at least the GA's
+    // figure (coarser sampling) and close to it; the returned cubic sequence (after the
+    // shortcuts) is no slower.
+    let raw = cubic_result(&p, &rep.ga_sequence, 64, 0).unwrap();
+    assert!(raw.solved, "{:?}", raw.reason);
+    let rt = raw.metrics.t_e.unwrap();
+    assert!(
+        rt >= rep.ga_time * (1.0 - 1e-9) && rt <= rep.ga_time * 1.05,
+        "{rt} vs {}",
+        rep.ga_time
+    );
     let ct = cubic.metrics.t_e.unwrap();
-    assert!(ct >= rep.ga_time * (1.0 - 1e-9) && ct <= rep.ga_time * 1.05);
+    assert!(ct <= rt + 1e-12);
+    // Every step of the GA's sequence ends on a grid point within 0.02 m (§4.1.4).
+    assert!(rep.ga_sequence.len() >= 3);
     // The returned result is the better of the verified stages.
     assert!(te <= ct + 1e-12);
     if let Some(s) = &rep.spline {

@@ -11,9 +11,9 @@
 //!    limits ([`super::cubic::min_time`]: torques by RNEA, closed form per sample);
 //! 3. C^k minimises eq. 4.2: `A·t_pk² + B·Σ_i (q_i^f − q_i^k)² + C·Σ_j |γ_j^k − γ_j^p|²`.
 //!
-//! Candidates, all scored by eq. 4.2 and the best kept: every closed-form IK branch of the
-//! pose made of the grid point and the tool orientation slerped from C^i's to C^f's
-//! ([`Adjacency::target_pose`]; numerical pose IK for robots that are not Puma-like), and the
+//! Candidates, all scored by eq. 4.2 and the best kept: every closed-form IK branch (Puma-like
+//! robots) and the numerical pose IK from C^p of the pose made of the grid point and the tool
+//! orientation slerped from C^i's to C^f's ([`Adjacency::target_pose`]), and the
 //! numerical point IK from C^p (free orientation: the thesis constrains only γ4). When none
 //! is adjacent, the steady-state GA of §4.1.5 without duplicates (six joint genes in
 //! C^p ± Δq; the seventh gene of the thesis, t_pk, is not searched: for given joints its
@@ -347,7 +347,10 @@ impl<'p> TrajectoryAdjacency<'p> {
                     self.consider(ws, prev, q, &mut best);
                 }
             }
-        } else {
+        }
+        // The numerical pose IK from C^p follows C^p's branch continuously (also where the
+        // closed form's angle ranges differ from the joint's, e.g. a joint beyond ±180°).
+        {
             let opts = NumIkOptions {
                 max_iterations: 60,
                 position_tolerance: 1e-7,

@@ -153,6 +153,8 @@ pub struct TrajectoryReport {
     pub grid_dims: [usize; 3],
     /// Adjacencies solved (cache size) in the successful run.
     pub adjacencies: usize,
+    /// The GA's best configuration sequence (on the grid, before shortcuts).
+    pub ga_sequence: Vec<Vec<f64>>,
 }
 
 /// Plans a minimum-time trajectory from C^i to C^f with the direct method of chapter 4
@@ -273,6 +275,7 @@ pub fn plan_trajectory_detailed(
     };
     // First stage's own trajectory: the rest-to-rest cubics, re-timed and verified; and the
     // same after the off-grid shortcuts under eq. 4.15.
+    report.ga_sequence = configs.clone();
     let adj = TrajectoryAdjacency::new(problem, grid.clone(), params.adjacency)?;
     let mut cubic = cubic_result(problem, &configs, params.verify_samples, control.seed)?;
     let short = if params.shortcut && !control.cancelled() {
