@@ -461,3 +461,79 @@ fn bad_parameters_are_errors_naming_the_field() {
     let e = plan_trajectory(&p, &params, &fast_timing(), &RunControl::seed(0)).unwrap_err();
     assert!(e.to_string().contains("position_tolerance"), "{e}");
 }
+
+/// Diagnostic (run with `--ignored --nocapture`): how far the §4.1 adjacency gets from the
+/// start and to the goal of a scenario file (PUMAGA_SCENARIO, default Example 4 free).
+#[test]
+#[ignore]
+fn diagnose_scenario_adjacency() {
+    let path = std::env::var("PUMAGA_SCENARIO").unwrap_or_else(|_| {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/thesis/example4_free.toml").into()
+    });
+    let sc = pumaga_ga::scenario::load_scenario(&path).unwrap();
+    let p = &sc.problem;
+    let (a, b) = (tool(&p.model, &p.start), tool(&p.model, &p.goal));
+    let grid = Grid::new(a, b, increment_for(&p.model, &p.scene, 0.9), 2, 1_000_000).unwrap();
+    println!("grid {:?}, start tool {a:?}, goal tool {b:?}", grid.dims());
+    // Which closed-form branch (shoulder, elbow, wrist bits) each end configuration is on.
+    let ik = pumaga_core::ik::PumaIk::new(&p.model).unwrap();
+    for (name, q) in [("start", &p.start), ("goal", &p.goal)] {
+        let mut d = Data::new(&p.model);
+        kinematics::forward(&p.model, &mut d, q).unwrap();
+        let br = ik.branches(&d.tool, q).unwrap();
+        let (k, dist) = br
+            .branches
+            .iter()
+            .map(|b| (b.index, b.q.iter().zip(q.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)))
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .unwrap();
+        println!("{name}: branch {k:03b} (shoulder, elbow, wrist bits), max joint error {dist:.2e}");
+    }
+    let adj = TrajectoryAdjacency::new(p, grid.clone(), Default::default()).unwrap();
+    let mut ws = adj.workspace();
+    let start = adj.base().start().clone();
+    let mut nbrs = Vec::new();
+    grid.neighbours(grid.start_id(), &mut nbrs);
+    let mut n_ok = 0;
+    for &(c, gw) in &nbrs {
+        let r = adj.solve(&mut ws, grid.start_id(), &start, c);
+        n_ok += r.is_some() as usize;
+        if let Some(n) = r {
+            println!("start → {c} (goal-ward {gw}): q {:?}", n.q);
+        }
+    }
+    println!("{n_ok} of {} start neighbours adjacent", nbrs.len());
+    // Greedy walk toward the goal.
+    let mut cell = grid.start_id();
+    let mut node = start;
+    for step in 0..60 {
+        if cell == grid.goal_id() {
+            println!("goal reached after {step} steps");
+            return;
+        }
+        nbrs.clear();
+        grid.neighbours(cell, &mut nbrs);
+        let goal_pos = grid.position(grid.goal_id());
+        let mut order: Vec<(f64, u32)> = nbrs
+            .iter()
+            .map(|&(c, _)| ((grid.position(c) - goal_pos).norm(), c))
+            .collect();
+        order.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut moved = false;
+        for &(_, c) in &order[..6.min(order.len())] {
+            if let Some(n) = adj.solve(&mut ws, cell, &node, c) {
+                cell = c;
+                node = n;
+                moved = true;
+                break;
+            }
+        }
+        if !moved {
+            let q: Vec<f64> = node.q.iter().map(|x| x.to_degrees()).collect();
+            println!("stuck at step {step}, cell {:?}, q {q:.1?}", grid.cell(cell));
+            let goal: Vec<f64> = p.goal.iter().map(|x| x.to_degrees()).collect();
+            println!("goal q {goal:.1?}");
+            return;
+        }
+    }
+}
