@@ -10,8 +10,11 @@ the other load. The targets: collision-free and torque-feasible, t_e within the 
 figure, t_c <= 10 s, peak RSS <= 300 MB, t_e <= 1.3 t_TOPP (t_TOPP of the result's own path;
 reported only for spline results).
 
+With `--no-shortcut` the scenarios get `[planner.trajectory] shortcut = false` (temporary
+copies): the thesis-faithful pipeline, the spline through the GA's grid sequence itself.
+
 Usage: cargo build --release --bin plan && python3 benches/trajectory_targets.py
-           [--seeds N] [--cases a,b,...] [--indirect]
+           [--seeds N] [--cases a,b,...] [--indirect] [--no-shortcut]
 """
 
 import argparse
@@ -46,8 +49,15 @@ RSS_TARGET_MB = 300.0
 TOPP_RATIO_TARGET = 1.3
 
 
+NO_SHORTCUT = False
+
+
 def run(scenario, seed, method):
     with tempfile.TemporaryDirectory() as out:
+        if NO_SHORTCUT and method == "trajectory":
+            text = pathlib.Path(scenario).read_text()
+            scenario = pathlib.Path(out) / pathlib.Path(scenario).name
+            scenario.write_text(text + "\n[planner.trajectory]\nshortcut = false\n")
         cmd = ["/usr/bin/time", "-v", str(PLAN), str(scenario), "--method", method,
                "--seed", str(seed), "--out", out, "--quiet", "--json"]
         p = subprocess.run(cmd, capture_output=True, text=True)
@@ -74,9 +84,14 @@ def main():
     ap.add_argument("--cases", type=str, default="")
     ap.add_argument("--indirect", action="store_true",
                     help="also run the indirect method on Example 1 with 0-3 spheres (Table 4.3)")
+    ap.add_argument("--no-shortcut", action="store_true",
+                    help="thesis-faithful: no off-grid shortcuts before the spline stage")
     args = ap.parse_args()
+    global NO_SHORTCUT
+    NO_SHORTCUT = args.no_shortcut
     wanted = set(args.cases.split(",")) if args.cases else None
-    print("Direct method (--method trajectory); t_c measured on this (shared) machine.\n")
+    print("Direct method (--method trajectory%s); t_c measured on this (shared) machine.\n"
+          % (", shortcut = false" if NO_SHORTCUT else ""))
     print("| scenario | thesis t_e s | t_e median (worst) s | t_e/t_TOPP median (worst) | interpolation "
           "| t_c median (worst) s | peak RSS MB | all verified | targets |")
     print("|---|---|---|---|---|---|---|---|---|")

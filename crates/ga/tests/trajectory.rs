@@ -320,10 +320,12 @@ fn backtracking_then_extension_when_the_grid_is_cut() {
 #[test]
 fn verification_rejects_infeasible_cubic_sequences() {
     let p = problem(vec![], ex1_start(), ex1_goal());
-    let mut mid = p.start.clone();
-    for i in 0..6 {
-        mid[i] = 0.5 * (p.start[i] + p.goal[i]);
-    }
+    let mid: Vec<f64> = p
+        .start
+        .iter()
+        .zip(&p.goal)
+        .map(|(a, b)| 0.5 * (a + b))
+        .collect();
     let configs = vec![p.start.clone(), mid.clone(), p.goal.clone()];
     let ok = cubic_result(&p, &configs, 64, 0).unwrap();
     assert!(ok.solved, "{:?}", ok.reason);
@@ -468,7 +470,11 @@ fn bad_parameters_are_errors_naming_the_field() {
 #[ignore]
 fn diagnose_scenario_adjacency() {
     let path = std::env::var("PUMAGA_SCENARIO").unwrap_or_else(|_| {
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/thesis/example4_free.toml").into()
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/thesis/example4_free.toml"
+        )
+        .into()
     });
     let sc = pumaga_ga::scenario::load_scenario(&path).unwrap();
     let p = &sc.problem;
@@ -484,10 +490,20 @@ fn diagnose_scenario_adjacency() {
         let (k, dist) = br
             .branches
             .iter()
-            .map(|b| (b.index, b.q.iter().zip(q.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)))
+            .map(|b| {
+                (
+                    b.index,
+                    b.q.iter()
+                        .zip(q.iter())
+                        .map(|(x, y)| (x - y).abs())
+                        .fold(0.0, f64::max),
+                )
+            })
             .min_by(|x, y| x.1.total_cmp(&y.1))
             .unwrap();
-        println!("{name}: branch {k:03b} (shoulder, elbow, wrist bits), max joint error {dist:.2e}");
+        println!(
+            "{name}: branch {k:03b} (shoulder, elbow, wrist bits), max joint error {dist:.2e}"
+        );
     }
     let adj = TrajectoryAdjacency::new(p, grid.clone(), Default::default()).unwrap();
     let mut ws = adj.workspace();
@@ -530,7 +546,10 @@ fn diagnose_scenario_adjacency() {
         }
         if !moved {
             let q: Vec<f64> = node.q.iter().map(|x| x.to_degrees()).collect();
-            println!("stuck at step {step}, cell {:?}, q {q:.1?}", grid.cell(cell));
+            println!(
+                "stuck at step {step}, cell {:?}, q {q:.1?}",
+                grid.cell(cell)
+            );
             let goal: Vec<f64> = p.goal.iter().map(|x| x.to_degrees()).collect();
             println!("goal q {goal:.1?}");
             return;

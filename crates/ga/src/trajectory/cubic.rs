@@ -28,6 +28,8 @@
 //! verified on a dense grid ([`sequence_limit_checks`]). The energy limit is a whole-motion
 //! constraint: it is not part of t_pk, only of the verification.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the per-joint formulas
+
 use crate::problem::Limits;
 use crate::sampling::Samples;
 use pumaga_core::dynamics::{self, Data};

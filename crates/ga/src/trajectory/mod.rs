@@ -192,7 +192,9 @@ pub fn plan_trajectory_detailed(
     let mut report = TrajectoryReport::default();
     let mut grid = initial_grid(problem, &params.workspace)?;
     let pp = params.path_params();
-    let mut found: Option<(Vec<Vec<f64>>, Vec<Vec<f64>>, bool)> = None;
+    // (GA best configurations, GA history, cancelled).
+    type Found = (Vec<Vec<f64>>, Vec<Vec<f64>>, bool);
+    let mut found: Option<Found> = None;
     let mut last_reason = String::new();
     if grid.start_id() == grid.goal_id() {
         let adj = TrajectoryAdjacency::new(problem, grid.clone(), params.adjacency)?;
