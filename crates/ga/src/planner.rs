@@ -10,6 +10,7 @@ pub use crate::scenario::PlannerParams;
 use crate::search::{plan_search, SearchKind};
 use crate::timed::{plan_indirect, time_configurations};
 use crate::timing::ClampedSpline;
+use crate::trajectory::{plan_trajectory, CubicSequence};
 use pumaga_core::{Error, Model, Result};
 use std::fmt;
 use std::str::FromStr;
@@ -23,6 +24,10 @@ pub enum Method {
     Indirect,
     /// Times a given configuration sequence (the problem's knots) with the time optimizer (§3.4).
     Timing,
+    /// The direct method of chapter 4: the trajectory GA over rest-to-rest cubics between
+    /// adjacent configurations (§4.1–4.2), then the spline time optimizer over its
+    /// configurations.
+    Trajectory,
     /// A* over the lattice of adjacent configurations (Rubio et al.; [`crate::search`]).
     AStar,
     /// Uniform cost search over the same lattice.
@@ -37,6 +42,7 @@ impl Method {
         Method::Path,
         Method::Indirect,
         Method::Timing,
+        Method::Trajectory,
         Method::AStar,
         Method::UniformCost,
         Method::Greedy,
@@ -48,6 +54,7 @@ impl Method {
             Method::Path => "path",
             Method::Indirect => "indirect",
             Method::Timing => "timing",
+            Method::Trajectory => "trajectory",
             Method::AStar => "astar",
             Method::UniformCost => "uniform_cost",
             Method::Greedy => "greedy",
@@ -116,6 +123,7 @@ pub fn plan(
     match method {
         Method::Path => plan_path(problem, &params.path, control),
         Method::Indirect => plan_indirect(problem, &params.path, &params.timing, control),
+        Method::Trajectory => plan_trajectory(problem, &params.trajectory, &params.timing, control),
         Method::Timing => {
             let default = [problem.start.clone(), problem.goal.clone()];
             let knots = knots.unwrap_or(&default);
@@ -151,6 +159,10 @@ pub fn sample_result(model: &Model, result: &PlanResult, n: usize) -> Result<Opt
     let Some(t) = &result.t else { return Ok(None) };
     if !(result.solved || result.interrupted) || result.q.len() != t.len() || t.len() < 2 {
         return Ok(None);
+    }
+    if result.interpolation.as_deref() == Some("rest_to_rest_cubic") {
+        let seq = CubicSequence::from_knot_times(&result.q, t)?;
+        return seq.samples_uniform(model, n).map(Some);
     }
     let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     let spline = ClampedSpline::new(&result.q, &h)?;

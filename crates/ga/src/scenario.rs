@@ -735,8 +735,9 @@ fn missing(key: &str) -> Error {
 }
 
 /// Parameters of every planning method, from a scenario's `[planner]` table: `[planner.path]`
-/// ([`crate::path::PathParams`]) and `[planner.timing]`
-/// ([`crate::timing::TimeOptimizerParams`]) and `[planner.search]`
+/// ([`crate::path::PathParams`]), `[planner.timing]`
+/// ([`crate::timing::TimeOptimizerParams`]), `[planner.trajectory]`
+/// ([`crate::trajectory::TrajectoryParams`]) and `[planner.search]`
 /// ([`crate::search::SearchParams`]; the graph searches also use `[planner.path]`'s
 /// `workspace` and `adjacency`); each method reads the sections it uses, the rest keep their
 /// defaults.
@@ -745,6 +746,7 @@ fn missing(key: &str) -> Error {
 pub struct PlannerParams {
     pub path: crate::path::PathParams,
     pub timing: crate::timing::TimeOptimizerParams,
+    pub trajectory: crate::trajectory::TrajectoryParams,
     pub search: crate::search::SearchParams,
 }
 
@@ -758,6 +760,7 @@ impl Scenario {
                 message: format!("[planner]: {}", e.message()),
             })?;
         p.path.validate()?;
+        p.trajectory.validate()?;
         p.search.validate()?;
         Ok(p)
     }
