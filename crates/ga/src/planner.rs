@@ -114,11 +114,21 @@ pub fn plan(
 }
 
 /// Samples a timed result at `n ≥ 2` equally spaced times (t, q, q̇, q̈, τ, power); `None`
-/// for an untimed result or one without a returned trajectory.
+/// for an untimed result or one without a returned trajectory. A clamped-cubic result is
+/// rebuilt from its knots `q` and knot times `t`; a TOPP result (`interpolation = "topp"`)
+/// from `q` and its `topp` profile.
 pub fn sample_result(model: &Model, result: &PlanResult, n: usize) -> Result<Option<Samples>> {
     let Some(t) = &result.t else { return Ok(None) };
     if !(result.solved || result.interrupted) || result.q.len() != t.len() || t.len() < 2 {
         return Ok(None);
+    }
+    if let Some(profile) = &result.topp {
+        let mut timing = profile.timing(&result.q)?;
+        let duration = timing.duration;
+        return Samples::from_fn(model, duration, n, |t, q, qd, qdd| {
+            timing.joint_state(t, q, qd, qdd)
+        })
+        .map(Some);
     }
     let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     let spline = ClampedSpline::new(&result.q, &h)?;

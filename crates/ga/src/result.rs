@@ -86,6 +86,12 @@ pub struct PlanResult {
     pub verification: Verification,
     /// GA convergence: per generation, the best objective of each island (Graph 3.8).
     pub history: Vec<Vec<f64>>,
+    /// For `interpolation = "topp"`: the TOPP profile (spline interval shape and the
+    /// `(s, ṡ²)` grid) that, with `q`, rebuilds the trajectory at any time
+    /// ([`crate::timing::ToppProfile::timing`], [`crate::planner::sample_result`]). Absent
+    /// otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub topp: Option<crate::timing::ToppProfile>,
 }
 
 /// d_s and d_e (eq. 3.6) of the joint-linear path through `configs`, measured on samples

@@ -57,6 +57,43 @@ impl Samples {
         Ok(s)
     }
 
+    /// Samples any timed motion at `n ≥ 2` equally spaced times over `[0, duration]`:
+    /// `state(t, q, q̇, q̈)` writes the joint state at `t`; torques by RNEA with the model's
+    /// gravity and powers τ_i q̇_i (e.g. a TOPP trajectory, [`crate::timing::ToppTiming`]).
+    pub fn from_fn<F>(model: &Model, duration: f64, n: usize, mut state: F) -> Result<Samples>
+    where
+        F: FnMut(f64, &mut [f64], &mut [f64], &mut [f64]),
+    {
+        if n < 2 {
+            return Err(Error::invalid("n", n, "need at least 2 samples"));
+        }
+        if !(duration.is_finite() && duration >= 0.0) {
+            return Err(Error::invalid(
+                "duration",
+                duration,
+                "must be finite and >= 0",
+            ));
+        }
+        let dof = model.dof();
+        let mut data = dynamics::Data::new(model);
+        let mut s = Samples::default();
+        let (mut q, mut qd, mut qdd) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+        let (mut tau, mut p) = (vec![0.0; dof], vec![0.0; dof]);
+        for k in 0..n {
+            let t = duration * k as f64 / (n - 1) as f64;
+            state(t, &mut q, &mut qd, &mut qdd);
+            dynamics::rnea(model, &mut data, &q, &qd, &qdd, &mut tau)?;
+            dynamics::joint_power(&tau, &qd, &mut p)?;
+            s.t.push(t);
+            s.q.push(q.clone());
+            s.qd.push(qd.clone());
+            s.qdd.push(qdd.clone());
+            s.tau.push(tau.clone());
+            s.power.push(p.clone());
+        }
+        Ok(s)
+    }
+
     /// Checks that there are at least 2 samples, that every series has one row per time and
     /// the same number of joints in every row, and that all values are finite. Returns the
     /// number of joints.

@@ -38,8 +38,11 @@ pub mod topp;
 
 pub use limits::{verify_timing, LimitCheck, LimitEvaluator, LimitWorkspace};
 pub use optimizer::{
-    optimize_timing, EndConditions, TimeOptimizer, TimeOptimizerParams, TimeWorkspace, TimingResult,
+    optimize_timing, EndConditions, Interpolation, TimeOptimizer, TimeOptimizerParams,
+    TimeWorkspace, TimingResult,
 };
-pub use robot::{topp_time, PathParameter, SplinePath, ToppOptions, ToppTiming};
+pub use robot::{
+    topp_time, verify_topp, PathParameter, SplinePath, ToppOptions, ToppProfile, ToppTiming,
+};
 pub use spline::{ClampedSpline, SegmentMaxima, SplineEnds};
 pub use topp::{Discretization, Infeasible, Parameterization, PathGrid, Row, Topp};

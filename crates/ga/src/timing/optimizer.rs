@@ -69,6 +69,40 @@ impl From<EndConditions> for SplineEnds {
     }
 }
 
+impl From<SplineEnds> for EndConditions {
+    fn from(e: SplineEnds) -> Self {
+        match e {
+            SplineEnds::ZeroVelocity => EndConditions::ZeroVelocity,
+            SplineEnds::ZeroVelocityAcceleration => EndConditions::ZeroVelocityAcceleration,
+        }
+    }
+}
+
+/// How a timed configuration sequence is interpolated in time (`[planner.timing]
+/// interpolation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// The clamped cubic spline timed by the GA time optimizer (§3.4): continuous
+    /// acceleration, every limit (jerk, power, energy included).
+    #[default]
+    ClampedCubic,
+    /// The time-optimal parameterisation (TOPP-RA) of the spline path through the same
+    /// configurations: shortest time, discontinuous acceleration; velocity, acceleration and
+    /// torque limits only.
+    Topp,
+}
+
+impl Interpolation {
+    /// The name in scenarios and `result.json`: "clamped_cubic" or "topp".
+    pub fn name(self) -> &'static str {
+        match self {
+            Interpolation::ClampedCubic => "clamped_cubic",
+            Interpolation::Topp => "topp",
+        }
+    }
+}
+
 /// Parameters of the time optimizer. Every field has a default; unknown fields are an error.
 /// `preset = "thesis"` replaces `ga` by the thesis' Table 3.9 values and turns the local
 /// refinement off (the plain GA of §3.4.2).
@@ -101,8 +135,26 @@ pub struct TimeOptimizerParams {
     /// velocity, acceleration and torque limits; jerk, power and energy only lengthen the
     /// optimum, so it stays a lower bound).
     pub topp_bound: bool,
-    /// Grid intervals of that TOPP.
+    /// Grid intervals of that TOPP (and of the `topp` interpolation).
     pub topp_grid_intervals: usize,
+    /// Timing of the configurations: the spline GA (`clamped_cubic`) or TOPP-RA (`topp`).
+    pub interpolation: Interpolation,
+    /// `topp` interpolation: relative safety margin on the limits given to TOPP-RA (which
+    /// meets them exactly only at its grid points); the dense check is against the true
+    /// limits, and the margin is multiplied by 4 (up to 4 times) while it fails.
+    pub topp_margin: f64,
+    /// Knot decimation of a planned path before timing (the `indirect` method; not applied
+    /// to the knots of a `timing` scenario): a configuration is dropped when the joint-space
+    /// chord that replaces it is collision-free and passes within this distance (radians,
+    /// Euclidean in joint space) of it. 0 keeps every configuration.
+    pub decimation_tolerance: f64,
+    /// After decimation (same methods), chords longer than this (radians, Euclidean in joint
+    /// space) are split into equal parts, so the spline has evenly spread interior knots.
+    /// 0 splits nothing.
+    pub knot_spacing: f64,
+    /// Rounds of knot insertion when the spline motion collides (each round inserts the
+    /// midpoint of the joint-linear chord of every colliding segment and re-times).
+    pub knot_insertion_rounds: usize,
 }
 
 impl Default for TimeOptimizerParams {
@@ -121,6 +173,11 @@ impl Default for TimeOptimizerParams {
             verify_factor: 8,
             topp_bound: true,
             topp_grid_intervals: 2000,
+            interpolation: Interpolation::ClampedCubic,
+            topp_margin: 1e-3,
+            decimation_tolerance: 0.0,
+            knot_spacing: 0.0,
+            knot_insertion_rounds: 8,
         }
     }
 }
@@ -164,6 +221,26 @@ impl TimeOptimizerParams {
         positive("crossover_spread", p.crossover_spread)?;
         positive("mutation_spread", p.mutation_spread)?;
         positive("min_interval_fraction", p.min_interval_fraction)?;
+        positive("topp_margin", p.topp_margin)?;
+        if p.topp_margin >= 0.5 {
+            return Err(Error::invalid(
+                "topp_margin",
+                p.topp_margin,
+                "must be below 0.5",
+            ));
+        }
+        for (name, v) in [
+            ("decimation_tolerance", p.decimation_tolerance),
+            ("knot_spacing", p.knot_spacing),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    "must be a finite number >= 0 (radians)",
+                ));
+            }
+        }
         if p.min_interval_fraction >= 1.0 {
             return Err(Error::invalid(
                 "min_interval_fraction",

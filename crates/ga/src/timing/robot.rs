@@ -17,6 +17,7 @@
 
 use crate::problem::Limits;
 use crate::timing::limits::{LimitCheck, LIMIT_TOL};
+use crate::timing::EndConditions;
 use crate::timing::{ClampedSpline, Discretization, Parameterization, PathGrid, SplineEnds, Topp};
 use pumaga_core::dynamics::{self, Data};
 use pumaga_core::nalgebra::Vector3;
@@ -76,6 +77,9 @@ pub struct SplinePath {
     qdd: Vec<f64>,
 }
 
+/// Arc-length table entries per spline segment (knot `j` is entry `j · ARC_PER_SEGMENT`).
+const ARC_PER_SEGMENT: usize = 64;
+
 const GAUSS: [(f64, f64); 3] = [
     (-0.774_596_669_241_483_4, 5.0 / 9.0),
     (0.0, 8.0 / 9.0),
@@ -98,7 +102,7 @@ impl SplinePath {
             qdd: vec![0.0; dof],
         };
         if parameter == PathParameter::ArcLength {
-            let per = 64;
+            let per = ARC_PER_SEGMENT;
             let t = p.spline.knot_times().to_vec();
             p.tt.push(0.0);
             p.ll.push(0.0);
@@ -131,6 +135,16 @@ impl SplinePath {
             .map(|&(x, w)| w * self.speed(m + r * x))
             .sum::<f64>()
             * r
+    }
+
+    /// The spline whose geometric path this is.
+    pub fn spline(&self) -> &ClampedSpline {
+        &self.spline
+    }
+
+    /// The path parameter.
+    pub fn parameter(&self) -> PathParameter {
+        self.parameter
     }
 
     /// End of the path parameter (duration or arc length).
@@ -217,13 +231,196 @@ pub struct ToppTiming {
     pub limits: Vec<LimitCheck>,
 }
 
+/// A TOPP-timed trajectory in serialisable form (`result.json`'s `topp` field): with the
+/// knots it rebuilds the trajectory exactly ([`ToppProfile::timing`]), so that it can be
+/// evaluated at any time.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ToppProfile {
+    /// Interval shape of the spline path through the knots, seconds of spline time (only the
+    /// ratios matter: they fix the geometric curve).
+    pub intervals: Vec<f64>,
+    /// End conditions of that spline.
+    pub ends: EndConditions,
+    /// Path parameter of the grid.
+    pub parameter: PathParameter,
+    /// Grid `s_0 = 0 … s_N` of the path parameter.
+    pub s: Vec<f64>,
+    /// `x_i = ṡ_i²` at the grid points (0 at both ends); `s̈` is constant between them.
+    pub x: Vec<f64>,
+}
+
+impl ToppProfile {
+    /// Rebuilds the timed trajectory through `knots` (the result's configurations). The
+    /// returned timing has no limit checks (`limits` is empty).
+    pub fn timing(&self, knots: &[Vec<f64>]) -> Result<ToppTiming> {
+        let spline = ClampedSpline::with_ends(knots, &self.intervals, self.ends.into())?;
+        let path = SplinePath::new(spline, self.parameter)?;
+        let parameterization = Parameterization::from_grid(&self.s, &self.x)?;
+        let end = path.end();
+        let last = *self.s.last().unwrap_or(&0.0);
+        if (last - end).abs() > 1e-9 * end.max(1.0) {
+            return Err(Error::invalid(
+                "topp.s",
+                last,
+                format!("the grid must end at the path's end {end}"),
+            ));
+        }
+        Ok(ToppTiming {
+            duration: parameterization.duration(),
+            parameterization,
+            path,
+            limits: Vec::new(),
+        })
+    }
+}
+
 impl ToppTiming {
+    /// The serialisable profile of this timing.
+    pub fn profile(&self) -> ToppProfile {
+        let spline = self.path.spline();
+        ToppProfile {
+            intervals: spline.intervals().to_vec(),
+            ends: spline.ends().into(),
+            parameter: self.path.parameter(),
+            s: self.parameterization.s().to_vec(),
+            x: self.parameterization.x().to_vec(),
+        }
+    }
+
+    /// Time at which the motion passes spline knot `j` (its path parameter on the grid).
+    pub fn knot_times(&self) -> Vec<f64> {
+        let spline_t = self.path.spline().knot_times().to_vec();
+        let p = &self.parameterization;
+        spline_t
+            .iter()
+            .enumerate()
+            .map(|(j, &tk)| {
+                let sk = match self.path.parameter {
+                    PathParameter::SplineTime => tk,
+                    PathParameter::ArcLength => self.path.ll[j * ARC_PER_SEGMENT],
+                };
+                time_of(p, sk)
+            })
+            .collect()
+    }
+
     /// Joint position, velocity and acceleration at time `t`.
     pub fn joint_state(&mut self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
         let path = &mut self.path;
         self.parameterization
             .joint_state(t, |s, a, b, c| path.eval(s, a, b, c), q, qd, qdd);
     }
+}
+
+/// Time at which the parameterization reaches path parameter `s` (inverse of `s(t)` within
+/// the grid interval: `s̈` constant there).
+fn time_of(p: &Parameterization, s: f64) -> f64 {
+    let grid = p.s();
+    let n = grid.len() - 1;
+    if s <= grid[0] {
+        return 0.0;
+    }
+    if s >= grid[n] {
+        return p.duration();
+    }
+    let i = grid[1..].partition_point(|&g| g <= s).min(n - 1);
+    let (ds, sd, u) = (s - grid[i], p.sd()[i], p.sdd()[i]);
+    // ds = sd τ + u τ²/2  ⇒  τ = 2 ds / (sd + sqrt(sd² + 2 u ds)) (stable form).
+    let disc = (sd * sd + 2.0 * u * ds).max(0.0);
+    let den = sd + disc.sqrt();
+    let tau = if den > 0.0 { 2.0 * ds / den } else { 0.0 };
+    (p.times()[i] + tau).min(p.times()[i + 1])
+}
+
+/// Dense verification of a TOPP timing against `limits` (velocity, acceleration and, with
+/// `model`, RNEA torque): every grid interval is sampled at `per_interval + 1` equally spaced
+/// times with that interval's own `s̈`, both ends included, so the one-sided values at the
+/// grid points (where `s̈`, hence `q̈` and `τ`, jump) are both checked. `between_samples_bound`
+/// is half the largest change of a ratio between consecutive samples of one interval (the
+/// first-order bound of what the samples can miss; TOPP-RA's first-order interpolation
+/// discretisation leaves only second-order violations between its grid points).
+pub fn verify_topp(
+    timing: &mut ToppTiming,
+    model: Option<&Model>,
+    limits: &Limits,
+    per_interval: usize,
+) -> Result<Vec<LimitCheck>> {
+    let dof = timing.path.spline().dof();
+    limits.validate(dof)?;
+    let m = per_interval.max(1);
+    let model = match (&limits.torque, model) {
+        (Some(_), None) => {
+            return Err(Error::invalid(
+                "model",
+                "None",
+                "torque limits need a robot model",
+            ))
+        }
+        (Some(_), Some(md)) => Some(md),
+        _ => None,
+    };
+    let mut data = model.map(Data::new);
+    let (mut q, mut dq, mut ddq, mut qd, mut qdd, mut tau) = (
+        vec![0.0; dof],
+        vec![0.0; dof],
+        vec![0.0; dof],
+        vec![0.0; dof],
+        vec![0.0; dof],
+        vec![0.0; dof],
+    );
+    // (peak, bound) for velocity, acceleration, torque; previous sample's ratios.
+    let mut peak = [0.0f64; 3];
+    let mut bound = [0.0f64; 3];
+    let mut prev = vec![[0.0f64; 3]; dof];
+    let p = &timing.parameterization;
+    let times = p.times().to_vec();
+    for i in 0..times.len() - 1 {
+        let h = times[i + 1] - times[i];
+        for k in 0..=m {
+            let (s, sd, u) = p.eval_in(i, h * k as f64 / m as f64);
+            timing.path.eval(s, &mut q, &mut dq, &mut ddq);
+            for j in 0..dof {
+                qd[j] = dq[j] * sd;
+                qdd[j] = dq[j] * u + ddq[j] * sd * sd;
+            }
+            if let (Some(md), Some(d)) = (model, data.as_mut()) {
+                dynamics::rnea_unchecked(md, d, &q, &qd, &qdd, &mut tau);
+            }
+            for j in 0..dof {
+                let r = [
+                    limits.velocity.as_ref().map_or(0.0, |v| qd[j] / v[j]),
+                    limits.acceleration.as_ref().map_or(0.0, |a| qdd[j] / a[j]),
+                    limits.torque.as_ref().map_or(0.0, |t| tau[j] / t[j]),
+                ];
+                for c in 0..3 {
+                    peak[c] = peak[c].max(r[c].abs());
+                    if k > 0 {
+                        bound[c] = bound[c].max(0.5 * (r[c] - prev[j][c]).abs());
+                    }
+                }
+                prev[j] = r;
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (c, (name, present)) in [
+        ("velocity", limits.velocity.is_some()),
+        ("acceleration", limits.acceleration.is_some()),
+        ("torque", limits.torque.is_some()),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        if present {
+            out.push(LimitCheck {
+                name: name.into(),
+                ok: peak[c] <= 1.0 + LIMIT_TOL,
+                peak_ratio: peak[c],
+                between_samples_bound: bound[c],
+            });
+        }
+    }
+    Ok(out)
 }
 
 /// Time-optimal parameterisation (TOPP-RA) of the geometric path of the clamped spline through

@@ -324,6 +324,77 @@ impl Parameterization {
         &self.u
     }
 
+    /// Rebuilds a parameterization from its grid `s_i` and `x_i = ṡ_i²` (as returned by
+    /// [`Parameterization::s`] and [`Parameterization::x`], e.g. after a round trip through
+    /// JSON): `u_i = (x_{i+1} − x_i) / (2Δ_i)` and the time stamps are computed exactly as the
+    /// solver computes them, so the result evaluates bit for bit like the original.
+    pub fn from_grid(s: &[f64], x: &[f64]) -> Result<Self> {
+        if s.len() < 2 {
+            return Err(Error::invalid("s", s.len(), "need at least 2 grid points"));
+        }
+        if x.len() != s.len() {
+            return Err(Error::WrongLength {
+                field: "x".into(),
+                expected: s.len(),
+                got: x.len(),
+            });
+        }
+        for (i, &v) in s.iter().enumerate() {
+            if !v.is_finite() || (i > 0 && v <= s[i - 1]) {
+                return Err(Error::invalid(
+                    format!("s[{i}]"),
+                    v,
+                    "grid must be finite and strictly increasing",
+                ));
+            }
+        }
+        for (i, &v) in x.iter().enumerate() {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid(
+                    format!("x[{i}]"),
+                    v,
+                    "path velocities squared must be finite and >= 0",
+                ));
+            }
+        }
+        let n = s.len() - 1;
+        let mut p = Parameterization {
+            s: s.to_vec(),
+            x: x.to_vec(),
+            sd: x.iter().map(|v| v.sqrt()).collect(),
+            u: Vec::with_capacity(n),
+            t: Vec::with_capacity(n + 1),
+        };
+        p.t.push(0.0);
+        let mut t = 0.0;
+        for i in 0..n {
+            let two_d = 2.0 * (s[i + 1] - s[i]);
+            p.u.push((x[i + 1] - x[i]) / two_d);
+            let den = p.sd[i] + p.sd[i + 1];
+            if den <= 0.0 {
+                return Err(Error::invalid(
+                    format!("x[{i}]"),
+                    0.0,
+                    "path velocity vanishes on a whole interval",
+                ));
+            }
+            t += 2.0 * (s[i + 1] - s[i]) / den;
+            p.t.push(t);
+        }
+        Ok(p)
+    }
+
+    /// `(s, ṡ)` at local time `tau ∈ [0, t_{i+1} − t_i]` of grid interval `i`, with that
+    /// interval's constant `s̈ = u_i` (at `tau = t_{i+1} − t_i` this is the left limit at
+    /// grid point `i+1`, which [`Parameterization::eval`] does not return).
+    pub fn eval_in(&self, i: usize, tau: f64) -> (f64, f64, f64) {
+        let u = self.u[i];
+        let sd = (self.sd[i] + u * tau).max(0.0);
+        let s =
+            (self.s[i] + self.sd[i] * tau + 0.5 * u * tau * tau).clamp(self.s[i], self.s[i + 1]);
+        (s, sd, u)
+    }
+
     /// `(s, ṡ, s̈)` at time `t` (clamped to `[0, duration]`).
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let n = self.u.len();
