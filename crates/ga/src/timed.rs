@@ -31,6 +31,9 @@ use std::time::Instant;
 /// of that size.
 pub const SPLINE_CHORD_DEVIATION: f64 = 0.001;
 
+/// Refinement levels of the spline check (deviation bound `SPLINE_CHORD_DEVIATION / 8^level`).
+const SPLINE_CHECK_LEVELS: usize = 3;
+
 /// Clearance (m) every chord that [`decimate_path`] introduces keeps from obstacles (and
 /// between self-collision pairs): more than the spline check's tolerance
 /// (2 · [`SPLINE_CHORD_DEVIATION`]), so that a spline through knots on such a chord, made to
@@ -51,7 +54,9 @@ pub struct SplineMotionCheck {
 /// Σ_j r_j δ_j ≤ [`SPLINE_CHORD_DEVIATION`] of where the chord puts it (r_j: the model's
 /// motion bound per joint). The chords are then checked by [`collision::motion_is_free`]
 /// with that deviation (twice it, for self-collision pairs) as the clearance tolerance, so a
-/// pass guarantees the spline itself touches nothing. Stops at the first collision.
+/// pass guarantees the spline itself touches nothing. A segment that fails only by that
+/// margin is re-checked with the deviation bound divided by 8 and then 64 (more, shorter
+/// chords, smaller margin; the guarantee is the same). Stops at the first collision.
 pub fn verify_spline_motion(
     problem: &PlanningProblem,
     spline: &ClampedSpline,
@@ -83,11 +88,6 @@ fn spline_motion(
                 .fold(0.0, f64::max)
         })
         .collect();
-    let opts = MotionOptions {
-        tolerance: 2.0 * SPLINE_CHORD_DEVIATION,
-        self_collision: problem.self_collision,
-        ..MotionOptions::default()
-    };
     let mut d = Data::new(model);
     let mut out = SplineMotionCheck {
         free: true,
@@ -102,29 +102,59 @@ fn spline_motion(
         let curvature: f64 = (0..n)
             .map(|j| rate[j] * spline.segment_maxima(seg, j).acceleration)
             .sum();
-        let m = ((h * (curvature / (8.0 * SPLINE_CHORD_DEVIATION)).sqrt()).ceil() as usize).max(1);
         let t0 = times[seg];
-        spline.position(t0, &mut qa);
-        for k in 1..=m {
-            let t = if k == m {
-                times[seg + 1]
-            } else {
-                t0 + h * k as f64 / m as f64
+        // A segment that fails only because of the clearance margin (the spline passes closer
+        // than 2·dev to something, but no checked configuration touches it) is re-checked with
+        // finer chords and a proportionally smaller margin, down to dev/64.
+        let mut free = false;
+        let mut seg_min = f64::INFINITY;
+        for level in 0..SPLINE_CHECK_LEVELS {
+            let dev = SPLINE_CHORD_DEVIATION / 8f64.powi(level as i32);
+            let opts = MotionOptions {
+                tolerance: 2.0 * dev,
+                self_collision: problem.self_collision,
+                ..MotionOptions::default()
             };
-            spline.position(t, &mut qb);
-            let c =
-                collision::motion_is_free(model, &mut d, &problem.scene, bound, &qa, &qb, &opts)?;
-            out.steps += c.steps;
-            out.min_clearance = out.min_clearance.min(c.min_clearance);
-            if !c.free {
-                out.free = false;
-                colliding.push(seg);
-                if stop_at_first {
-                    return Ok((out, colliding));
+            let m = ((h * (curvature / (8.0 * dev)).sqrt()).ceil() as usize).clamp(1, 1 << 20);
+            spline.position(t0, &mut qa);
+            free = true;
+            seg_min = f64::INFINITY;
+            for k in 1..=m {
+                let t = if k == m {
+                    times[seg + 1]
+                } else {
+                    t0 + h * k as f64 / m as f64
+                };
+                spline.position(t, &mut qb);
+                let c = collision::motion_is_free(
+                    model,
+                    &mut d,
+                    &problem.scene,
+                    bound,
+                    &qa,
+                    &qb,
+                    &opts,
+                )?;
+                out.steps += c.steps;
+                seg_min = seg_min.min(c.min_clearance);
+                if !c.free {
+                    free = false;
+                    break;
                 }
+                std::mem::swap(&mut qa, &mut qb);
+            }
+            // A touching configuration cannot be cured by finer chords.
+            if free || seg_min <= 0.0 {
                 break;
             }
-            std::mem::swap(&mut qa, &mut qb);
+        }
+        out.min_clearance = out.min_clearance.min(seg_min);
+        if !free {
+            out.free = false;
+            colliding.push(seg);
+            if stop_at_first {
+                return Ok((out, colliding));
+            }
         }
     }
     Ok((out, colliding))
@@ -459,13 +489,6 @@ pub fn time_path(
     loop {
         let timed = time_knots(problem, &knots, &params, control)?;
         let (motion, colliding) = spline_collisions(problem, timed.spline())?;
-        if std::env::var_os("T2DEBUG").is_some() {
-            eprintln!(
-                "DEBUG round {round} knots {} colliding {colliding:?} t {:.2}",
-                knots.len(),
-                t0.elapsed().as_secs_f64()
-            );
-        }
         // Knot-count cap: the GA's cost grows with the square of the number of knots.
         let capped = knots.len() + colliding.len() > 4 * configs.len() + 16;
         if colliding.is_empty()

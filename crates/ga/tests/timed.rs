@@ -249,9 +249,10 @@ fn topp_rejects_limits_it_cannot_handle() {
     assert!(toml::from_str::<PlannerParams>("[timing]\ninterpolation = \"quintic\"").is_err());
 }
 
-/// Three knots with a corner (joint 1 0° → 120°, then joint 5 0° → 10°): the spline through
-/// them overshoots joint 1 beyond 120° on the second segment. Returns the problem with a small
-/// sphere on the overshoot of the spline timed in free space by `interpolation`.
+/// Three knots with a corner (joint 1 0° → 120°, then joints 4 and 6 0° → 120°, which with
+/// q5 = 0 leave the tool point where it is): the spline through them overshoots joint 1
+/// beyond 120° on the second segment. Returns the problem with a small sphere on the
+/// overshoot of the spline timed in free space by `interpolation` (kinematic limits).
 fn corner_case(
     interpolation: Interpolation,
 ) -> (PlanningProblem, Vec<Vec<f64>>, TimeOptimizerParams) {
@@ -259,13 +260,17 @@ fn corner_case(
     let knots: Vec<Vec<f64>> = [
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         [120.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [120.0, 0.0, 0.0, 0.0, 10.0, 0.0],
+        [120.0, 0.0, 0.0, 120.0, 0.0, 120.0],
     ]
     .iter()
     .map(|r| r.iter().map(|v| v * deg).collect())
     .collect();
     let model = pumaga_core::robots::puma560();
-    let limits = Limits::from_model(&model);
+    let limits = Limits {
+        velocity: Some(vec![1.0; 6]),
+        acceleration: Some(vec![2.0; 6]),
+        ..Limits::default()
+    };
     let params = TimeOptimizerParams {
         interpolation,
         knot_insertion_rounds: 0,
