@@ -175,8 +175,8 @@ impl Default for TimeOptimizerParams {
             topp_grid_intervals: 2000,
             interpolation: Interpolation::ClampedCubic,
             topp_margin: 1e-3,
-            decimation_tolerance: 0.05,
-            knot_spacing: 0.25,
+            decimation_tolerance: 0.02,
+            knot_spacing: 0.0,
             knot_insertion_rounds: 8,
         }
     }
