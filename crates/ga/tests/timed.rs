@@ -134,10 +134,22 @@ fn topp_result_resamples_within_limits_and_matches_t_e() {
     let n = 3001;
     let a = sample_result(&pb.model, &r, n).unwrap().unwrap();
     let b = sample_result(&pb.model, &back, n).unwrap().unwrap();
-    assert_eq!(
-        a, b,
-        "a stored TOPP profile must rebuild the same trajectory"
-    );
+    // (serde_json parses floats to within an ulp, not always exactly.)
+    let close = |x: &[Vec<f64>], y: &[Vec<f64>], what: &str| {
+        for (k, (rx, ry)) in x.iter().zip(y).enumerate() {
+            for (u, v) in rx.iter().zip(ry) {
+                assert!(
+                    (u - v).abs() <= 1e-8 * (1.0 + u.abs()),
+                    "{what}[{k}]: {u} vs {v}: a stored TOPP profile must rebuild the trajectory"
+                );
+            }
+        }
+    };
+    assert!(a.t.iter().zip(&b.t).all(|(u, v)| (u - v).abs() <= 1e-12));
+    close(&a.q, &b.q, "q");
+    close(&a.qd, &b.qd, "qd");
+    close(&a.qdd, &b.qdd, "qdd");
+    close(&a.tau, &b.tau, "tau");
     assert!((a.t[n - 1] - te).abs() < 1e-12);
     for i in 0..6 {
         assert!((a.q[0][i] - pb.start[i]).abs() < 1e-9);
