@@ -177,12 +177,20 @@ fn topp_result_resamples_within_limits_and_matches_t_e() {
             );
         }
     }
-    // The same path timed by the spline GA is slower, by less than the thesis' own factor.
+    // The same line timed by the spline GA (through 11 evenly spread knots on it, so that
+    // the spline can cruise) is slower, but within issue #4's 1.25 × t_TOPP.
+    let len = (0..6)
+        .map(|i| (pb.goal[i] - pb.start[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let line =
+        pumaga_ga::timed::subdivide_path(&[pb.start.clone(), pb.goal.clone()], len / 10.0).unwrap();
+    assert!(line.len() == 11 || line.len() == 12, "{}", line.len());
     let c = plan(
         pb,
         Method::Timing,
         &PlannerParams::default(),
-        None,
+        Some(&line),
         &RunControl::seed(0),
     )
     .unwrap();
