@@ -31,8 +31,8 @@ use crate::engine::{GaParams, Termination};
 use crate::path::{initial_grid, PathParams, RunControl};
 use crate::problem::PlanningProblem;
 use crate::result::{path_lengths, verify_path, Metrics, PlanResult, METRIC_RESOLUTION};
-use crate::timed::timed_result;
-use crate::timing::{optimize_timing, TimeOptimizerParams};
+use crate::timed::time_path;
+use crate::timing::TimeOptimizerParams;
 use crate::workspace::WorkspaceParams;
 use pumaga_core::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -307,16 +307,10 @@ pub fn plan_trajectory_detailed(
                 break;
             }
             let knots = densify(&seq, params.knot_spacing);
-            match optimize_timing(
-                &knots,
-                Some(&problem.model),
-                &problem.limits,
-                &timing,
-                control.seed,
-                control.cancel.clone(),
-            ) {
-                Ok(t) => {
-                    let mut r = timed_result(problem, "trajectory", &knots, &t, control.seed)?;
+            // Timed with knot insertion where the spline leaves free space (`time_path`).
+            match time_path(problem, &knots, &timing, control) {
+                Ok(mut r) => {
+                    r.method = "trajectory".into();
                     r.history = history.clone();
                     r.interrupted |= interrupted;
                     let done = r.solved;
