@@ -301,8 +301,15 @@ fn point(field: &str, v: &[f64], u: &Units) -> Result<Point3<f64>> {
     Ok(Point3::new(v[0], v[1], v[2]) * u.length)
 }
 
-fn length(field: &str, v: f64, u: &Units) -> Result<f64> {
-    pumaga_core::error::check_finite(field, v)?;
+/// A length that must be positive (radii, half thicknesses): the error names the file's key.
+fn positive_length(field: &str, v: f64, u: &Units) -> Result<f64> {
+    if !(v.is_finite() && v > 0.0) {
+        return Err(Error::invalid(
+            field,
+            format!("{v} {}", u.length_name),
+            "must be a positive finite length",
+        ));
+    }
     Ok(v * u.length)
 }
 
@@ -413,19 +420,19 @@ fn obstacle(key: &str, o: &ObstacleSpec, u: &Units) -> Result<Obstacle> {
     match o {
         ObstacleSpec::Sphere { center, radius } => Obstacle::sphere(
             point(&k("center"), center, u)?,
-            length(&k("radius"), *radius, u)?,
+            positive_length(&k("radius"), *radius, u)?,
         ),
         ObstacleSpec::Cylisphere { a, b, radius } => Obstacle::capsule(
             point(&k("a"), a, u)?,
             point(&k("b"), b, u)?,
-            length(&k("radius"), *radius, u)?,
+            positive_length(&k("radius"), *radius, u)?,
         ),
         ObstacleSpec::Plate {
             points: p3,
             corners,
             half_thickness,
         } => {
-            let e = length(&k("half_thickness"), *half_thickness, u)?;
+            let e = positive_length(&k("half_thickness"), *half_thickness, u)?;
             match (p3, corners) {
                 (Some(p), None) => {
                     if p.len() != 3 {
@@ -464,6 +471,9 @@ fn obstacle(key: &str, o: &ObstacleSpec, u: &Units) -> Result<Obstacle> {
         } => {
             let c = point(&k("center"), center, u)?;
             let h = point(&k("half_extents"), half_extents, u)?;
+            for (i, &x) in half_extents.iter().enumerate() {
+                positive_length(&format!("{}[{i}]", k("half_extents")), x, u)?;
+            }
             let r = match rpy {
                 Some(r) => {
                     check_vector(&k("rpy"), r, 3)?;
@@ -482,12 +492,42 @@ fn obstacle(key: &str, o: &ObstacleSpec, u: &Units) -> Result<Obstacle> {
         } => Obstacle::mesh(points(&k("vertices"), vertices, u)?, triangles.clone()),
     }
     .map_err(|e| match e {
-        Error::InvalidInput { .. } | Error::WrongLength { .. } => Error::Parse {
+        Error::InvalidInput {
+            field,
+            value,
+            reason,
+        } => Error::Parse {
+            file: String::new(),
+            message: format!(
+                "{key} ({}): {}",
+                o.kind(),
+                Error::InvalidInput {
+                    field: file_key(key, &field),
+                    value,
+                    reason
+                }
+            ),
+        },
+        Error::WrongLength { .. } => Error::Parse {
             file: String::new(),
             message: format!("{key} ({}): {e}", o.kind()),
         },
         other => other,
     })
+}
+
+/// The scenario key of a field named by the geometry constructors (`plate.p2`,
+/// `plate.corners[1]`, `capsule.radius`, ...): `obstacles[i].points[1]`,
+/// `obstacles[i].corners[1]`, ...
+fn file_key(key: &str, field: &str) -> String {
+    let rest = field.split_once('.').map_or(field, |(_, r)| r);
+    let rest = match rest {
+        "p1" => "points[0]",
+        "p2" => "points[1]",
+        "p3" => "points[2]",
+        r => r,
+    };
+    format!("{key}.{rest}")
 }
 
 impl ObstacleSpec {
@@ -703,7 +743,43 @@ fn build(spec: FileSpec, echo: toml::Table, file: &str, base_dir: &Path) -> Resu
         (None, Some(k)) => k[k.len() - 1].clone(),
         (None, None) => return Err(missing("goal")),
     };
-    let problem = PlanningProblem::new(model, scene, start, goal, limits)?;
+    // Start / goal errors of the problem's own checks (collision, self-collision) show the
+    // configuration in the file's units, as written.
+    let in_file_units = |q: &[f64]| -> String {
+        let v: Vec<String> = q
+            .iter()
+            .zip(&model.joints)
+            .map(|(x, j)| fmt_num(x / u.joint(j.kind)))
+            .collect();
+        let unit = match model.joints.first().map(|j| j.kind) {
+            Some(JointKind::Prismatic) => u.length_name,
+            _ => u.angle_name,
+        };
+        format!("q = [{}] {unit}", v.join(", "))
+    };
+    let file_values = [
+        ("start", in_file_units(&start)),
+        ("goal", in_file_units(&goal)),
+    ];
+    let problem = PlanningProblem::new(model, scene, start, goal, limits).map_err(|e| match e {
+        Error::InvalidInput {
+            field,
+            value,
+            reason,
+        } => match file_values.iter().find(|(k, _)| *k == field) {
+            Some((_, v)) => Error::InvalidInput {
+                field,
+                value: v.clone(),
+                reason,
+            },
+            None => Error::InvalidInput {
+                field,
+                value,
+                reason,
+            },
+        },
+        other => other,
+    })?;
     Ok(Scenario {
         name: spec.name,
         description: spec.description,
@@ -754,7 +830,49 @@ impl Scenario {
                 file: self.path.display().to_string(),
                 message: format!("[planner]: {}", e.message()),
             })?;
-        p.path.validate()?;
+        // Validate the sub-tables one by one so that an error names the full key
+        // (`planner.path.ga.population_size`, ...) and the file.
+        let file = self.path.display().to_string();
+        let at = |prefix: &'static str| {
+            let file = file.clone();
+            move |e: Error| Error::Parse {
+                file: file.clone(),
+                message: prefixed(e, prefix).to_string(),
+            }
+        };
+        p.path.ga.validate().map_err(at("planner.path.ga."))?;
+        p.path
+            .adjacency
+            .ga
+            .validate()
+            .map_err(at("planner.path.adjacency.ga."))?;
+        p.path.validate().map_err(at("planner.path."))?;
+        p.timing.ga.validate().map_err(at("planner.timing.ga."))?;
         Ok(p)
+    }
+}
+
+/// `e` with `prefix` put before the field it names.
+fn prefixed(e: Error, prefix: &str) -> Error {
+    match e {
+        Error::InvalidInput {
+            field,
+            value,
+            reason,
+        } => Error::InvalidInput {
+            field: format!("{prefix}{field}"),
+            value,
+            reason,
+        },
+        Error::WrongLength {
+            field,
+            expected,
+            got,
+        } => Error::WrongLength {
+            field: format!("{prefix}{field}"),
+            expected,
+            got,
+        },
+        other => other,
     }
 }

@@ -1,0 +1,9 @@
+//! Robot-file parser, TOML: any text gives a model or an `Error`, never a panic or a hang.
+#![no_main]
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(text) = std::str::from_utf8(data) {
+        let _ = pumaga_core::robot_file::parse_robot_toml(text, "fuzz.toml");
+    }
+});
