@@ -124,3 +124,78 @@ fn bad_input_exits_2_naming_file_and_key() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("teleport"));
 }
+
+/// The real-robot scenarios (UR5 and Panda from URDF): they load, start and goal are clear
+/// of every obstacle, and the joint-space straight line between them is blocked (so the
+/// planner has work to do).
+#[test]
+fn real_robot_scenarios_are_well_posed() {
+    use pumaga_core::collision::clearance;
+    use pumaga_core::kinematics::{forward, Data};
+    for file in ["scenarios/ur5_table.toml", "scenarios/panda_shelf.toml"] {
+        let s = pumaga_ga::scenario::load_scenario(repo().join(file)).unwrap();
+        let p = &s.problem;
+        assert!(p.scene.len() >= 4, "{file}");
+        let mut d = Data::new(&p.model);
+        let mut min = f64::INFINITY;
+        for (name, q) in [("start", &p.start), ("goal", &p.goal)] {
+            forward(&p.model, &mut d, q).unwrap();
+            let c = clearance(&p.model, &d, &p.scene).distance;
+            assert!(c > 0.005, "{file}: {name} clearance {c}");
+        }
+        for i in 0..=400 {
+            let t = i as f64 / 400.0;
+            let q: Vec<f64> = p
+                .start
+                .iter()
+                .zip(&p.goal)
+                .map(|(a, b)| a + t * (b - a))
+                .collect();
+            forward(&p.model, &mut d, &q).unwrap();
+            min = min.min(clearance(&p.model, &d, &p.scene).distance);
+        }
+        assert!(
+            min < -0.01,
+            "{file}: the straight line is not blocked (clearance {min})"
+        );
+    }
+}
+
+/// `plan` solves the UR5 scenario with the path method (a short GA run).
+#[test]
+fn ur5_table_scenario_plans() {
+    let out = tempdir("ur5");
+    std::fs::create_dir_all(&out).unwrap();
+    // A copy in a temporary directory: the URDF path made absolute, fewer generations.
+    let src = std::fs::read_to_string(repo().join("scenarios/ur5_table.toml")).unwrap();
+    let urdf = repo().join("robots/urdf/ur5_primitives.urdf");
+    let urdf = urdf.canonicalize().unwrap();
+    let src = src.replace(
+        "\"../robots/urdf/ur5_primitives.urdf\"",
+        &format!("{:?}", urdf.to_str().unwrap()),
+    );
+    assert!(src.contains(urdf.to_str().unwrap()));
+    let f = out.join("ur5.toml");
+    std::fs::write(&f, src + "\n[planner.path.ga]\nmax_generations = 10\n").unwrap();
+    let o = plan(&[
+        f.to_str().unwrap(),
+        "--method",
+        "path",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["solved"], true);
+    assert_eq!(json["verification"]["collision_free"], true);
+    let q = json["q"].as_array().unwrap();
+    assert!(q.len() > 2 && q[0].as_array().unwrap().len() == 6);
+    assert!(json["metrics"]["min_clearance"].as_f64().unwrap() > 0.0);
+}
