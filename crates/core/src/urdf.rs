@@ -115,8 +115,75 @@ pub fn parse_urdf(
     tip_link: Option<&str>,
     options: &UrdfOptions,
 ) -> Result<Model> {
+    check_nesting(text)?;
     let robot = urdf_rs::read_from_string(text).map_err(|e| urdf_err("robot", e.to_string()))?;
     from_urdf_robot(&robot, base_link, tip_link, options)
+}
+
+/// Deepest XML element nesting a URDF may have. Real URDFs nest 4–6 deep; the XML
+/// deserializer recurses once per level, so unbounded nesting would overflow the stack.
+pub const MAX_URDF_NESTING: usize = 64;
+
+/// Rejects XML nested deeper than [`MAX_URDF_NESTING`] before it reaches the recursive
+/// deserializer (a cheap scan of the tags: comments, processing instructions, declarations
+/// and CDATA are skipped; quoted attribute values may contain `>`).
+fn check_nesting(text: &str) -> Result<()> {
+    let b = text.as_bytes();
+    let (mut i, mut depth) = (0usize, 0usize);
+    let skip_to = |from: usize, pat: &[u8]| -> usize {
+        b[from..]
+            .windows(pat.len())
+            .position(|w| w == pat)
+            .map_or(b.len(), |k| from + k + pat.len())
+    };
+    while i < b.len() {
+        match b[i] {
+            b'<' => {
+                let rest = &b[i + 1..];
+                if rest.starts_with(b"!--") {
+                    i = skip_to(i + 4, b"-->");
+                } else if rest.starts_with(b"![CDATA[") {
+                    i = skip_to(i + 9, b"]]>");
+                } else if rest.starts_with(b"?") {
+                    i = skip_to(i + 2, b"?>");
+                } else if rest.starts_with(b"!") {
+                    i = skip_to(i + 2, b">");
+                } else if rest.starts_with(b"/") {
+                    depth = depth.saturating_sub(1);
+                    i = skip_to(i + 2, b">");
+                } else {
+                    // An opening or empty-element tag: find its end outside quotes.
+                    let mut j = i + 1;
+                    let mut quote = None;
+                    while j < b.len() {
+                        match (quote, b[j]) {
+                            (None, b'"' | b'\'') => quote = Some(b[j]),
+                            (Some(q), c) if c == q => quote = None,
+                            (None, b'>') => break,
+                            _ => {}
+                        }
+                        j += 1;
+                    }
+                    if !(j > i + 1 && b[j - 1] == b'/') {
+                        depth += 1;
+                        if depth > MAX_URDF_NESTING {
+                            let line = 1 + b[..i].iter().filter(|&&c| c == b'\n').count();
+                            return Err(urdf_err(
+                                "robot",
+                                format!(
+                                    "XML elements nested more than {MAX_URDF_NESTING} deep \
+                                     (line {line})"
+                                ),
+                            ));
+                        }
+                    }
+                    i = j + 1;
+                }
+            }
+            _ => i += 1,
+        }
+    }
+    Ok(())
 }
 
 fn pose_of(p: &urdf_rs::Pose) -> Pose {
