@@ -36,8 +36,7 @@ fn deeply_nested_urdf_is_an_error_not_a_stack_overflow() {
         "<link name=\"a\">".repeat(k),
         "</link>".repeat(k)
     );
-    if let Err(Error::Urdf { message, .. }) = parse_urdf(&ok, None, None, &UrdfOptions::default())
-    {
+    if let Err(Error::Urdf { message, .. }) = parse_urdf(&ok, None, None, &UrdfOptions::default()) {
         assert!(!message.contains("nested more than"), "{message}");
     }
 }
