@@ -529,7 +529,7 @@ def test_time_optimal_zero_velocity_acceleration_ends(tse_wang):
 
 def test_time_optimal_errors(tse_wang):
     knots, limits = tse_wang.knots, tse_wang.limits
-    with pytest.raises(ValueError, match=names("method") + ".*topp.*not available"):
+    with pytest.raises(ValueError, match=names("robot")):
         pumaga.time_optimal(knots, limits, method="topp")
     with pytest.raises(ValueError, match=names("method")):
         pumaga.time_optimal(knots, limits, method="nlp")
@@ -551,3 +551,22 @@ def test_time_optimal_errors(tse_wang):
         pumaga.time_optimal(knots, limits, timing={"refine_starts": "x"})
     with pytest.raises(ValueError, match=names("robot")):
         pumaga.time_optimal(knots, limits, robot="puma")
+
+
+def test_time_optimal_topp_on_example1_line():
+    """TOPP-RA of Example 1's joint-space straight line under the Puma's torque limits:
+    0.868 s by an independent TOPP-RA implementation (DESIGN.md); the spline GA is slower."""
+    robot = pumaga.Robot.puma560()
+    start = np.radians([59.09, -145.38, 13.03, 1.13, 31.68, 0.0])
+    goal = np.radians([-34.65, -169.14, 58.56, 0.0, 15.78, 0.0])
+    knots = np.linspace(start, goal, 5)
+    r = pumaga.time_optimal(knots, robot=robot, method="topp")
+    assert r.solved and r.interpolation == "topp"
+    assert abs(r.metrics["t_e"] - 0.868) <= 0.02 * 0.868
+    s = r.sample(0.002)
+    limits = np.array([140, 180, 140, 80, 80, 40.0])
+    assert np.all(np.abs(s["tau"]) <= limits * (1 + 1e-6))
+    np.testing.assert_allclose(s["q"][0], start, atol=1e-9)
+    np.testing.assert_allclose(s["q"][-1], goal, atol=1e-9)
+    ga = pumaga.time_optimal(knots, robot=robot, method="spline-ga")
+    assert ga.metrics["t_e"] >= r.metrics["t_e"] * (1 - 1e-3)

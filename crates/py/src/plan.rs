@@ -683,8 +683,7 @@ pub fn plan(
 // ---------------------------------------------------------------------------------------
 // pumaga.time_optimal
 
-/// Whether this build's time optimizer accepts `interpolation = "topp"` (then
-/// `method="topp"` is that table entry).
+/// `method="topp"` is the timing table entry `interpolation = "topp"`.
 fn topp_params(mut timing: toml::Table) -> PyResult<toml::Table> {
     timing.insert("interpolation".into(), toml::Value::String("topp".into()));
     let mut probe = toml::Table::new();
@@ -694,8 +693,7 @@ fn topp_params(mut timing: toml::Table) -> PyResult<toml::Table> {
         Err(e) if e.message().contains("interpolation") => Err(arg_err(
             "method",
             "'topp' (time-optimal path parameterization of the knot spline) is not available \
-             in this build: the time optimizer has no `interpolation = \"topp\"` yet; use \
-             method=\"spline-ga\"",
+             in this build; use method=\"spline-ga\"",
         )),
         Err(e) => Err(PyValueError::new_err(format!(
             "invalid planner parameters: {}",
@@ -711,8 +709,9 @@ fn topp_params(mut timing: toml::Table) -> PyResult<toml::Table> {
 ///   Kinematic limits (velocity, acceleration, jerk) work without a robot; torque, power and
 ///   energy need `robot`. With a robot the knots are checked (joint limits, self-collision)
 ///   and the result is fully verified (motion check of the spline, every limit).
-/// - `method="topp"`: time-optimal path parameterization of the knot spline, when this
-///   build's time optimizer offers `interpolation = "topp"` (ValueError otherwise).
+/// - `method="topp"`: time-optimal path parameterization (TOPP-RA) of the knot spline under
+///   the robot's velocity, acceleration and torque limits (needs `robot`; jerk, power and
+///   energy limits are refused): minimum time, discontinuous acceleration.
 /// - `seed`, `threads`, `time_budget`, `raise_on_failure`: as for `plan`;
 ///   `timing={...}`: the time optimizer's parameters (`[planner.timing]` of a scenario).
 ///
@@ -859,6 +858,13 @@ pub fn time_optimal(
                     dof,
                     scenario: None,
                 }
+            }
+            None if pp.timing.interpolation == pumaga_ga::timing::Interpolation::Topp => {
+                return Err(arg_err(
+                    "robot",
+                    "method=\"topp\" needs a robot (TOPP-RA works on the robot's torque, \
+                     velocity and acceleration limits)",
+                ));
             }
             None => {
                 let mut tp = pp.timing.clone();
