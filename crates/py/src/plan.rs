@@ -913,6 +913,7 @@ pub fn time_optimal(
                         interpolation: Some("clamped_cubic".into()),
                         verification,
                         history: tr.history,
+                        topp: None,
                     })
                 })?;
                 PlanResultPy {
