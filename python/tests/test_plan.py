@@ -426,7 +426,7 @@ def test_gil_released_while_planning(e1):
     assert len(ticks) >= 10
 
 
-def test_ctrl_c_raises_keyboard_interrupt(repo):
+def test_ctrl_c_raises_keyboard_interrupt(repo, tmp_path):
     script = textwrap.dedent(
         """
         import sys, pumaga
@@ -442,7 +442,7 @@ def test_ctrl_c_raises_keyboard_interrupt(repo):
     )
     proc = subprocess.Popen(
         [sys.executable, "-c", script, str(repo / "scenarios/thesis/example3.toml")],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(repo / "python"),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(tmp_path),
     )
     try:
         line = proc.stderr.readline()  # the first progress line: the GA is running

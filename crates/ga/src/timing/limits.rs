@@ -158,6 +158,27 @@ impl<'m> LimitEvaluator<'m> {
         e
     }
 
+    /// The same evaluator with the dynamic limits (torque, power, energy) reduced by the
+    /// fraction `margin`: a timing scaled to meet them on the grid keeps that margin for what
+    /// the grid misses between its samples (τ is smooth in time: between samples Δt apart it
+    /// exceeds the larger neighbouring sample by at most Δt²/8 · max|τ̈|). The kinematic
+    /// limits are evaluated exactly and keep their values.
+    pub fn with_dynamic_margin(&self, margin: f64) -> Self {
+        let mut e = self.clone();
+        let f = 1.0 - margin.clamp(0.0, 0.5);
+        let shrink = |v: &mut Option<Vec<f64>>| {
+            if let Some(v) = v {
+                v.iter_mut().for_each(|x| *x *= f);
+            }
+        };
+        shrink(&mut e.limits.torque);
+        shrink(&mut e.limits.power);
+        if let Some(x) = &mut e.limits.energy {
+            *x *= f;
+        }
+        e
+    }
+
     /// A workspace for this evaluator.
     pub fn workspace(&self) -> LimitWorkspace {
         let n = self.dof;

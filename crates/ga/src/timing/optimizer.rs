@@ -103,6 +103,11 @@ impl Interpolation {
     }
 }
 
+/// Fraction by which the final feasibility scaling reduces the torque, power and energy
+/// limits (see [`LimitEvaluator::with_dynamic_margin`]): the returned timing then also meets
+/// the true limits between the grid's samples (e.g. on the 2001 samples of the metrics).
+pub const DYNAMIC_LIMIT_MARGIN: f64 = 1e-3;
+
 /// Parameters of the time optimizer. Every field has a default; unknown fields are an error.
 /// `preset = "thesis"` replaces `ga` by the thesis' Table 3.9 values and turns the local
 /// refinement off (the plain GA of §3.4.2).
@@ -716,8 +721,13 @@ pub fn optimize_timing(
             "no timing of this path meets the limits (e.g. gravity alone exceeds a torque limit)",
         ));
     }
-    // Final feasibility scaling on the fine grid, then dense verification.
-    let fine = problem.evaluator.refined(prm.verify_factor);
+    // Final feasibility scaling on the fine grid, with the dynamic limits reduced by
+    // DYNAMIC_LIMIT_MARGIN for what the grid misses between samples, then dense verification
+    // against the true limits.
+    let fine = problem
+        .evaluator
+        .refined(prm.verify_factor)
+        .with_dynamic_margin(DYNAMIC_LIMIT_MARGIN);
     let mut fws = fine.workspace();
     ws.spline.refit(&best_h)?;
     let lam = fine.min_scale(&ws.spline, &mut fws);
