@@ -6,6 +6,7 @@ use proptest::prelude::*;
 use pumaga_core::dynamics::{self, Data};
 use pumaga_core::robots::puma560;
 use pumaga_ga::engine::GaParams;
+use pumaga_ga::timing::optimizer::DYNAMIC_LIMIT_MARGIN;
 use pumaga_ga::timing::{
     optimize_timing, topp_time, verify_timing, ClampedSpline, LimitEvaluator, PathParameter,
     TimeOptimizerParams, ToppOptions,
@@ -273,8 +274,9 @@ fn power_and_energy_scaling() {
     };
     let r = optimize_timing(&knots, Some(&model), &limits, &quick(), 0, None).unwrap();
     assert!(r.verified(), "{:?}", r.limits);
+    // Active at the final scaling's margin for what the grid misses between samples.
     assert!(
-        max_ratio(&r.limits) > 1.0 - 1e-3,
+        max_ratio(&r.limits) > 1.0 - DYNAMIC_LIMIT_MARGIN - 1e-9,
         "some limit is active: {:?}",
         r.limits
     );
@@ -374,7 +376,10 @@ fn torque_limited_timing_passes_dense_torque_checks() {
         .find(|c| c.name == "torque")
         .unwrap()
         .clone();
-    assert!((reported.peak_ratio - 1.0).abs() < 1e-6, "{reported:?}");
+    assert!(
+        (reported.peak_ratio - (1.0 - DYNAMIC_LIMIT_MARGIN)).abs() < 1e-6,
+        "{reported:?}"
+    );
     // Independent check far denser than the optimizer's grid: any excess stays within the
     // documented between-samples bound.
     let dense = verify_timing(&r.spline, Some(&model), &limits, 2000).unwrap();
