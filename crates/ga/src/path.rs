@@ -34,7 +34,7 @@
 use crate::adjacency::{AdjWorkspace, Adjacency, AdjacencyParams, Node};
 use crate::engine::{GaParams, GaRng, IslandGa, Offspring, Problem, Progress, Termination};
 use crate::problem::PlanningProblem;
-use crate::result::{path_lengths, verify_path, Metrics, PlanResult, METRIC_RESOLUTION};
+use crate::result::{path_lengths, verified_path_result, PlanResult, METRIC_RESOLUTION};
 use crate::workspace::{increment_for, Grid, WorkspaceParams};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
@@ -1056,27 +1056,8 @@ pub fn plan_path(
         ..PlanResult::default()
     };
     let mut grid = initial_grid(problem, &params.workspace)?;
-    let finish = |mut result: PlanResult, mut configs: Vec<Vec<f64>>| -> Result<PlanResult> {
-        if configs.len() == 1 {
-            configs.push(configs[0].clone());
-        }
-        let (v, min_c) = verify_path(problem, &configs)?;
-        let (ds, de) = path_lengths(&problem.model, &configs, METRIC_RESOLUTION);
-        result.solved = v.passed();
-        if !result.solved && result.reason.is_none() {
-            result.reason = Some("the path failed verification".into());
-        }
-        result.metrics = Metrics {
-            d_s: ds,
-            d_e: de,
-            t_c: t0.elapsed().as_secs_f64(),
-            min_clearance: min_c,
-            n_configs: configs.len(),
-            ..Metrics::default()
-        };
-        result.verification = v;
-        result.q = configs;
-        Ok(result)
+    let finish = |result: PlanResult, configs: Vec<Vec<f64>>| {
+        verified_path_result(problem, result, configs, t0)
     };
     if grid.start_id() == grid.goal_id() {
         // Start and goal tool points coincide: the direct motion, if free.

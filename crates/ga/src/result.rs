@@ -179,3 +179,35 @@ pub fn verify_path(problem: &PlanningProblem, configs: &[Vec<f64>]) -> Result<(V
     }
     Ok((v, min_clearance))
 }
+
+/// Verifies a path ([`verify_path`]) and fills `result` with it: `solved`, the metrics d_s,
+/// d_e (measured at [`METRIC_RESOLUTION`]), t_c since `t0`, minimum clearance, and the
+/// configurations (a single configuration is doubled into a motion). Every path planner
+/// returns through this.
+pub fn verified_path_result(
+    problem: &PlanningProblem,
+    mut result: PlanResult,
+    mut configs: Vec<Vec<f64>>,
+    t0: std::time::Instant,
+) -> Result<PlanResult> {
+    if configs.len() == 1 {
+        configs.push(configs[0].clone());
+    }
+    let (v, min_c) = verify_path(problem, &configs)?;
+    let (ds, de) = path_lengths(&problem.model, &configs, METRIC_RESOLUTION);
+    result.solved = v.passed();
+    if !result.solved && result.reason.is_none() {
+        result.reason = Some("the path failed verification".into());
+    }
+    result.metrics = Metrics {
+        d_s: ds,
+        d_e: de,
+        t_c: t0.elapsed().as_secs_f64(),
+        min_clearance: min_c,
+        n_configs: configs.len(),
+        ..Metrics::default()
+    };
+    result.verification = v;
+    result.q = configs;
+    Ok(result)
+}

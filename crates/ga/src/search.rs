@@ -45,11 +45,10 @@
 //! nothing because every adjacency is a pure function of its key.
 
 use crate::adjacency::{AdjWorkspace, Adjacency, AdjacencyParams, Node};
-use crate::path::{refine_path, RunControl};
+use crate::path::{initial_grid, refine_path, RunControl};
 use crate::problem::PlanningProblem;
-use crate::result::{path_lengths, verify_path, Metrics, PlanResult, METRIC_RESOLUTION};
-use crate::workspace::{increment_for, Grid, WorkspaceParams};
-use pumaga_core::kinematics::{self, Data};
+use crate::result::{verified_path_result, PlanResult};
+use crate::workspace::WorkspaceParams;
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::{Error, Result};
 use rayon::prelude::*;
@@ -396,13 +395,6 @@ fn cancelled(control: &RunControl) -> bool {
         .is_some_and(|c| c.load(Ordering::Relaxed))
 }
 
-/// Tool point of `q`.
-fn tool_point(problem: &PlanningProblem, q: &[f64]) -> Result<Point3<f64>> {
-    let mut d = Data::new(&problem.model);
-    kinematics::forward(&problem.model, &mut d, q)?;
-    Ok(Point3::from(d.tool.translation.vector))
-}
-
 /// Plans a path with a graph search over the lattice of adjacent configurations (see the
 /// module doc) on the grid `workspace` and with the adjacency solver `adjacency` (those of
 /// the path GA). Returns the result (method = [`SearchKind::name`]) and the search
@@ -443,37 +435,9 @@ pub fn search_path(
         cost: f64::INFINITY,
         ..SearchStats::default()
     };
-    let d = workspace.increment.unwrap_or_else(|| {
-        increment_for(&problem.model, &problem.scene, workspace.increment_factor)
-    });
-    let mut grid = Grid::new(
-        tool_point(problem, &problem.start)?,
-        tool_point(problem, &problem.goal)?,
-        d,
-        workspace.margin,
-        workspace.max_points,
-    )?;
-    let finish = |mut result: PlanResult, mut configs: Vec<Vec<f64>>| -> Result<PlanResult> {
-        if configs.len() == 1 {
-            configs.push(configs[0].clone());
-        }
-        let (v, min_c) = verify_path(problem, &configs)?;
-        let (ds, de) = path_lengths(&problem.model, &configs, METRIC_RESOLUTION);
-        result.solved = v.passed();
-        if !result.solved && result.reason.is_none() {
-            result.reason = Some("the path failed verification".into());
-        }
-        result.metrics = Metrics {
-            d_s: ds,
-            d_e: de,
-            t_c: t0.elapsed().as_secs_f64(),
-            min_clearance: min_c,
-            n_configs: configs.len(),
-            ..Metrics::default()
-        };
-        result.verification = v;
-        result.q = configs;
-        Ok(result)
+    let mut grid = initial_grid(problem, workspace)?;
+    let finish = |result: PlanResult, configs: Vec<Vec<f64>>| {
+        verified_path_result(problem, result, configs, t0)
     };
     if grid.start_id() == grid.goal_id() {
         let adj = Adjacency::new(problem, grid, *adjacency)?;
