@@ -1,8 +1,9 @@
 //! Criterion benchmarks of the planners (issue #6 item 6): one adjacent-configuration solve
 //! (path adjacency, §3.1), the path GA on thesis Example 1 with three cylispheres (§3.2,
 //! `scenarios/thesis/example1_cyl3.toml`), and the GA time optimizer on the Tse & Wang knots
-//! (§3.4, `scenarios/thesis/tse_wang.toml`). Samples are few (10) so that the whole bench
-//! takes a few minutes.
+//! (§3.4, `scenarios/thesis/tse_wang.toml`), and the direct trajectory planner on Example 1
+//! with one sphere (§4.1–4.2 and its spline second stage, `example1_sphere1.toml` with
+//! `method = "trajectory"`). Samples are few (10) so that the whole bench takes a few minutes.
 //! Run: `cargo bench -p pumaga-bench --bench planners` (smoke test: `... -- --test`).
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
@@ -117,10 +118,30 @@ fn time_optimizer_bench(c: &mut Criterion) {
     g.finish();
 }
 
+/// The direct trajectory planner (§4.1–4.2, then the clamped-spline time optimizer over its
+/// best sequence) on Example 1 with one sphere under the torque limits of Table 4.2, seed 0.
+fn trajectory_bench(c: &mut Criterion) {
+    let s = scenario("scenarios/thesis/example1_sphere1.toml");
+    let params = s.planner_params().unwrap();
+    let control = RunControl::seed(0);
+    let mut g = c.benchmark_group("planners");
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(60));
+    g.bench_function("trajectory_example1_sphere1", |b| {
+        b.iter(|| {
+            let r = plan(&s.problem, Method::Trajectory, &params, None, &control).unwrap();
+            assert!(r.solved, "{:?}", r.reason);
+            black_box(r.metrics.t_e)
+        })
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
     adjacency_bench,
     path_ga_bench,
-    time_optimizer_bench
+    time_optimizer_bench,
+    trajectory_bench
 );
 criterion_main!(benches);
