@@ -2,16 +2,27 @@
 """Side-by-side comparison of pumaga's planners with OMPL (RRT-Connect + simplification,
 BIT*) and TOPP-RA timing, on the same robot model, obstacles and collision checker.
 
-    python benches/compare/run.py --seeds 0-4 --out benches/compare/results.md
+    python3 benches/compare/run.py --seeds 0-4 --out benches/compare/results.md
 
-Every planner gets the same problem (a pumaga scenario file). OMPL plans in joint space
-with pumaga's clearance as its state validity checker and pumaga's conservative
-`Scene.motion_is_free` as its motion validator; every returned path (OMPL's and pumaga's) is
-verified again here with `motion_is_free`, and measured the same way pumaga measures its
-own: d_s / d_e summed over the joint-linear path resampled so that no significant point
-moves more than 5 mm between samples. The untimed paths are timed with TOPP-RA under the
-scenario's limits (torques through pumaga's RNEA), as is usual with sampling planners;
-pumaga's `indirect` method reports its own spline-GA time and TOPP-RA's time of its path.
+Run with any Python >= 3.9 from a fresh clone: the script first sets up its own virtual
+environment (benches/compare/.venv; `--venv` to use another, e.g. the repo's .venv made by
+scripts/test.sh), installs benches/compare/requirements.txt and the pumaga wheel (built by
+maturin when the sources are newer than the newest wheel in target/wheels), and re-runs itself
+inside it.
+
+Every planner gets the same problem (a pumaga scenario file). pumaga's planners run in
+process through `pumaga.plan(scenario, method=...)`. OMPL plans in joint space with pumaga's
+clearance as its state validity checker and pumaga's conservative `Scene.motion_is_free` as
+its motion validator. Every returned path, OMPL's and pumaga's, is verified again here:
+joint limits, exact endpoints and `motion_is_free` (conservative advancement, continuous) of
+every joint-linear motion; a timed pumaga result is re-checked on its samples. Lengths are
+measured the same way for everyone: d_s / d_e summed over the joint-linear path resampled so
+that no significant point moves more than 5 mm between samples (as pumaga's own metric).
+Untimed paths are timed by TOPP-RA (PyPI `toppra`) under the scenario's limits (torques
+through pumaga's RNEA) along the clamped chord-length cubic spline through the path's
+configurations, after pumaga's own TOPP timing (`method="timing"`,
+`interpolation="topp"`) has verified that spline continuously against the obstacles and
+inserted knots where it left the free space; pumaga's timed methods report their own time.
 
 OMPL and TOPP-RA are extras of this script (benches/compare/requirements.txt), never
 dependencies of pumaga. See benches/compare/README.md.
@@ -19,25 +30,108 @@ dependencies of pumaga. See benches/compare/README.md.
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
 import os
-import statistics
 import subprocess
 import sys
-import tempfile
-import time
 from pathlib import Path
 
-import numpy as np
-
-import pumaga
-
 ROOT = Path(__file__).resolve().parents[2]
-RESOLUTION = 0.005  # m: the metric resolution of pumaga (DESIGN.md)
+HERE = Path(__file__).resolve().parent
+DEFAULT_VENV = HERE / ".venv"
+STAMP = "pumaga-compare-stamp.txt"
 
-DEFAULT_ENVS = [
+# ---------------------------------------------------------------------------------------
+# Bootstrap: venv, requirements, pumaga wheel; then re-exec inside the venv.
+
+
+def _venv_python(venv: Path) -> Path:
+    return venv / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+
+
+def _newest_source_mtime() -> float:
+    """Newest modification time of anything the wheel is built from."""
+    newest = 0.0
+    for top in ("crates", "python/pumaga"):
+        for p in (ROOT / top).rglob("*"):
+            if p.is_file() and p.suffix in (".rs", ".toml", ".py", ".pyi", ".typed"):
+                newest = max(newest, p.stat().st_mtime)
+    for f in ("Cargo.toml", "Cargo.lock", "pyproject.toml"):
+        if (ROOT / f).exists():
+            newest = max(newest, (ROOT / f).stat().st_mtime)
+    return newest
+
+
+def _log(msg: str) -> None:
+    print(f"[compare] {msg}", file=sys.stderr, flush=True)
+
+
+def bootstrap(argv: list[str]) -> None:
+    """Makes sure this process runs in the comparison venv with requirements and a current
+    pumaga wheel; re-executes itself there when it does not."""
+    venv = DEFAULT_VENV
+    for i, a in enumerate(argv):
+        if a == "--venv" and i + 1 < len(argv):
+            venv = Path(argv[i + 1]).resolve()
+        elif a.startswith("--venv="):
+            venv = Path(a.split("=", 1)[1]).resolve()
+    py = _venv_python(venv)
+    inside = Path(sys.prefix).resolve() == venv.resolve()
+    if inside and os.environ.get("PUMAGA_COMPARE_READY") == "1":
+        return
+    if not py.exists():
+        _log(f"creating the virtual environment {venv}")
+        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    pip = [str(py), "-m", "pip", "--disable-pip-version-check", "-q"]
+    req = HERE / "requirements.txt"
+    stamp = venv / STAMP
+    state = stamp.read_text().splitlines() if stamp.exists() else []
+    req_key = f"req {req.stat().st_mtime}"
+    if req_key not in state:
+        _log(f"installing {req.relative_to(ROOT)}")
+        subprocess.run(pip + ["install", "-r", str(req)], check=True)
+    src = _newest_source_mtime()
+    wheels = sorted((ROOT / "target" / "wheels").glob("pumaga-*.whl"), key=lambda p: p.stat().st_mtime)
+    if not wheels or wheels[-1].stat().st_mtime < src:
+        _log("building the pumaga wheel (maturin build --release; several minutes from a cold cache)")
+        maturin = venv / ("Scripts/maturin.exe" if os.name == "nt" else "bin/maturin")
+        subprocess.run(
+            [str(maturin), "build", "--release", "--quiet", "--out", str(ROOT / "target" / "wheels")],
+            cwd=ROOT,
+            check=True,
+        )
+        wheels = sorted((ROOT / "target" / "wheels").glob("pumaga-*.whl"), key=lambda p: p.stat().st_mtime)
+    wheel = wheels[-1]
+    wheel_key = f"wheel {wheel.name} {wheel.stat().st_mtime}"
+    if wheel_key not in state:
+        _log(f"installing {wheel.relative_to(ROOT)}")
+        subprocess.run(pip + ["install", "--force-reinstall", "--no-deps", str(wheel)], check=True)
+    stamp.write_text(f"{req_key}\n{wheel_key}\n")
+    env = dict(os.environ, PUMAGA_COMPARE_READY="1")
+    # Leave the source tree's python/ off the path: the installed wheel is what runs.
+    r = subprocess.run([str(py), str(Path(__file__).resolve())] + argv, env=env)
+    sys.exit(r.returncode)
+
+
+if __name__ == "__main__":
+    bootstrap(sys.argv[1:])
+
+# ---------------------------------------------------------------------------------------
+# Everything below runs inside the venv.
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import pumaga  # noqa: E402
+
+RESOLUTION = 0.005  # m: the metric resolution of pumaga (DESIGN.md, result::METRIC_RESOLUTION)
+
+THESIS_ENVS = [
     "example1_none",
     "example1_sphere1",
     "example1_sphere2",
@@ -50,8 +144,22 @@ DEFAULT_ENVS = [
     "example1_plate3",
     "example3",
 ]
-PUMAGA_METHODS = ["path", "indirect", "astar", "uniform_cost", "greedy"]
+ROBOT_ENVS = ["ur5_table", "panda_shelf"]
+DEFAULT_ENVS = THESIS_ENVS + ROBOT_ENVS
+PUMAGA_METHODS = ["path", "indirect", "trajectory", "astar", "uniform_cost", "greedy"]
+TIMED_METHODS = {"indirect", "trajectory"}
 OMPL_METHODS = ["rrtconnect", "bitstar"]
+
+
+def resolve_env(name: str) -> Path:
+    """A scenario name (scenarios/thesis/NAME.toml or scenarios/NAME.toml) or a path."""
+    p = Path(name)
+    if p.suffix:
+        return p.resolve()
+    for d in (ROOT / "scenarios" / "thesis", ROOT / "scenarios"):
+        if (d / f"{name}.toml").exists():
+            return d / f"{name}.toml"
+    raise SystemExit(f"--envs: no scenario {name!r} in scenarios/thesis/ or scenarios/")
 
 
 # ---------------------------------------------------------------------------------------
@@ -80,6 +188,8 @@ class Env:
         return np.array([p[n] for n in self.sig])
 
     def valid(self, q) -> bool:
+        """OMPL's state validity: joint limits, clearance > 0 to every obstacle (and between
+        the self-collision pairs), the same robot model as pumaga's planners."""
         q = np.asarray(q, dtype=float)
         if not self.robot.within_limits(q):
             return False
@@ -90,6 +200,7 @@ class Env:
         return True
 
     def motion_free(self, qa, qb) -> bool:
+        """pumaga's conservative (continuous) check of the joint-linear motion qa → qb."""
         return self.scene.motion_is_free(
             self.robot,
             np.asarray(qa, dtype=float),
@@ -97,15 +208,37 @@ class Env:
             self_collision=self.self_collision,
         )
 
-    def verify(self, path) -> bool:
+    def verify(self, path) -> tuple[bool, str | None]:
         """Joint limits, exact endpoints, conservative motion check of every motion."""
+        path = [np.asarray(q, float) for q in path]
         if len(path) < 2:
-            return False
+            return False, "fewer than 2 configurations"
         if not (np.allclose(path[0], self.start, atol=1e-9) and np.allclose(path[-1], self.goal, atol=1e-9)):
-            return False
-        if not all(self.robot.within_limits(np.asarray(q)) for q in path):
-            return False
-        return all(self.motion_free(a, b) for a, b in zip(path[:-1], path[1:]))
+            return False, "endpoints differ from start/goal"
+        for i, q in enumerate(path):
+            if not self.robot.within_limits(q):
+                return False, f"configuration {i} outside the joint limits"
+        for i, (a, b) in enumerate(zip(path[:-1], path[1:])):
+            if not self.motion_free(a, b):
+                return False, f"motion {i} -> {i + 1} collides (motion_is_free)"
+        return True, None
+
+    def verify_samples(self, res) -> tuple[bool, str | None]:
+        """Second opinion on a timed pumaga result (pumaga verified the spline motion
+        itself): its samples, at most ~1 ms apart, are within the joint limits and each chord
+        between consecutive samples passes motion_is_free."""
+        dur = res.duration or 0.0
+        s = res.sample(max(dur / 2000.0, 1e-4))
+        q = np.asarray(s["q"])
+        if not (np.allclose(q[0], self.start, atol=1e-6) and np.allclose(q[-1], self.goal, atol=1e-6)):
+            return False, "samples do not start/end at start/goal"
+        for i, qi in enumerate(q):
+            if not self.robot.within_limits(qi):
+                return False, f"sample {i} outside the joint limits"
+        for i in range(len(q) - 1):
+            if not self.motion_free(q[i], q[i + 1]):
+                return False, f"sampled chord {i} collides"
+        return True, None
 
     def lengths(self, path) -> tuple[float, float]:
         """d_s, d_e (eq. 3.6) on the joint-linear path resampled to RESOLUTION (as
@@ -131,40 +264,56 @@ class Env:
 
 
 # ---------------------------------------------------------------------------------------
-# TOPP-RA timing with pumaga's RNEA.
+# Timing of untimed paths: pumaga's verified TOPP spline, then TOPP-RA (toppra) on it.
 
 
-def topp_time(env: Env, path) -> float | None:
-    """Duration of the time-optimal parameterisation (TOPP-RA) of a cubic spline through
-    the path's configurations under the scenario's torque (RNEA), velocity and acceleration
-    limits. The spline is checked for collisions at samples (every ~5 mm of point motion);
-    when it leaves the free space the path is densified (midpoints) and tried again.
-    None when TOPP-RA fails."""
+def dedup(path) -> np.ndarray:
+    w = np.array([np.asarray(q, float) for q in path])
+    seg = np.linalg.norm(np.diff(w, axis=0), axis=1)
+    return w[np.concatenate([[True], seg > 1e-9])]
+
+
+def pumaga_topp(env: Env, path) -> dict:
+    """pumaga's own TOPP timing of the chord-length clamped cubic through `path`
+    (`plan(scenario, method="timing", knots=path, timing={"interpolation": "topp"})`): the
+    spline motion is checked continuously against the obstacles, with knots inserted where it
+    leaves the free space. Returns the verified knots (the spline toppra then times) and
+    pumaga's TOPP duration."""
+    w = dedup(path)
+    if len(w) < 2:
+        return {"ok": False, "reason": "degenerate path"}
+    r = pumaga.plan(
+        env.scenario,
+        method="timing",
+        knots=w,
+        raise_on_failure=False,
+        timing={"interpolation": "topp"},
+    )
+    v = r.verification
+    return {
+        "ok": bool(v["collision_free"]) and bool(v["within_joint_limits"]),
+        "limits_ok": bool(r.solved),
+        "knots": np.asarray(r.q),
+        "t_e": r.duration,
+        "reason": r.reason,
+    }
+
+
+def toppra_time(env: Env, knots) -> float | None:
+    """Duration of TOPP-RA's time-optimal parameterisation of the clamped cubic spline through
+    `knots`, parameterised by joint-space chord length (the same curve as pumaga's TOPP
+    spline), under the scenario's torque limits (pumaga's RNEA as the inverse dynamics) and
+    velocity / acceleration limits if any. None when TOPP-RA fails."""
     import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
     ta.setup_logging("WARNING")
-    way = [np.asarray(q, float) for q in path]
-    for _ in range(4):
-        w = np.array(way)
-        seg = np.linalg.norm(np.diff(w, axis=0), axis=1)
-        keep = np.concatenate([[True], seg > 1e-9])
-        w = w[keep]
-        ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w, axis=0), axis=1))])
-        if len(w) < 2:
-            return 0.0
-        pth = ta.SplineInterpolator(ss, w, bc_type="clamped")
-        n_check = max(200, int(env.lengths([w[0], w[-1]])[0] / RESOLUTION))
-        qs = pth(np.linspace(0.0, ss[-1], min(n_check, 3000)))
-        if all(env.valid(q) for q in qs):
-            break
-        dense = [way[0]]
-        for a, b in zip(way[:-1], way[1:]):
-            dense += [0.5 * (a + b), b]
-        way = dense
-    else:
-        return None
+    w = dedup(knots)
+    if len(w) < 2:
+        return 0.0
+    ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w, axis=0), axis=1))])
+    pth = ta.SplineInterpolator(ss, w, bc_type="clamped")
     cons = []
     lim = env.limits
     if lim.get("torque") is not None:
@@ -203,32 +352,33 @@ def topp_time(env: Env, path) -> float | None:
 
 
 # ---------------------------------------------------------------------------------------
-# pumaga's planners. One function, so that the lead can switch it to pumaga.plan (the
-# Python planning API) when it lands; today it drives the `plan` CLI (--json).
+# pumaga's planners, in process.
 
 
-def run_pumaga(env: Env, method: str, seed: int, plan_bin: Path, time_budget: float | None) -> dict:
-    with tempfile.TemporaryDirectory() as out:
-        cmd = [str(plan_bin), str(env.path), "--method", method, "--seed", str(seed), "--json", "--quiet", "--out", out]
-        if time_budget:
-            cmd += ["--time-budget", str(time_budget)]
-        t0 = time.perf_counter()
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        try:
-            r = json.loads(Path(out, "result.json").read_text())
-        except (OSError, json.JSONDecodeError):
-            return {"solved": False, "reason": (p.stderr or p.stdout).strip()[-200:], "t_c": wall}
-    m = r.get("metrics", {})
-    return {
-        "solved": bool(r.get("solved")),
-        "reason": r.get("reason"),
-        "q": r.get("q") or [],
-        "d_s": m.get("d_s"),
-        "d_e": m.get("d_e"),
-        "t_c": m.get("t_c", wall),
-        "t_e": m.get("t_e"),
+def run_pumaga(env: Env, method: str, seed: int, time_budget: float | None, threads: int | None) -> dict:
+    t0 = time.perf_counter()
+    r = pumaga.plan(
+        env.scenario,
+        method=method,
+        seed=seed,
+        time_budget=time_budget,
+        threads=threads,
+        raise_on_failure=False,
+    )
+    wall = time.perf_counter() - t0
+    m = r.metrics
+    out = {
+        "solved": bool(r.solved),
+        "reason": r.reason,
+        "q": np.asarray(r.q).tolist(),
+        "t_c": m["t_c"],
+        "wall": wall,
+        "n_configs": m["n_configs"],
+        "min_clearance": m["min_clearance"],
     }
+    if method in TIMED_METHODS:
+        out.update(t_e=r.duration, d_s=m["d_s"], d_e=m["d_e"], t_topp=m["t_topp"], result=r)
+    return out
 
 
 # ---------------------------------------------------------------------------------------
@@ -287,7 +437,8 @@ def run_ompl(env: Env, planner: str, seed: int, bitstar_time: float, rrt_time: f
     if planner == "rrtconnect":
         status = ss.solve(budget)
     else:
-        # Asymptotically optimal: use the whole budget.
+        # Asymptotically optimal: BIT* runs for the whole budget unless it proves its
+        # solution optimal (the joint-space straight line, when that is free).
         status = ss.solve(ob.timedPlannerTerminationCondition(budget))
     ok = ss.haveExactSolutionPath()
     if ok and planner == "rrtconnect":
@@ -299,7 +450,7 @@ def run_ompl(env: Env, planner: str, seed: int, bitstar_time: float, rrt_time: f
     q = [to_q(pg.getState(i)).tolist() for i in range(pg.getStateCount())]
     # OMPL's interpolate/simplify keep start and goal exactly as given.
     q[0], q[-1] = env.start.tolist(), env.goal.tolist()
-    return {"solved": True, "q": q, "t_c": t_c}
+    return {"solved": True, "q": q, "t_c": t_c, "n_configs": len(q)}
 
 
 # ---------------------------------------------------------------------------------------
@@ -325,80 +476,113 @@ def fmt(x, d=3):
     return "—" if x is None else f"{x:.{d}f}"
 
 
+def one_run(env: Env, planner: str, seed: int, a) -> dict:
+    try:
+        if planner in PUMAGA_METHODS:
+            r = run_pumaga(env, planner, seed, a.time_budget, a.threads)
+        else:
+            r = run_ompl(env, planner, seed, a.bitstar_time, a.rrt_time)
+    except Exception as e:  # a planner's failure is a failed run, not a crash
+        r = {"solved": False, "reason": f"{type(e).__name__}: {e}", "t_c": None}
+    rec = {
+        "env": env.name,
+        "planner": planner,
+        "seed": seed,
+        "ok": False,
+        "d_s": None,
+        "d_e": None,
+        "t_e": None,
+        "t_e_pumaga_topp": None,
+        "timing": None,
+        "t_c": r.get("t_c"),
+        "wall": r.get("wall"),
+        "n_configs": r.get("n_configs"),
+        "reason": r.get("reason"),
+    }
+    if not r["solved"]:
+        return rec
+    q = r.get("q") or []
+    ok, why = env.verify(q)
+    if ok and planner in TIMED_METHODS:
+        ok, why = env.verify_samples(r["result"])
+    if not ok:
+        rec["reason"] = f"independent check failed: {why}"
+        return rec
+    rec["ok"] = True
+    rec["reason"] = None
+    if planner in TIMED_METHODS:
+        # pumaga's own metrics of the timed motion (d_s/d_e on the spline's samples).
+        rec.update(d_s=r["d_s"], d_e=r["d_e"], t_e=r["t_e"], timing="pumaga spline GA", t_topp=r.get("t_topp"))
+        return rec
+    rec["d_s"], rec["d_e"] = env.lengths(q)
+    if a.no_topp:
+        return rec
+    try:
+        pt = pumaga_topp(env, q)
+        rec["t_e_pumaga_topp"] = pt.get("t_e") if pt["ok"] else None
+        if pt["ok"]:
+            rec["t_e"] = toppra_time(env, pt["knots"])
+            rec["timing"] = "toppra on pumaga-verified spline"
+            rec["timing_knots"] = len(pt["knots"])
+        else:
+            rec["timing"] = f"spline not verified: {pt.get('reason')}"
+    except Exception as e:
+        rec["timing"] = f"timing failed: {type(e).__name__}: {e}"
+    return rec
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seeds", default="0-4", help="seeds, e.g. 0-4 or 0,3")
-    ap.add_argument("--envs", default=",".join(DEFAULT_ENVS), help="scenario names in scenarios/thesis, or paths")
+    ap.add_argument("--seeds", default="0-4", help="seeds, e.g. 0-4 or 0,3 (default 0-4)")
+    ap.add_argument(
+        "--envs",
+        default=",".join(DEFAULT_ENVS),
+        help="scenario names (scenarios/thesis/NAME.toml or scenarios/NAME.toml) or paths, comma separated "
+        "(default: Example 1's ten environments, Example 3, ur5_table, panda_shelf)",
+    )
     ap.add_argument("--planners", default=",".join(PUMAGA_METHODS + OMPL_METHODS))
     ap.add_argument("--bitstar-time", type=float, default=10.0, help="BIT* budget, s (default 10)")
     ap.add_argument("--rrt-time", type=float, default=10.0, help="RRT-Connect budget, s (it stops at its first path)")
-    ap.add_argument("--time-budget", type=float, default=None, help="time budget of pumaga's planners, s")
-    ap.add_argument("--plan-bin", default=str(ROOT / "target" / "release" / "plan"))
-    ap.add_argument("--no-topp", action="store_true", help="skip TOPP-RA timing")
+    ap.add_argument("--time-budget", type=float, default=None, help="time budget of pumaga's planners, s (default none)")
+    ap.add_argument("--threads", type=int, default=None, help="pumaga's worker threads (default: all cores)")
+    ap.add_argument("--no-topp", action="store_true", help="skip the timing of untimed paths")
     ap.add_argument("--out", default=None, help="write the markdown table here")
-    ap.add_argument("--json", default=None, help="write every run's figures here")
+    ap.add_argument("--json", default=None, help="write every run's figures here (default: OUT with .json)")
+    ap.add_argument("--venv", default=str(DEFAULT_VENV), help="virtual environment to set up and run in")
     a = ap.parse_args()
 
     seeds = parse_seeds(a.seeds)
     planners = [p for p in a.planners.split(",") if p]
-    plan_bin = Path(a.plan_bin)
-    if any(p in PUMAGA_METHODS for p in planners) and not plan_bin.exists():
-        print(f"building {plan_bin} (cargo build --release --bin plan)", file=sys.stderr)
-        subprocess.run(["cargo", "build", "--release", "--bin", "plan"], cwd=ROOT, check=True)
-    envs = []
-    for e in a.envs.split(","):
-        p = Path(e)
-        if not p.suffix:
-            p = ROOT / "scenarios" / "thesis" / f"{e}.toml"
-        envs.append(Env(p))
-    robots_dir = ROOT / "scenarios" / "robots"
-    if a.envs == ",".join(DEFAULT_ENVS) and robots_dir.is_dir():
-        envs += [Env(p) for p in sorted(robots_dir.glob("*.toml"))]
+    for p in planners:
+        if p not in PUMAGA_METHODS + OMPL_METHODS:
+            raise SystemExit(f"--planners: unknown planner {p!r} (available: {', '.join(PUMAGA_METHODS + OMPL_METHODS)})")
+    envs = [Env(resolve_env(e)) for e in a.envs.split(",") if e]
+    total = len(envs) * len(planners) * len(seeds)
+    _log(
+        f"{len(envs)} environments x {len(planners)} planners x {len(seeds)} seeds = {total} runs; "
+        f"pumaga {pumaga.__version__}, Python {platform.python_version()}"
+    )
 
     runs = []
+    t_start = time.perf_counter()
     for env in envs:
         for planner in planners:
             for seed in seeds:
-                try:
-                    if planner in PUMAGA_METHODS:
-                        r = run_pumaga(env, planner, seed, plan_bin, a.time_budget)
-                    elif planner in OMPL_METHODS:
-                        r = run_ompl(env, planner, seed, a.bitstar_time, a.rrt_time)
-                    else:
-                        raise ValueError(f"unknown planner {planner!r}")
-                except ValueError:
-                    raise
-                except Exception as e:  # a peer's failure is a failed run, not a crash
-                    r = {"solved": False, "reason": f"{type(e).__name__}: {e}", "t_c": None}
-                q = r.get("q") or []
-                ok = bool(r["solved"]) and env.verify(q)
-                if ok:
-                    r["d_s"], r["d_e"] = env.lengths(q)
-                    if r.get("t_e") is None and not a.no_topp:
-                        try:
-                            r["t_e"] = topp_time(env, q)
-                        except Exception as e:
-                            print(f"TOPP-RA failed: {e}", file=sys.stderr)
-                            r["t_e"] = None
-                else:
-                    r["d_s"] = r["d_e"] = r["t_e"] = None
-                rec = {
-                    "env": env.name,
-                    "planner": planner,
-                    "seed": seed,
-                    "ok": ok,
-                    "d_s": r.get("d_s"),
-                    "d_e": r.get("d_e"),
-                    "t_e": r.get("t_e"),
-                    "t_c": r.get("t_c"),
-                    "reason": None if ok else r.get("reason"),
-                }
+                t0 = time.perf_counter()
+                rec = one_run(env, planner, seed, a)
+                rec["harness_s"] = time.perf_counter() - t0
                 runs.append(rec)
-                print(
-                    f"{env.name:18s} {planner:13s} seed {seed}: "
-                    + (f"d_s {fmt(rec['d_s'])} d_e {fmt(rec['d_e'])} t_e {fmt(rec['t_e'])} t_c {fmt(rec['t_c'], 2)}" if ok else f"FAILED ({rec['reason']})"),
-                    file=sys.stderr,
-                    flush=True,
+                done = len(runs)
+                el = time.perf_counter() - t_start
+                eta = el / done * (total - done)
+                status = (
+                    f"d_s {fmt(rec['d_s'])} d_e {fmt(rec['d_e'])} t_e {fmt(rec['t_e'])} t_c {fmt(rec['t_c'], 2)}"
+                    if rec["ok"]
+                    else f"FAILED ({(rec['reason'] or '')[:160]})"
+                )
+                _log(
+                    f"[{done}/{total} {el / 60:.1f} min, ~{eta / 60:.0f} min left] "
+                    f"{env.name:16s} {planner:12s} seed {seed}: {status}"
                 )
 
     lines = [
@@ -416,14 +600,21 @@ def main() -> int:
             )
     table = "\n".join(lines)
     header = (
-        f"Seeds {a.seeds}; medians over the successful seeds (t_c over all); BIT* {a.bitstar_time} s; "
-        "t_e: TOPP-RA under the scenario's limits for untimed paths, the spline GA's time for `indirect`.\n\n"
+        f"Seeds {a.seeds}; BIT* {a.bitstar_time:g} s; medians over the successful seeds (t_c over all "
+        "seeds). Success: the planner's path passed the harness' own check (joint limits, endpoints, "
+        "pumaga's continuous motion check of every motion). t_e: TOPP-RA (toppra) under the "
+        "scenario's limits (torques by pumaga's RNEA) for untimed paths, along the chord-length "
+        "clamped cubic through the path's configurations that pumaga verified collision-free; "
+        "pumaga's own time for `indirect` and `trajectory` (spline GA). "
+        f"Total harness time {(time.perf_counter() - t_start) / 60:.1f} min on "
+        f"{platform.machine()} with {os.cpu_count()} cores.\n\n"
     )
     print(header + table)
     if a.out:
         Path(a.out).write_text(header + table + "\n")
-    if a.json:
-        Path(a.json).write_text(json.dumps(runs, indent=1))
+    jpath = a.json or (str(Path(a.out).with_suffix(".json")) if a.out else None)
+    if jpath:
+        Path(jpath).write_text(json.dumps(runs, indent=1, default=float))
     return 0
 
 
