@@ -512,7 +512,7 @@ def one_run(env: Env, planner: str, seed: int, a) -> dict:
     rec["reason"] = None
     if planner in TIMED_METHODS:
         # pumaga's own metrics of the timed motion (d_s/d_e on the spline's samples).
-        rec.update(d_s=r["d_s"], d_e=r["d_e"], t_e=r["t_e"], timing="pumaga spline GA", t_topp=r.get("t_topp"))
+        rec.update(d_s=r["d_s"], d_e=r["d_e"], t_e=r["t_e"], timing="pumaga spline GA", t_e_pumaga_topp=r.get("t_topp"))
         return rec
     rec["d_s"], rec["d_e"] = env.lengths(q)
     if a.no_topp:
@@ -586,8 +586,8 @@ def main() -> int:
                 )
 
     lines = [
-        "| environment | planner | success | d_s (m) | d_e (m) | t_e (s) | t_c (s) |",
-        "|---|---|---|---|---|---|---|",
+        "| environment | planner | success | d_s (m) | d_e (m) | t_e (s) | t_TOPP pumaga (s) | t_c (s) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for env in envs:
         for planner in planners:
@@ -596,6 +596,7 @@ def main() -> int:
             lines.append(
                 f"| {env.name} | {planner} | {len(good)}/{len(rs)} | {fmt(med([r['d_s'] for r in good]))} | "
                 f"{fmt(med([r['d_e'] for r in good]))} | {fmt(med([r['t_e'] for r in good]))} | "
+                f"{fmt(med([r['t_e_pumaga_topp'] for r in good]))} | "
                 f"{fmt(med([r['t_c'] for r in rs]), 2)} |"
             )
     table = "\n".join(lines)
@@ -605,7 +606,8 @@ def main() -> int:
         "pumaga's continuous motion check of every motion). t_e: TOPP-RA (toppra) under the "
         "scenario's limits (torques by pumaga's RNEA) for untimed paths, along the chord-length "
         "clamped cubic through the path's configurations that pumaga verified collision-free; "
-        "pumaga's own time for `indirect` and `trajectory` (spline GA). "
+        "pumaga's own time for `indirect` and `trajectory` (spline GA). t_TOPP pumaga: pumaga's own "
+        "TOPP-RA of the same geometric path (for `indirect`/`trajectory`: the bound t_topp of their spline). "
         f"Total harness time {(time.perf_counter() - t_start) / 60:.1f} min on "
         f"{platform.machine()} with {os.cpu_count()} cores.\n\n"
     )
