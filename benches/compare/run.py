@@ -148,6 +148,9 @@ ROBOT_ENVS = ["ur5_table", "panda_shelf"]
 DEFAULT_ENVS = THESIS_ENVS + ROBOT_ENVS
 PUMAGA_METHODS = ["path", "indirect", "trajectory", "astar", "uniform_cost", "greedy"]
 TIMED_METHODS = {"indirect", "trajectory"}
+# The graph searches do not depend on the seed (the adjacency solver's random restarts are
+# seeded by the lattice key): by default they run once, with the first seed.
+SEED_FREE_METHODS = {"astar", "uniform_cost", "greedy"}
 OMPL_METHODS = ["rrtconnect", "bitstar"]
 
 
@@ -546,6 +549,11 @@ def main() -> int:
     ap.add_argument("--time-budget", type=float, default=None, help="time budget of pumaga's planners, s (default none)")
     ap.add_argument("--threads", type=int, default=None, help="pumaga's worker threads (default: all cores)")
     ap.add_argument("--no-topp", action="store_true", help="skip the timing of untimed paths")
+    ap.add_argument(
+        "--search-every-seed",
+        action="store_true",
+        help="run the graph searches (seed-independent) for every seed, not only the first",
+    )
     ap.add_argument("--out", default=None, help="write the markdown table here")
     ap.add_argument("--json", default=None, help="write every run's figures here (default: OUT with .json)")
     ap.add_argument("--venv", default=str(DEFAULT_VENV), help="virtual environment to set up and run in")
@@ -557,7 +565,12 @@ def main() -> int:
         if p not in PUMAGA_METHODS + OMPL_METHODS:
             raise SystemExit(f"--planners: unknown planner {p!r} (available: {', '.join(PUMAGA_METHODS + OMPL_METHODS)})")
     envs = [Env(resolve_env(e)) for e in a.envs.split(",") if e]
-    total = len(envs) * len(planners) * len(seeds)
+    def seeds_of(planner):
+        if planner in SEED_FREE_METHODS and not a.search_every_seed:
+            return seeds[:1]
+        return seeds
+
+    total = len(envs) * sum(len(seeds_of(p)) for p in planners)
     _log(
         f"{len(envs)} environments x {len(planners)} planners x {len(seeds)} seeds = {total} runs; "
         f"pumaga {pumaga.__version__}, Python {platform.python_version()}"
@@ -567,7 +580,7 @@ def main() -> int:
     t_start = time.perf_counter()
     for env in envs:
         for planner in planners:
-            for seed in seeds:
+            for seed in seeds_of(planner):
                 t0 = time.perf_counter()
                 rec = one_run(env, planner, seed, a)
                 rec["harness_s"] = time.perf_counter() - t0
@@ -602,7 +615,9 @@ def main() -> int:
     table = "\n".join(lines)
     header = (
         f"Seeds {a.seeds}; BIT* {a.bitstar_time:g} s; medians over the successful seeds (t_c over all "
-        "seeds). Success: the planner's path passed the harness' own check (joint limits, endpoints, "
+        "seeds). The graph searches (astar, uniform_cost, greedy) do not depend on the seed"
+        + ("" if a.search_every_seed else " and ran once")
+        + ". Success: the planner's path passed the harness' own check (joint limits, endpoints, "
         "pumaga's continuous motion check of every motion). t_e: TOPP-RA (toppra) under the "
         "scenario's limits (torques by pumaga's RNEA) for untimed paths, along the chord-length "
         "clamped cubic through the path's configurations that pumaga verified collision-free; "
