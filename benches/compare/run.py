@@ -4,7 +4,7 @@ BIT*) and TOPP-RA timing, on the same robot model, obstacles and collision check
 
     python3 benches/compare/run.py --seeds 0-4 --out benches/compare/results.md
 
-Run with any Python >= 3.9 from a fresh clone: the script first sets up its own virtual
+Run with Python 3.11 (the tested ompl wheels) from a fresh clone: the script first sets up its own virtual
 environment (benches/compare/.venv; `--venv` to use another, e.g. the repo's .venv made by
 scripts/test.sh), installs benches/compare/requirements.txt and the pumaga wheel (built by
 maturin when the sources are newer than the newest wheel in target/wheels), and re-runs itself
