@@ -32,7 +32,9 @@
 //! the GA starts again, up to `workspace.max_extensions` times.
 
 use crate::adjacency::{AdjWorkspace, Adjacency, AdjacencyParams, Node};
-use crate::engine::{GaParams, GaRng, IslandGa, Offspring, Problem, Progress, Termination};
+use crate::engine::{
+    profile, GaParams, GaRng, IslandGa, Offspring, Problem, Progress, Termination,
+};
 use crate::problem::PlanningProblem;
 use crate::result::{path_lengths, verified_path_result, PlanResult, METRIC_RESOLUTION};
 use crate::workspace::{increment_for, Grid, WorkspaceParams};
@@ -751,6 +753,7 @@ pub fn refine_path(
     let len = |c: &[Vec<f64>]| path_lengths(model, c, METRIC_RESOLUTION).0;
     let stop = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     // Shortcuts.
+    let span = profile::span("refine: shortcuts");
     let mut i = 0;
     while i + 2 < configs.len() && !stop() {
         let mut best_j = None;
@@ -768,12 +771,16 @@ pub fn refine_path(
         }
         i += 1;
     }
+    drop(span);
     if stop() || sweeps == 0 {
         return;
     }
+    let span = profile::span("refine: lengths");
     let before = len(configs);
+    drop(span);
     let mut relaxed = configs.clone();
     relax(adj, &mut relaxed, sweeps, cancel);
+    let _span = profile::span("refine: lengths");
     if len(&relaxed) < before {
         *configs = relaxed;
     }
@@ -794,7 +801,6 @@ struct RelaxWs {
     qm: Vec<f64>,
     pm: Vec<Point3<f64>>,
     q: Vec<f64>,
-    g: Vec<f64>,
     p: Vec<Point3<f64>>,
 }
 
@@ -808,7 +814,6 @@ impl RelaxWs {
             qm: vec![0.0; n],
             pm: vec![Point3::origin(); m],
             q: vec![0.0; n],
-            g: vec![0.0; n],
             p: vec![Point3::origin(); m],
         }
     }
@@ -838,39 +843,72 @@ impl RelaxWs {
     }
 }
 
-/// One relaxation move of configuration k (between its fixed neighbours `a` and `b`):
-/// `Some((q, points, gain))` when accepted; `h` is the adaptive step, updated in place.
+/// The descent direction data of one configuration: its local cost f0 and the
+/// finite-difference gradient of it (a pure function of the configuration and its two
+/// neighbours, so it is reused while none of the three changes).
+struct Grad {
+    f0: f64,
+    g: Vec<f64>,
+}
+
+/// What one relaxation move of configuration k produced.
+struct Move {
+    k: usize,
+    /// The adaptive step after the move.
+    h: f64,
+    /// `(q, points, gain)` when accepted.
+    accepted: Option<(Vec<f64>, Vec<Point3<f64>>, f64)>,
+    /// The gradient, when it was computed (not taken from the memo).
+    fresh: Option<Grad>,
+    /// A smoothing move that was evaluated and rejected (it would be rejected again as long
+    /// as the configuration and its neighbours stay the same).
+    smoothing_rejected: bool,
+    /// CPU time of the move (profile only), seconds.
+    cpu: f64,
+}
+
+/// One relaxation move of configuration k (between its fixed neighbours `a` and `b`), with
+/// the adaptive step `h`; `memo` is the gradient of this very neighbourhood when known.
 #[allow(clippy::too_many_arguments)]
 fn relax_move(
     adj: &Adjacency,
     rw: &mut RelaxWs,
     smoothing: bool,
-    h: &mut f64,
+    mut h: f64,
+    memo: Option<&Grad>,
     a: (&[f64], &[Point3<f64>]),
     qk: &[f64],
     pk: &[Point3<f64>],
     b: (&[f64], &[Point3<f64>]),
-) -> Option<(Vec<f64>, Vec<Point3<f64>>, f64)> {
+) -> (f64, Option<(Vec<f64>, Vec<Point3<f64>>, f64)>, Option<Grad>) {
     const RELAX_CLEARANCE: f64 = 0.002;
     const EPS: f64 = 1e-7;
     let problem = adj.problem();
     let model = &problem.model;
     let n = model.dof();
-    let f0 = rw.local(model, a, qk, pk, b);
     let mut q = std::mem::take(&mut rw.q);
     let mut p = std::mem::take(&mut rw.p);
-    let mut g = std::mem::take(&mut rw.g);
-    q.copy_from_slice(qk);
-    for j in 0..n {
-        q[j] += EPS;
-        sig_points(model, &mut rw.d, &q, &mut p);
-        g[j] = (rw.local(model, a, &q, &p, b) - f0) / EPS;
-        q[j] -= EPS;
-    }
+    let mut fresh = None;
+    let grad: &Grad = match memo {
+        Some(m) => m,
+        None => {
+            let f0 = rw.local(model, a, qk, pk, b);
+            let mut g = vec![0.0; n];
+            q.copy_from_slice(qk);
+            for j in 0..n {
+                q[j] += EPS;
+                sig_points(model, &mut rw.d, &q, &mut p);
+                g[j] = (rw.local(model, a, &q, &p, b) - f0) / EPS;
+                q[j] -= EPS;
+            }
+            fresh.insert(Grad { f0, g })
+        }
+    };
+    let (f0, g) = (grad.f0, &grad.g[..]);
     let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
     let mut out = None;
     if gn < 1e-12 {
-        *h = 0.0;
+        h = 0.0;
     } else {
         // Alternate sweeps: descent step, or a smoothing step toward the joint-space
         // midpoint of the neighbours (escapes the wrist's shallow valleys).
@@ -878,7 +916,7 @@ fn relax_move(
             q[j] = if smoothing {
                 qk[j] + 0.5 * (0.5 * (a.0[j] + b.0[j]) - qk[j])
             } else {
-                qk[j] - *h * g[j] / gn
+                qk[j] - h * g[j] / gn
             };
         }
         let mut ok = model.within_limits(&q);
@@ -896,16 +934,15 @@ fn relax_move(
                 && adj.motion_free(&mut rw.adj, &q, b.0);
         }
         if ok {
-            *h = (*h * 1.5).min(0.2);
+            h = (h * 1.5).min(0.2);
             out = Some((q.clone(), p.clone(), f0 - f1));
         } else if !smoothing {
-            *h *= 0.5;
+            h *= 0.5;
         }
     }
     rw.q = q;
     rw.p = p;
-    rw.g = g;
-    out
+    (h, out, fresh)
 }
 
 /// Joint-space relaxation of eq. 3.6 off the grid: the path is first densified (joint-linear
@@ -920,13 +957,20 @@ fn relax_move(
 /// Each sweep is red–black: first every odd configuration moves (its neighbours, even, are
 /// fixed), then every even one. The moves of one colour are independent, so they run in
 /// parallel with rayon and the result is the same for any number of threads.
+///
+/// Work that cannot change the outcome is skipped (the result is the same as without):
+/// each configuration's local cost and gradient are kept while it and its two neighbours
+/// are unchanged (versions), and a smoothing move that was rejected is not tried again
+/// until one of the three changes (it depends on nothing else).
 fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, cancel: Option<&AtomicBool>) {
     use rayon::prelude::*;
+    use std::sync::Mutex;
     const RELAX_STEP: f64 = 0.03;
     let problem = adj.problem();
     let model = &problem.model;
     let m = model.significant_points.len();
     let mut d = Data::new(model);
+    let span = profile::span("refine: relax densify");
     // Densify.
     let mut pa = vec![Point3::origin(); m];
     let mut pb = vec![Point3::origin(); m];
@@ -958,6 +1002,7 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, cancel: Op
     if kn < 3 {
         return;
     }
+    let prof = profile::enabled();
     let mut pts: Vec<Vec<Point3<f64>>> = dense
         .iter()
         .map(|q| {
@@ -967,7 +1012,20 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, cancel: Op
         })
         .collect();
     let mut h = vec![0.05; kn];
+    // `version[k]` counts the accepted moves of configuration k; a memo entry is valid
+    // while the versions of k − 1, k, k + 1 are the ones it was computed with.
+    let mut version = vec![0u32; kn];
+    let key = |v: &[u32], k: usize| [v[k - 1], v[k], v[k + 1]];
+    let mut memo: Vec<Option<([u32; 3], Grad)>> = (0..kn).map(|_| None).collect();
+    let mut smoothing_failed: Vec<Option<[u32; 3]>> = vec![None; kn];
+    // One workspace per thread of the pool, created once.
+    let workspaces: Vec<Mutex<RelaxWs>> = (0..rayon::current_num_threads())
+        .map(|_| Mutex::new(RelaxWs::new(adj)))
+        .collect();
     let mut quiet = 0;
+    drop(span);
+    let mut task_times = Vec::new();
+    let (mut n_memo, mut n_fresh, mut n_skip_smooth, mut n_skip_h, mut n_acc) = (0, 0, 0, 0, 0);
     for sweep in 0..sweeps {
         if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             break;
@@ -975,38 +1033,82 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, cancel: Op
         let smoothing = sweep % 2 == 1;
         let mut gain = 0.0;
         for colour in [1, 2] {
-            let moves: Vec<(usize, f64, Option<(Vec<f64>, Vec<Point3<f64>>, f64)>)> = (colour
-                ..kn - 1)
+            let wall = Instant::now();
+            let todo: Vec<usize> = (colour..kn - 1)
                 .step_by(2)
-                .collect::<Vec<_>>()
-                .into_par_iter()
-                .map_init(
-                    || RelaxWs::new(adj),
-                    |rw, k| {
-                        let mut hk = h[k];
-                        if hk < 1e-5 && !smoothing {
-                            return (k, hk, None);
-                        }
-                        let mv = relax_move(
-                            adj,
-                            rw,
-                            smoothing,
-                            &mut hk,
-                            (&dense[k - 1], &pts[k - 1]),
-                            &dense[k],
-                            &pts[k],
-                            (&dense[k + 1], &pts[k + 1]),
-                        );
-                        (k, hk, mv)
-                    },
-                )
+                .filter(|&k| {
+                    if !smoothing && h[k] < 1e-5 {
+                        n_skip_h += 1;
+                        return false;
+                    }
+                    if smoothing && smoothing_failed[k] == Some(key(&version, k)) {
+                        n_skip_smooth += 1;
+                        return false;
+                    }
+                    true
+                })
                 .collect();
-            for (k, hk, mv) in moves {
-                h[k] = hk;
-                if let Some((q, p, g)) = mv {
+            let moves: Vec<Move> = todo
+                .into_par_iter()
+                .map(|k| {
+                    let t = if prof { profile::thread_cpu() } else { 0.0 };
+                    let i = rayon::current_thread_index().unwrap_or(0) % workspaces.len();
+                    let mut rw = workspaces[i].lock().unwrap_or_else(|e| e.into_inner());
+                    let cached = memo[k]
+                        .as_ref()
+                        .filter(|(kk, _)| *kk == key(&version, k))
+                        .map(|(_, g)| g);
+                    let (hk, accepted, fresh) = relax_move(
+                        adj,
+                        &mut rw,
+                        smoothing,
+                        h[k],
+                        cached,
+                        (&dense[k - 1], &pts[k - 1]),
+                        &dense[k],
+                        &pts[k],
+                        (&dense[k + 1], &pts[k + 1]),
+                    );
+                    Move {
+                        k,
+                        h: hk,
+                        smoothing_rejected: smoothing && accepted.is_none(),
+                        accepted,
+                        fresh,
+                        cpu: if prof { profile::thread_cpu() - t } else { 0.0 },
+                    }
+                })
+                .collect();
+            if prof {
+                task_times.clear();
+                task_times.extend(moves.iter().map(|m| m.cpu));
+                profile::region(
+                    "refine: relax sweeps",
+                    wall.elapsed().as_secs_f64(),
+                    &task_times,
+                );
+            }
+            let _span = profile::span("refine: relax updates");
+            for mv in moves {
+                let k = mv.k;
+                h[k] = mv.h;
+                let kk = key(&version, k);
+                match mv.fresh {
+                    Some(g) => {
+                        n_fresh += 1;
+                        memo[k] = Some((kk, g));
+                    }
+                    None => n_memo += 1,
+                }
+                if mv.smoothing_rejected {
+                    smoothing_failed[k] = Some(kk);
+                }
+                if let Some((q, p, g)) = mv.accepted {
+                    n_acc += 1;
                     gain += g;
                     dense[k] = q;
                     pts[k] = p;
+                    version[k] = version[k].wrapping_add(1);
                 }
             }
         }
@@ -1015,6 +1117,12 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, cancel: Op
             break;
         }
     }
+    profile::count("relax: configurations", kn as u64);
+    profile::count("relax: gradients computed", n_fresh);
+    profile::count("relax: gradients from memo", n_memo);
+    profile::count("relax: smoothing skipped (rejected before)", n_skip_smooth);
+    profile::count("relax: descent skipped (h < 1e-5)", n_skip_h);
+    profile::count("relax: moves accepted", n_acc);
     *configs = dense;
 }
 
@@ -1046,6 +1154,26 @@ pub fn plan_path(
     control: &RunControl,
 ) -> Result<PlanResult> {
     let t0 = Instant::now();
+    let cpu0 = if profile::enabled() {
+        profile::process_cpu()
+    } else {
+        0.0
+    };
+    // The whole run on a worker of the current rayon pool: its parallel regions (islands,
+    // relaxation sweeps) are then forked from a worker, not handed over from the calling
+    // thread and back each time (with one thread nothing is handed over at all).
+    let out = rayon::scope(|_| plan_path_inner(problem, params, control, t0));
+    profile::report("plan_path", cpu0);
+    out
+}
+
+fn plan_path_inner(
+    problem: &PlanningProblem,
+    params: &PathParams,
+    control: &RunControl,
+    t0: Instant,
+) -> Result<PlanResult> {
+    let span = profile::span("setup: grid");
     params.validate()?;
     problem.check_configuration("start", &problem.start)?;
     problem.check_configuration("goal", &problem.goal)?;
@@ -1056,6 +1184,7 @@ pub fn plan_path(
         ..PlanResult::default()
     };
     let mut grid = initial_grid(problem, &params.workspace)?;
+    drop(span);
     let finish = |result: PlanResult, configs: Vec<Vec<f64>>| {
         verified_path_result(problem, result, configs, t0)
     };
@@ -1079,7 +1208,9 @@ pub fn plan_path(
                 params.workspace.max_points,
             )?;
         }
+        let span = profile::span("setup: adjacency");
         let adj = Adjacency::new(problem, grid.clone(), params.adjacency)?;
+        drop(span);
         let pp = PathProblem {
             adj: &adj,
             params: *params,

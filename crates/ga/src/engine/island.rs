@@ -2,6 +2,7 @@
 //! run driver (termination, cancellation, progress).
 
 use super::params::GaParams;
+use super::profile;
 use super::steady::{Individual, SteadyState};
 use super::{GaRng, Problem};
 use pumaga_core::{Error, Result};
@@ -51,14 +52,24 @@ impl<'p, P: Problem> IslandModel<'p, P> {
                 }
             })
             .collect();
-        let outcomes: Vec<Result<()>> = islands
+        let prof = profile::enabled();
+        let wall = Instant::now();
+        let outcomes: Vec<(Result<()>, f64)> = islands
             .par_iter_mut()
             .map(|isl| {
-                isl.ga
-                    .initialise(problem, &mut isl.ws, params, &mut isl.rng)
+                let t = if prof { profile::thread_cpu() } else { 0.0 };
+                let r = isl
+                    .ga
+                    .initialise(problem, &mut isl.ws, params, &mut isl.rng);
+                (r, if prof { profile::thread_cpu() - t } else { 0.0 })
             })
             .collect();
-        for (i, outcome) in outcomes.into_iter().enumerate() {
+        if prof {
+            let t: Vec<f64> = outcomes.iter().map(|o| o.1).collect();
+            profile::region("ga: initial populations", wall.elapsed().as_secs_f64(), &t);
+        }
+        let outcomes = outcomes.into_iter().map(|o| o.0);
+        for (i, outcome) in outcomes.enumerate() {
             match outcome {
                 Ok(()) => {}
                 Err(Error::NoConvergence { reason }) => {
@@ -129,15 +140,28 @@ impl<'p, P: Problem> IslandModel<'p, P> {
     /// each generation; returns the number of generations completed by every island.
     pub fn evolve(&mut self, generations: u64, cancel: Option<&AtomicBool>) -> u64 {
         let problem = self.problem;
-        self.islands.par_iter_mut().for_each(|isl| {
-            for _ in 0..generations {
-                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                    break;
+        let prof = profile::enabled();
+        let wall = Instant::now();
+        let times: Vec<f64> = self
+            .islands
+            .par_iter_mut()
+            .map(|isl| {
+                let t = if prof { profile::thread_cpu() } else { 0.0 };
+                for _ in 0..generations {
+                    if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                        break;
+                    }
+                    isl.ga.step(problem, &mut isl.ws, &mut isl.rng);
+                    isl.history.push(isl.ga.population()[0].objective);
                 }
-                isl.ga.step(problem, &mut isl.ws, &mut isl.rng);
-                isl.history.push(isl.ga.population()[0].objective);
-            }
-        });
+                if prof {
+                    profile::thread_cpu() - t
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        profile::region("ga: epochs", wall.elapsed().as_secs_f64(), &times);
         let done = self
             .islands
             .iter()
@@ -342,6 +366,7 @@ impl<'a, P: Problem> IslandGa<'a, P> {
             let epoch = prm.migration_interval.min(prm.max_generations - g);
             model.evolve(epoch, cancel.as_deref());
             if !cancelled() {
+                let _s = profile::span("ga: migration");
                 model.migrate();
             }
             for gen in g + 1..=model.generation() {

@@ -19,6 +19,7 @@
 
 mod island;
 mod params;
+pub mod profile;
 mod select;
 mod steady;
 
