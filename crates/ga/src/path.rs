@@ -863,8 +863,6 @@ struct Move {
     /// A smoothing move that was evaluated and rejected (it would be rejected again as long
     /// as the configuration and its neighbours stay the same).
     smoothing_rejected: bool,
-    /// CPU time of the move (profile only), seconds.
-    cpu: f64,
 }
 
 /// One relaxation move of configuration k (between its fixed neighbours `a` and `b`), with
@@ -1048,46 +1046,60 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, cancel: Op
                     true
                 })
                 .collect();
-            let moves: Vec<Move> = todo
+            // Each batch of moves one thread runs in a row is timed as a whole (a thread CPU
+            // clock read costs about as much as a move).
+            let batches: Vec<(Vec<Move>, (usize, f64))> = todo
                 .into_par_iter()
-                .map(|k| {
-                    let t = if prof { profile::thread_cpu() } else { 0.0 };
-                    let i = rayon::current_thread_index().unwrap_or(0) % workspaces.len();
-                    let mut rw = workspaces[i].lock().unwrap_or_else(|e| e.into_inner());
-                    let cached = memo[k]
-                        .as_ref()
-                        .filter(|(kk, _)| *kk == key(&version, k))
-                        .map(|(_, g)| g);
-                    let (hk, accepted, fresh) = relax_move(
-                        adj,
-                        &mut rw,
-                        smoothing,
-                        h[k],
-                        cached,
-                        (&dense[k - 1], &pts[k - 1]),
-                        &dense[k],
-                        &pts[k],
-                        (&dense[k + 1], &pts[k + 1]),
-                    );
-                    Move {
-                        k,
-                        h: hk,
-                        smoothing_rejected: smoothing && accepted.is_none(),
-                        accepted,
-                        fresh,
-                        cpu: if prof { profile::thread_cpu() - t } else { 0.0 },
-                    }
+                .fold(
+                    || {
+                        let t = if prof { profile::thread_cpu() } else { 0.0 };
+                        (Vec::new(), t)
+                    },
+                    |(mut batch, t), k| {
+                        let i = rayon::current_thread_index().unwrap_or(0) % workspaces.len();
+                        let mut rw = workspaces[i].lock().unwrap_or_else(|e| e.into_inner());
+                        let cached = memo[k]
+                            .as_ref()
+                            .filter(|(kk, _)| *kk == key(&version, k))
+                            .map(|(_, g)| g);
+                        let (hk, accepted, fresh) = relax_move(
+                            adj,
+                            &mut rw,
+                            smoothing,
+                            h[k],
+                            cached,
+                            (&dense[k - 1], &pts[k - 1]),
+                            &dense[k],
+                            &pts[k],
+                            (&dense[k + 1], &pts[k + 1]),
+                        );
+                        batch.push(Move {
+                            k,
+                            h: hk,
+                            smoothing_rejected: smoothing && accepted.is_none(),
+                            accepted,
+                            fresh,
+                        });
+                        (batch, t)
+                    },
+                )
+                .map(|(batch, t)| {
+                    let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
+                    (batch, (profile::thread_index(), dt))
                 })
                 .collect();
             if prof {
                 task_times.clear();
-                task_times.extend(moves.iter().map(|m| m.cpu));
+                task_times.extend(batches.iter().map(|b| b.1));
                 profile::region(
                     "refine: relax sweeps",
                     wall.elapsed().as_secs_f64(),
                     &task_times,
                 );
             }
+            // rayon keeps the order; sorting makes the summation order of `gain` explicit.
+            let mut moves: Vec<Move> = batches.into_iter().flat_map(|b| b.0).collect();
+            moves.sort_unstable_by_key(|m| m.k);
             let _span = profile::span("refine: relax updates");
             for mv in moves {
                 let k = mv.k;

@@ -54,18 +54,19 @@ impl<'p, P: Problem> IslandModel<'p, P> {
             .collect();
         let prof = profile::enabled();
         let wall = Instant::now();
-        let outcomes: Vec<(Result<()>, f64)> = islands
+        let outcomes: Vec<(Result<()>, (usize, f64))> = islands
             .par_iter_mut()
             .map(|isl| {
                 let t = if prof { profile::thread_cpu() } else { 0.0 };
                 let r = isl
                     .ga
                     .initialise(problem, &mut isl.ws, params, &mut isl.rng);
-                (r, if prof { profile::thread_cpu() - t } else { 0.0 })
+                let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
+                (r, (profile::thread_index(), dt))
             })
             .collect();
         if prof {
-            let t: Vec<f64> = outcomes.iter().map(|o| o.1).collect();
+            let t: Vec<(usize, f64)> = outcomes.iter().map(|o| o.1).collect();
             profile::region("ga: initial populations", wall.elapsed().as_secs_f64(), &t);
         }
         let outcomes = outcomes.into_iter().map(|o| o.0);
@@ -142,7 +143,7 @@ impl<'p, P: Problem> IslandModel<'p, P> {
         let problem = self.problem;
         let prof = profile::enabled();
         let wall = Instant::now();
-        let times: Vec<f64> = self
+        let times: Vec<(usize, f64)> = self
             .islands
             .par_iter_mut()
             .map(|isl| {
@@ -154,11 +155,8 @@ impl<'p, P: Problem> IslandModel<'p, P> {
                     isl.ga.step(problem, &mut isl.ws, &mut isl.rng);
                     isl.history.push(isl.ga.population()[0].objective);
                 }
-                if prof {
-                    profile::thread_cpu() - t
-                } else {
-                    0.0
-                }
+                let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
+                (profile::thread_index(), dt)
             })
             .collect();
         profile::region("ga: epochs", wall.elapsed().as_secs_f64(), &times);

@@ -52,10 +52,14 @@ struct Entry {
     wall: f64,
     /// CPU time of the thread that ran the phase (the serial work when `tasks == 0`).
     cpu: f64,
-    /// Parallel regions: number of tasks, their summed CPU time and the makespan of the
-    /// tasks of each region on 2 threads, summed over the regions.
+    /// Parallel regions: number of tasks and their summed CPU time.
     tasks: u64,
     task_cpu: f64,
+    /// Parallel regions: the largest CPU time one thread spent in the region (the region's
+    /// critical path when the threads ran at the same time), summed over the regions.
+    critical: f64,
+    /// Parallel regions: makespan of the tasks on 2 threads (longest first onto the least
+    /// loaded), summed over the regions.
     makespan2: f64,
 }
 
@@ -117,19 +121,35 @@ pub fn makespan(t: &[f64], k: usize) -> f64 {
     load.into_iter().fold(0.0, f64::max)
 }
 
-/// A parallel region that ran `tasks` (CPU seconds of each task) in `wall` seconds.
-pub fn region(name: &'static str, wall: f64, tasks: &[f64]) {
+/// A parallel region that ran `tasks` (`(thread index, CPU seconds)` of each task, or of
+/// each batch of tasks that one thread ran in a row) in `wall` seconds.
+pub fn region(name: &'static str, wall: f64, tasks: &[(usize, f64)]) {
     if !enabled() {
         return;
     }
-    let m2 = makespan(tasks, 2);
+    let times: Vec<f64> = tasks.iter().map(|t| t.1).collect();
+    let m2 = makespan(&times, 2);
+    let mut per_thread: Vec<f64> = Vec::new();
+    for &(i, t) in tasks {
+        if per_thread.len() <= i {
+            per_thread.resize(i + 1, 0.0);
+        }
+        per_thread[i] += t;
+    }
+    let crit = per_thread.into_iter().fold(0.0, f64::max);
     with_entry(name, |e| {
         e.calls += 1;
         e.wall += wall;
         e.tasks += tasks.len() as u64;
-        e.task_cpu += tasks.iter().sum::<f64>();
+        e.task_cpu += times.iter().sum::<f64>();
+        e.critical += crit;
         e.makespan2 += m2;
     });
+}
+
+/// The index of the calling thread in the current rayon pool (0 outside a pool).
+pub fn thread_index() -> usize {
+    rayon::current_thread_index().unwrap_or(0)
 }
 
 static COUNTERS: Mutex<Vec<(&'static str, u64)>> = Mutex::new(Vec::new());
@@ -155,12 +175,11 @@ pub fn report(title: &str, process_cpu_at_start: f64) {
     }
     let v = std::mem::take(&mut *ENTRIES.lock().unwrap_or_else(|e| e.into_inner()));
     let mut serial = process_cpu_at_start;
-    let mut par = 0.0;
-    let mut par2 = 0.0;
+    let (mut par, mut par2, mut crit) = (0.0, 0.0, 0.0);
     eprintln!("profile {title} (threads {})", rayon::current_num_threads());
     eprintln!(
-        "  {:<28} {:>6} {:>9} {:>9} {:>7} {:>9} {:>9}",
-        "phase", "calls", "wall ms", "cpu ms", "tasks", "task ms", "2thr ms"
+        "  {:<28} {:>6} {:>9} {:>9} {:>7} {:>9} {:>9} {:>9}",
+        "phase", "calls", "wall ms", "cpu ms", "tasks", "task ms", "crit ms", "lpt2 ms"
     );
     eprintln!(
         "  {:<28} {:>6} {:>9} {:>9.2}",
@@ -182,31 +201,36 @@ pub fn report(title: &str, process_cpu_at_start: f64) {
         } else {
             par += e.task_cpu;
             par2 += e.makespan2;
+            crit += e.critical;
             eprintln!(
-                "  {:<28} {:>6} {:>9.2} {:>9} {:>7} {:>9.2} {:>9.2}",
+                "  {:<28} {:>6} {:>9.2} {:>9} {:>7} {:>9.2} {:>9.2} {:>9.2}",
                 e.name,
                 e.calls,
                 1e3 * e.wall,
                 "",
                 e.tasks,
                 1e3 * e.task_cpu,
+                1e3 * e.critical,
                 1e3 * e.makespan2
             );
         }
     }
     for (name, n) in std::mem::take(&mut *COUNTERS.lock().unwrap_or_else(|e| e.into_inner())) {
-        eprintln!("  count {name:<40} {n}");
+        eprintln!("  count {name:<44} {n}");
     }
     let t1 = serial + par;
-    let t2 = serial + par2;
     eprintln!(
-        "  work: serial {:.2} ms + parallel {:.2} ms = {:.2} ms; 2 threads: {:.2} ms; ratio {:.3} (serial fraction {:.3}); process cpu now {:.2} ms",
+        "  work: serial {:.2} ms + parallel {:.2} ms = {:.2} ms (serial fraction {:.3}); \
+         critical path {:.2} ms (ratio {:.3}); 2 threads (lpt) {:.2} ms (ratio {:.3}); \
+         process cpu now {:.2} ms",
         1e3 * serial,
         1e3 * par,
         1e3 * t1,
-        1e3 * t2,
-        t2 / t1,
         serial / t1,
+        1e3 * (serial + crit),
+        (serial + crit) / t1,
+        1e3 * (serial + par2),
+        (serial + par2) / t1,
         1e3 * process_cpu()
     );
 }
