@@ -3,13 +3,32 @@
 environment and seeds 0-4, d_s, d_e, wall time and peak resident memory of one `plan` process
 with 1 and with 2 threads, and checks that both thread counts give the identical path.
 
-Usage: cargo build --release --bin plan && python3 benches/path_targets.py [--seeds N]
+Usage: cargo build --release --bin plan && python3 benches/path_targets.py [--seeds N] [--profile]
 Prints a Markdown table (median and worst over the seeds) for the README.
+
+How the 2-thread / 1-thread ratio is measured: the column `2thr/1thr` is the summed wall time
+of the five 2-thread processes over the summed wall time of the five 1-thread processes, each
+the whole `plan` process (start, scenario loading, planning, verification, result.json and
+the PNG plots the CLI draws). Wall times are only meaningful on an otherwise idle machine.
+`--profile` adds a table that does not depend on the load: each plan runs again with
+`PUMAGA_PROFILE=1` (the planner then reports per phase the thread CPU time of its serial parts
+and of every parallel task, see crates/ga/src/engine/profile.rs) and the process CPU time is
+read from getrusage. With T1 = CPU time of the 1-thread process, P = the CPU time of its
+parallel regions (islands' initial populations and epochs, relaxation sweeps) and S = T1 - P
+everything serial (process start, loading, migration, shortcuts, verification, output), the
+ideal 2-thread time is S + L, L = the regions' tasks scheduled longest-first on 2 threads
+(Amdahl with the real task sizes), and the observed one S + C, C = the CPU time of the busier
+of the 2 threads in each region of the 2-thread run (the regions' critical path: less than L
+when the second thread got little of the work, e.g. woken too late for regions of tens of
+microseconds on a loaded machine). The ratios (S + L) / T1 and (S + C) / T1 are printed.
 """
 
 import argparse
 import json
+import os
 import pathlib
+import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -52,10 +71,59 @@ def run(scenario, seed, threads):
         }
 
 
+WORK = re.compile(r"work: serial ([0-9.]+) ms \+ parallel ([0-9.]+) ms .*critical path ([0-9.]+) ms"
+                  r".*2 threads \(lpt\) ([0-9.]+) ms")
+
+
+def profiled(scenario, seed, threads):
+    """(process CPU s, in-planner serial s, parallel s, critical-path s, lpt2 s) of one run."""
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [str(PLAN), str(scenario), "--method", "path", "--seed", str(seed),
+               "--threads", str(threads), "--out", out, "--quiet", "--json"]
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        p = subprocess.run(cmd, capture_output=True, text=True,
+                           env={**os.environ, "PUMAGA_PROFILE": "1"})
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if p.returncode not in (0, 3):
+            sys.exit(f"{' '.join(cmd)} failed ({p.returncode}): {p.stderr}")
+        m = WORK.search(p.stderr)
+        serial, par, crit, lpt = (float(x) / 1e3 for x in m.groups())
+        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+        # `critical path` and `lpt` include the planner's serial part.
+        return cpu, serial, par, crit - serial, lpt - serial
+
+
+def profile_table(seeds):
+    print()
+    print("| environment | 1 thr CPU ms | parallel ms | serial ms (in planner) | ideal 2thr/1thr | observed critical path 2thr/1thr |")
+    print("|---|---|---|---|---|---|")
+    for name, _ in CASES:
+        scen = ROOT / "scenarios" / "thesis" / f"{name}.toml"
+        t1 = s_in = p1 = l1 = c2 = 0.0
+        for s in range(seeds):
+            cpu, serial, par, _, lpt = profiled(scen, s, 1)
+            _, _, _, crit, _ = profiled(scen, s, 2)
+            t1 += cpu
+            s_in += serial
+            p1 += par
+            l1 += lpt
+            c2 += crit
+        n = seeds
+        print(f"| {name} | {1e3 * t1 / n:.1f} | {1e3 * p1 / n:.1f} | {1e3 * (t1 - p1) / n:.1f} ({1e3 * s_in / n:.1f}) "
+              f"| {(t1 - p1 + l1) / t1:.2f} | {(t1 - p1 + c2) / t1:.2f} |")
+        sys.stdout.flush()
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--profile", action="store_true",
+                    help="also the CPU-time (Amdahl) estimate of the 2-thread ratio")
+    ap.add_argument("--profile-only", action="store_true", help="only that table")
     args = ap.parse_args()
+    if args.profile_only:
+        profile_table(args.seeds)
+        return
     print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | peak RSS MB | same result 1/2 thr |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name, bar in CASES:
@@ -72,6 +140,8 @@ def main():
               f"| {statistics.median(w2):.2f} ({max(w2):.2f}) | {statistics.median(w1):.2f} "
               f"| {sum(w2) / sum(w1):.2f} | {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
         sys.stdout.flush()
+    if args.profile:
+        profile_table(args.seeds)
 
 
 if __name__ == "__main__":
