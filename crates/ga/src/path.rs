@@ -60,7 +60,8 @@ pub struct RunControl {
     pub progress: Option<ProgressCallback>,
 }
 
-/// A progress callback shared with the planner (called on the planner's thread).
+/// A progress callback shared with the planner (called on the thread that runs the planner:
+/// a worker of the current rayon pool).
 pub type ProgressCallback = Arc<dyn Fn(&Progress) + Send + Sync>;
 
 impl RunControl {

@@ -25,6 +25,7 @@ pub fn enabled() -> bool {
     }
 }
 
+#[cfg(unix)]
 fn clock(id: libc::clockid_t) -> f64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
@@ -35,14 +36,21 @@ fn clock(id: libc::clockid_t) -> f64 {
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
-/// CPU time of the calling thread, seconds.
+/// CPU time of the calling thread, seconds (0 where the platform has no such clock).
 pub fn thread_cpu() -> f64 {
-    clock(libc::CLOCK_THREAD_CPUTIME_ID)
+    #[cfg(unix)]
+    return clock(libc::CLOCK_THREAD_CPUTIME_ID);
+    #[cfg(not(unix))]
+    return 0.0;
 }
 
-/// CPU time of the whole process (all threads), seconds.
+/// CPU time of the whole process (all threads), seconds (0 where the platform has no such
+/// clock).
 pub fn process_cpu() -> f64 {
-    clock(libc::CLOCK_PROCESS_CPUTIME_ID)
+    #[cfg(unix)]
+    return clock(libc::CLOCK_PROCESS_CPUTIME_ID);
+    #[cfg(not(unix))]
+    return 0.0;
 }
 
 #[derive(Default, Clone)]
