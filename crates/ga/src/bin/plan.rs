@@ -137,51 +137,60 @@ fn run(
     Ok((result, samples))
 }
 
-/// Plots of the result (a plot that cannot be drawn is a warning, not a failure).
+/// Plots of the result (a plot that cannot be drawn is a warning, not a failure). The three
+/// plots are independent, so they are drawn in parallel (rayon): on a sub-second plan the
+/// drawing would otherwise be a large serial part of the run.
 fn write_plots(
     cli: &Cli,
     scenario: &Scenario,
     result: &PlanResult,
     samples: Option<&Samples>,
 ) -> Vec<PathBuf> {
-    let mut written = Vec::new();
-    let mut attempt = |name: &str, r: pumaga_core::Result<()>| match r {
-        Ok(()) => written.push(cli.out.join(name)),
-        Err(e) => eprintln!("plan: warning: {name} not drawn: {e}"),
-    };
     let problem = &scenario.problem;
     if result.q.is_empty() {
-        return written;
+        return Vec::new();
     }
-    attempt(
-        "scene.png",
+    let scene = || {
         plot::plot_scene_3d(
             &problem.model,
             &problem.scene,
             &result.q,
             cli.out.join("scene.png"),
-        ),
-    );
-    match samples {
-        Some(s) => attempt(
-            "profiles.png",
-            plot::plot_joint_profiles(s, &problem.limits, cli.out.join("profiles.png")),
-        ),
-        None => attempt(
-            "profiles.png",
-            plot::plot_path_profile(&result.q, cli.out.join("profiles.png")),
-        ),
-    }
-    if !result.history.is_empty() {
+        )
+    };
+    let profiles = || match samples {
+        Some(s) => plot::plot_joint_profiles(s, &problem.limits, cli.out.join("profiles.png")),
+        None => plot::plot_path_profile(&result.q, cli.out.join("profiles.png")),
+    };
+    let convergence = || {
+        if result.history.is_empty() {
+            return None;
+        }
         let label = if result.method == "timing" || result.method == "trajectory" {
             "best total time [s]"
         } else {
             "best d_s [m]"
         };
-        attempt(
-            "convergence.png",
-            plot::plot_convergence(&result.history, cli.out.join("convergence.png"), label),
-        );
+        Some(plot::plot_convergence(
+            &result.history,
+            cli.out.join("convergence.png"),
+            label,
+        ))
+    };
+    let (scene, (profiles, convergence)) =
+        rayon::join(scene, || rayon::join(profiles, convergence));
+    let mut written = Vec::new();
+    let drawn = [
+        ("scene.png", Some(scene)),
+        ("profiles.png", Some(profiles)),
+        ("convergence.png", convergence),
+    ];
+    for (name, r) in drawn {
+        match r {
+            Some(Ok(())) => written.push(cli.out.join(name)),
+            Some(Err(e)) => eprintln!("plan: warning: {name} not drawn: {e}"),
+            None => {}
+        }
     }
     written
 }
