@@ -52,7 +52,12 @@ pub struct RunControl {
     pub seed: u64,
     /// Set to stop the run; the best verified result so far is returned, `interrupted`.
     pub cancel: Option<Arc<AtomicBool>>,
-    /// Wall-clock budget of the GA in seconds (results then depend on the machine's speed).
+    /// Wall-clock budget of the whole plan in seconds, from the planner's start: every phase
+    /// (GA epochs and initialisation, workspace extensions, refinement, time optimizer and
+    /// its refinement, knot insertion, the trajectory GA's second stage, graph searches)
+    /// stops when it is used up and the best verified result so far is returned (or an
+    /// unsolved one, "time budget of X s exhausted"). The verification of the returned
+    /// result runs after the deadline. Results then depend on the machine's speed.
     pub time_budget: Option<f64>,
     /// Called after the initial population and after every epoch.
     pub progress: Option<ProgressCallback>,
@@ -78,12 +83,10 @@ impl RunControl {
         params: GaParams,
         t0: Instant,
     ) -> IslandGa<'a, P> {
-        let mut ga_params = params;
-        if let Some(b) = self.time_budget {
-            let left = (b - t0.elapsed().as_secs_f64()).max(0.0);
-            ga_params.time_budget = Some(ga_params.time_budget.map_or(left, |t| t.min(left)));
+        let mut ga = IslandGa::new(problem, params).seed(self.seed);
+        if let Some(d) = self.deadline(t0) {
+            ga = ga.deadline(d, true);
         }
-        let mut ga = IslandGa::new(problem, ga_params).seed(self.seed);
         if let Some(c) = &self.cancel {
             ga = ga.cancel_flag(c.clone());
         }
@@ -92,6 +95,37 @@ impl RunControl {
             ga = ga.on_progress(move |p| f(p));
         }
         ga
+    }
+
+    /// The wall-clock deadline of a plan started at `t0` (`t0 + time_budget`; `None` without
+    /// a budget or for a budget too large to represent).
+    pub fn deadline(&self, t0: Instant) -> Option<Instant> {
+        let b = self.time_budget?;
+        let b = std::time::Duration::try_from_secs_f64(b.max(0.0)).ok()?;
+        t0.checked_add(b)
+    }
+
+    /// True when the time budget of a plan started at `t0` is used up.
+    pub fn expired(&self, t0: Instant) -> bool {
+        self.deadline(t0).is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// This control for a phase that starts now, within a plan started at `t0`: the time
+    /// budget is what is left of it (0 when used up), so the phase keeps the plan's deadline.
+    pub fn remaining(&self, t0: Instant) -> RunControl {
+        let mut c = self.clone();
+        if let Some(b) = self.time_budget {
+            c.time_budget = Some((b - t0.elapsed().as_secs_f64()).max(0.0));
+        }
+        c
+    }
+
+    /// "time budget of X s exhausted" (the reason of an unsolved result).
+    pub fn budget_reason(&self) -> String {
+        format!(
+            "time budget of {} s exhausted",
+            self.time_budget.unwrap_or(f64::INFINITY)
+        )
     }
 
     pub(crate) fn cancelled(&self) -> bool {
@@ -745,11 +779,26 @@ pub fn refine_path(
     sweeps: usize,
     cancel: Option<&AtomicBool>,
 ) {
+    refine_path_until(adj, configs, sweeps, cancel, None);
+}
+
+/// [`refine_path`] that also stops (keeping what it has, every accepted change verified) at
+/// `deadline`: checked before every shortcut and every relaxation sweep.
+pub fn refine_path_until(
+    adj: &Adjacency,
+    configs: &mut Vec<Vec<f64>>,
+    sweeps: usize,
+    cancel: Option<&AtomicBool>,
+    deadline: Option<Instant>,
+) {
     let problem = adj.problem();
     let model = &problem.model;
     let mut ws = adj.workspace();
     let len = |c: &[Vec<f64>]| path_lengths(model, c, METRIC_RESOLUTION).0;
-    let stop = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+    let stop = || {
+        cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+            || deadline.is_some_and(|d| Instant::now() >= d)
+    };
     // Shortcuts.
     let mut i = 0;
     while i + 2 < configs.len() && !stop() {
@@ -773,7 +822,7 @@ pub fn refine_path(
     }
     let before = len(configs);
     let mut relaxed = configs.clone();
-    relax(adj, &mut relaxed, sweeps, cancel);
+    relax(adj, &mut relaxed, sweeps, &stop);
     if len(&relaxed) < before {
         *configs = relaxed;
     }
@@ -920,7 +969,7 @@ fn relax_move(
 /// Each sweep is red–black: first every odd configuration moves (its neighbours, even, are
 /// fixed), then every even one. The moves of one colour are independent, so they run in
 /// parallel with rayon and the result is the same for any number of threads.
-fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, cancel: Option<&AtomicBool>) {
+fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, stop: &dyn Fn() -> bool) {
     use rayon::prelude::*;
     const RELAX_STEP: f64 = 0.03;
     let problem = adj.problem();
@@ -969,7 +1018,7 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, cancel: Op
     let mut h = vec![0.05; kn];
     let mut quiet = 0;
     for sweep in 0..sweeps {
-        if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        if stop() {
             break;
         }
         let smoothing = sweep % 2 == 1;
@@ -1074,6 +1123,10 @@ pub fn plan_path(
     let mut last_reason = String::new();
     for ext in 0..=params.workspace.max_extensions {
         if ext > 0 {
+            if control.expired(t0) {
+                last_reason = control.budget_reason();
+                break;
+            }
             grid = grid.extended(
                 params.workspace.extension_cells.max(1),
                 params.workspace.max_points,
@@ -1091,11 +1144,12 @@ pub fn plan_path(
                 let mut configs = r.best.configs();
                 let before = configs.clone();
                 if params.refine && !result.interrupted {
-                    refine_path(
+                    refine_path_until(
                         &adj,
                         &mut configs,
                         params.refine_sweeps,
                         control.cancel.as_deref(),
+                        control.deadline(t0),
                     );
                 }
                 let out = finish(result.clone(), configs)?;
@@ -1107,6 +1161,10 @@ pub fn plan_path(
             }
             Ok(_) => {
                 last_reason = "the GA produced no feasible path".into();
+            }
+            Err(Error::NoConvergence { .. }) if control.expired(t0) => {
+                last_reason = control.budget_reason();
+                break;
             }
             Err(Error::NoConvergence { .. }) => {
                 last_reason = format!(
@@ -1122,10 +1180,14 @@ pub fn plan_path(
             break;
         }
     }
-    result.reason = Some(format!(
-        "{last_reason} after {} extension(s) of the workspace",
-        params.workspace.max_extensions
-    ));
+    result.reason = Some(if control.expired(t0) {
+        control.budget_reason()
+    } else {
+        format!(
+            "{last_reason} after {} extension(s) of the workspace",
+            params.workspace.max_extensions
+        )
+    });
     result.metrics.t_c = t0.elapsed().as_secs_f64();
     Ok(result)
 }

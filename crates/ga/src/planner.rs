@@ -8,7 +8,7 @@ use crate::result::PlanResult;
 use crate::sampling::Samples;
 pub use crate::scenario::PlannerParams;
 use crate::search::{plan_search, SearchKind};
-use crate::timed::{plan_indirect, time_configurations};
+use crate::timed::{plan_indirect, time_path};
 use crate::timing::ClampedSpline;
 use crate::trajectory::{plan_trajectory, CubicSequence};
 use pumaga_core::{Error, Model, Result};
@@ -100,8 +100,9 @@ impl FromStr for Method {
 }
 
 /// Plans `problem` with `method`. `knots` is the configuration sequence the `timing` method
-/// times (default: start and goal). A time budget in `control` also bounds the time
-/// optimizer's GA.
+/// times (default: start and goal). `control.time_budget` is one wall-clock deadline for the
+/// whole plan, honoured by every phase ([`RunControl::time_budget`]); the verification of
+/// the returned result may run after it.
 pub fn plan(
     problem: &PlanningProblem,
     method: Method,
@@ -109,7 +110,6 @@ pub fn plan(
     knots: Option<&[Vec<f64>]>,
     control: &RunControl,
 ) -> Result<PlanResult> {
-    let mut params = params.clone();
     if let Some(b) = control.time_budget {
         if !(b.is_finite() && b > 0.0) {
             return Err(Error::invalid(
@@ -118,7 +118,6 @@ pub fn plan(
                 "must be a positive number of seconds",
             ));
         }
-        params.timing.ga.time_budget = Some(b);
     }
     match method {
         Method::Path => plan_path(problem, &params.path, control),
@@ -127,13 +126,7 @@ pub fn plan(
         Method::Timing => {
             let default = [problem.start.clone(), problem.goal.clone()];
             let knots = knots.unwrap_or(&default);
-            time_configurations(
-                problem,
-                knots,
-                &params.timing,
-                control.seed,
-                control.cancel.clone(),
-            )
+            time_path(problem, knots, &params.timing, control)
         }
         Method::AStar | Method::UniformCost | Method::Greedy => {
             let kind = match method {
@@ -155,7 +148,7 @@ pub fn plan(
 
 /// Samples a timed result at `n ≥ 2` equally spaced times (t, q, q̇, q̈, τ, power); `None`
 /// for an untimed result or one without a returned trajectory. A clamped-cubic result is
-/// rebuilt from its knots `q` and knot times `t`; a TOPP result (`interpolation = "topp"`)
+/// rebuilt from its knots `q`, knot times `t` and end conditions `ends`; a TOPP result (`interpolation = "topp"`)
 /// from `q` and its `topp` profile.
 pub fn sample_result(model: &Model, result: &PlanResult, n: usize) -> Result<Option<Samples>> {
     let Some(t) = &result.t else { return Ok(None) };
@@ -175,6 +168,7 @@ pub fn sample_result(model: &Model, result: &PlanResult, n: usize) -> Result<Opt
         .map(Some);
     }
     let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let spline = ClampedSpline::new(&result.q, &h)?;
+    let ends = result.ends.unwrap_or_default().into();
+    let spline = ClampedSpline::with_ends(&result.q, &h, ends)?;
     Samples::from_spline(model, &spline, n).map(Some)
 }

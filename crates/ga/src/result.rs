@@ -92,6 +92,11 @@ pub struct PlanResult {
     /// otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub topp: Option<crate::timing::ToppProfile>,
+    /// End conditions of the spline of a timed `clamped_cubic` or `topp` result (so that
+    /// [`crate::planner::sample_result`] rebuilds the same spline); `None` (absent in
+    /// `result.json`) reads as zero velocity, the default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ends: Option<crate::timing::EndConditions>,
 }
 
 /// d_s and d_e (eq. 3.6) of the joint-linear path through `configs`, measured on samples

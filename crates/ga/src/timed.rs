@@ -14,9 +14,10 @@ use crate::path::RunControl;
 use crate::problem::PlanningProblem;
 use crate::result::{path_lengths, PlanResult, Verification, METRIC_RESOLUTION};
 use crate::sampling::Samples;
+use crate::timing::optimizer::optimize_timing_until;
 use crate::timing::{
-    optimize_timing, topp_time, verify_topp, ClampedSpline, Interpolation, LimitCheck,
-    TimeOptimizerParams, TimingResult, ToppOptions, ToppTiming,
+    topp_time, verify_topp, ClampedSpline, Interpolation, LimitCheck, TimeOptimizerParams,
+    TimingResult, ToppOptions, ToppTiming,
 };
 use crate::Limits;
 use pumaga_core::collision::{self, MotionOptions};
@@ -414,15 +415,17 @@ fn time_knots(
     knots: &[Vec<f64>],
     params: &TimeOptimizerParams,
     control: &RunControl,
+    deadline: Option<Instant>,
 ) -> Result<Timed> {
     match params.interpolation {
-        Interpolation::ClampedCubic => optimize_timing(
+        Interpolation::ClampedCubic => optimize_timing_until(
             knots,
             Some(&problem.model),
             &problem.limits,
             params,
             control.seed,
             control.cancel.clone(),
+            deadline,
         )
         .map(Timed::Spline),
         Interpolation::Topp => topp_knots(problem, knots, params).map(|(t, checks)| Timed::Topp {
@@ -464,8 +467,12 @@ fn insert_midpoints(knots: &[Vec<f64>], segments: &[usize]) -> Vec<Vec<f64>> {
 ///   spline converges to a free motion as knots are added). The returned `q` are the knots
 ///   actually timed.
 /// * `control.seed` seeds the GA; `control.cancel` stops it (the best timing so far is
-///   verified and returned with `interrupted`, no further rounds); `control.time_budget` is
-///   not read here (set `params.ga.time_budget`, as [`crate::planner::plan`] does).
+///   verified and returned with `interrupted`, no further rounds); `control.time_budget`
+///   (counted from this call) bounds the GA, its refinement and the knot-insertion rounds:
+///   when it is used up the current timing is verified and returned (unsolved, with reason
+///   "time budget of X s exhausted", if it fails the check). The GA's initial population,
+///   the final feasibility scaling and the verification always run, after the deadline if
+///   need be, so the result is never unverified.
 pub fn time_path(
     problem: &PlanningProblem,
     configs: &[Vec<f64>],
@@ -486,21 +493,31 @@ pub fn time_path(
     }
     let mut knots = configs.to_vec();
     let mut round = 0;
+    let deadline = control.deadline(t0);
     loop {
-        let timed = time_knots(problem, &knots, &params, control)?;
+        let timed = time_knots(problem, &knots, &params, control, deadline)?;
         let (motion, colliding) = spline_collisions(problem, timed.spline())?;
         // Knot-count cap: the GA's cost grows with the square of the number of knots.
         let capped = knots.len() + colliding.len() > 4 * configs.len() + 16;
+        let expired = control.expired(t0);
         if colliding.is_empty()
             || round >= params.knot_insertion_rounds
             || capped
             || timed.interrupted()
+            || expired
         {
             let mut r = build_result(problem, "timing", &knots, &timed, motion, control.seed)?;
             if round > 0 {
                 r.reason = r
                     .reason
                     .map(|s| format!("{s} (after {round} knot-insertion rounds)"));
+            }
+            if expired && !r.solved {
+                r.reason = Some(format!(
+                    "{}: {}",
+                    control.budget_reason(),
+                    r.reason.unwrap_or_default()
+                ));
             }
             r.metrics.t_c = t0.elapsed().as_secs_f64();
             return Ok(r);
@@ -614,6 +631,7 @@ fn build_result(
         verification,
         history,
         topp,
+        ends: Some(spline.ends().into()),
     })
 }
 
@@ -658,9 +676,11 @@ pub fn plan_indirect(
         &decimate_path(problem, &path.q, timing_params.decimation_tolerance)?,
         timing_params.knot_spacing,
     )?;
-    let mut r = time_path(problem, &knots, timing_params, control)?;
-    if !r.solved && !r.interrupted && knots.len() < path.q.len() {
-        let full = time_path(problem, &path.q, timing_params, control)?;
+    // One deadline for the plan: the timing gets what the path left (when nothing is left,
+    // only its initial population, final scaling and verification run).
+    let mut r = time_path(problem, &knots, timing_params, &control.remaining(t0))?;
+    if !r.solved && !r.interrupted && knots.len() < path.q.len() && !control.expired(t0) {
+        let full = time_path(problem, &path.q, timing_params, &control.remaining(t0))?;
         if full.solved {
             r = full;
         }

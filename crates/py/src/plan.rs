@@ -914,6 +914,7 @@ pub fn time_optimal(
                         verification,
                         history: tr.history,
                         topp: None,
+                        ends: Some(ends.into()),
                     })
                 })?;
                 PlanResultPy {

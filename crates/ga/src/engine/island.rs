@@ -3,7 +3,7 @@
 
 use super::params::GaParams;
 use super::steady::{Individual, SteadyState};
-use super::{GaRng, Problem};
+use super::{GaRng, Offspring, Problem};
 use pumaga_core::{Error, Result};
 use rand::SeedableRng;
 use rayon::prelude::*;
@@ -128,10 +128,22 @@ impl<'p, P: Problem> IslandModel<'p, P> {
     /// Evolves every island `generations` generations in parallel. `cancel` is checked before
     /// each generation; returns the number of generations completed by every island.
     pub fn evolve(&mut self, generations: u64, cancel: Option<&AtomicBool>) -> u64 {
+        self.evolve_until(generations, cancel, None)
+    }
+
+    /// As [`IslandModel::evolve`], and no island starts a generation after `deadline`.
+    pub fn evolve_until(
+        &mut self,
+        generations: u64,
+        cancel: Option<&AtomicBool>,
+        deadline: Option<Instant>,
+    ) -> u64 {
         let problem = self.problem;
         self.islands.par_iter_mut().for_each(|isl| {
             for _ in 0..generations {
-                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                if cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+                    || deadline.is_some_and(|d| Instant::now() >= d)
+                {
                     break;
                 }
                 isl.ga.step(problem, &mut isl.ws, &mut isl.rng);
@@ -258,6 +270,59 @@ pub struct IslandGa<'a, P: Problem> {
     seed: u64,
     cancel: Option<Arc<AtomicBool>>,
     progress: Option<ProgressFn<'a>>,
+    deadline: Option<Instant>,
+    creation_deadline: bool,
+}
+
+/// A problem whose [`Problem::create`] fails once `deadline` has passed (so that the
+/// initialisation of a run whose wall-clock budget is used up ends at once); every other
+/// operator is the wrapped problem's.
+struct CreationDeadline<'a, P> {
+    inner: &'a P,
+    deadline: Instant,
+}
+
+impl<P: Problem> Problem for CreationDeadline<'_, P> {
+    type Genome = P::Genome;
+    type Workspace = P::Workspace;
+    fn workspace(&self) -> P::Workspace {
+        self.inner.workspace()
+    }
+    fn create(&self, ws: &mut P::Workspace, rng: &mut GaRng) -> Option<P::Genome> {
+        if Instant::now() >= self.deadline {
+            return None;
+        }
+        self.inner.create(ws, rng)
+    }
+    fn evaluate(&self, ws: &mut P::Workspace, g: &P::Genome) -> f64 {
+        self.inner.evaluate(ws, g)
+    }
+    fn crossover(
+        &self,
+        ws: &mut P::Workspace,
+        mom: &P::Genome,
+        dad: &P::Genome,
+        kid1: &mut P::Genome,
+        kid2: &mut P::Genome,
+        rng: &mut GaRng,
+    ) -> Offspring {
+        self.inner.crossover(ws, mom, dad, kid1, kid2, rng)
+    }
+    fn mutate(&self, ws: &mut P::Workspace, g: &mut P::Genome, rng: &mut GaRng) -> bool {
+        self.inner.mutate(ws, g, rng)
+    }
+    fn same(&self, a: &P::Genome, b: &P::Genome) -> bool {
+        self.inner.same(a, b)
+    }
+    fn local_refine(
+        &self,
+        ws: &mut P::Workspace,
+        g: &mut P::Genome,
+        objective: f64,
+        rng: &mut GaRng,
+    ) -> f64 {
+        self.inner.local_refine(ws, g, objective, rng)
+    }
 }
 
 impl<'a, P: Problem> IslandGa<'a, P> {
@@ -269,7 +334,22 @@ impl<'a, P: Problem> IslandGa<'a, P> {
             seed: 0,
             cancel: None,
             progress: None,
+            deadline: None,
+            creation_deadline: false,
         }
+    }
+
+    /// A wall-clock deadline: no generation starts after it and the run ends with
+    /// [`Termination::TimeBudget`] at the next epoch boundary (with `params.time_budget`, the
+    /// earlier of the two counts). With `creation = true` the initial population's creations
+    /// also stop at the deadline (a run that then has no individual fails with
+    /// [`Error::NoConvergence`], as when no individual can be created); with `false` the
+    /// initial population is always completed (cheap problems whose initial best is a
+    /// usable answer).
+    pub fn deadline(mut self, at: Instant, creation: bool) -> Self {
+        self.deadline = Some(at);
+        self.creation_deadline = creation;
+        self
     }
 
     /// Sets the seed from which every island's random stream is derived.
@@ -294,14 +374,41 @@ impl<'a, P: Problem> IslandGa<'a, P> {
     /// Runs to termination. Errors: invalid parameters, or an island that cannot create any
     /// individual.
     pub fn run(mut self) -> Result<GaResult<P::Genome>> {
+        match self.deadline {
+            Some(at) if self.creation_deadline => {
+                let wrapped = CreationDeadline {
+                    inner: self.problem,
+                    deadline: at,
+                };
+                let mut ga = IslandGa {
+                    problem: &wrapped,
+                    params: self.params,
+                    seed: self.seed,
+                    cancel: self.cancel.take(),
+                    progress: self.progress.take(),
+                    deadline: self.deadline,
+                    creation_deadline: false,
+                };
+                ga.run_inner()
+            }
+            _ => self.run_inner(),
+        }
+    }
+
+    fn run_inner(&mut self) -> Result<GaResult<P::Genome>> {
         let start = Instant::now();
         let prm = self.params;
         let mut model = IslandModel::new(self.problem, &prm, self.seed)?;
         let k = model.num_islands();
-        // A budget too large for a `Duration` is no budget.
-        let budget = prm
+        // A budget too large for a `Duration` is no budget; the deadline, if earlier, counts.
+        let budget_end = prm
             .time_budget
-            .and_then(|t| Duration::try_from_secs_f64(t).ok());
+            .and_then(|t| Duration::try_from_secs_f64(t).ok())
+            .and_then(|b| start.checked_add(b));
+        let deadline = match (budget_end, self.deadline) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
         let cancel = self.cancel.clone();
         let cancelled = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
         let mut island_best = vec![f64::INFINITY; k];
@@ -336,11 +443,11 @@ impl<'a, P: Problem> IslandGa<'a, P> {
             {
                 break Termination::Stalled;
             }
-            if budget.is_some_and(|b| start.elapsed() >= b) {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
                 break Termination::TimeBudget;
             }
             let epoch = prm.migration_interval.min(prm.max_generations - g);
-            model.evolve(epoch, cancel.as_deref());
+            model.evolve_until(epoch, cancel.as_deref(), deadline);
             if !cancelled() {
                 model.migrate();
             }

@@ -473,7 +473,9 @@ impl<'m> TimeOptimizer<'m> {
         h0: &[f64],
         best: &mut Vec<f64>,
         evals: &mut u64,
+        deadline: Option<Instant>,
     ) -> f64 {
+        let expired = || deadline.is_some_and(|d| Instant::now() >= d);
         let n = self.segments;
         let mut y: Vec<f64> = h0.iter().map(|h| h.ln()).collect();
         best.clear();
@@ -505,7 +507,7 @@ impl<'m> TimeOptimizer<'m> {
             }
         };
         for &mu in &[3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5] {
-            if *evals - start_evals >= budget {
+            if *evals - start_evals >= budget || expired() {
                 break;
             }
             let mut f = self.smooth(ws, &y, mu);
@@ -519,7 +521,7 @@ impl<'m> TimeOptimizer<'m> {
                 hinv[k * n + k] = mu.max(1e-3);
             }
             for _iter in 0..500 {
-                if *evals - start_evals >= budget {
+                if *evals - start_evals >= budget || expired() {
                     break;
                 }
                 // p = −H g
@@ -685,12 +687,31 @@ pub fn optimize_timing(
     seed: u64,
     cancel: Option<Arc<AtomicBool>>,
 ) -> Result<TimingResult> {
+    optimize_timing_until(knots, model, limits, params, seed, cancel, None)
+}
+
+/// [`optimize_timing`] with a wall-clock `deadline`: the GA completes its initial
+/// population, starts no generation after the deadline, and the refinement stops at it (its
+/// best exact point so far is kept). The final feasibility scaling and the dense
+/// verification run after the deadline, so the returned timing is always verified.
+pub fn optimize_timing_until(
+    knots: &[Vec<f64>],
+    model: Option<&Model>,
+    limits: &Limits,
+    params: &TimeOptimizerParams,
+    seed: u64,
+    cancel: Option<Arc<AtomicBool>>,
+    deadline: Option<Instant>,
+) -> Result<TimingResult> {
     let start = Instant::now();
     let problem = TimeOptimizer::new(knots, model, limits, params)?;
     let prm = &problem.params;
     let mut ga = IslandGa::new(&problem, prm.ga).seed(seed);
     if let Some(c) = cancel {
         ga = ga.cancel_flag(c);
+    }
+    if let Some(d) = deadline {
+        ga = ga.deadline(d, false);
     }
     let res = ga.run()?;
     let interrupted = res.termination == crate::engine::Termination::Cancelled;
@@ -707,7 +728,10 @@ pub fn optimize_timing(
         starts.dedup_by(|a, b| a.genome == b.genome);
         let mut cand = Vec::new();
         for s in starts.iter().take(prm.refine_starts.max(1)) {
-            let t = problem.refine_from(&mut ws, &s.genome, &mut cand, &mut evaluations);
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                break;
+            }
+            let t = problem.refine_from(&mut ws, &s.genome, &mut cand, &mut evaluations, deadline);
             if t < best_t {
                 best_t = t;
                 best_h.clone_from(&cand);

@@ -219,6 +219,10 @@ pub fn plan_trajectory_detailed(
     } else {
         for ext in 0..=params.workspace.max_extensions {
             if ext > 0 {
+                if control.expired(t0) {
+                    last_reason = control.budget_reason();
+                    break;
+                }
                 grid = grid.extended(
                     params.workspace.extension_cells.max(1),
                     params.workspace.max_points,
@@ -243,6 +247,10 @@ pub fn plan_trajectory_detailed(
                     break;
                 }
                 Ok(_) => last_reason = "the GA produced no feasible trajectory".into(),
+                Err(Error::NoConvergence { .. }) if control.expired(t0) => {
+                    last_reason = control.budget_reason();
+                    break;
+                }
                 Err(Error::NoConvergence { .. }) => {
                     last_reason = format!(
                         "no trajectory could be built on a grid of {:?} points (margin {:?})",
@@ -260,10 +268,14 @@ pub fn plan_trajectory_detailed(
     let Some((configs, history, interrupted)) = found else {
         let mut r = base;
         r.interrupted = control.cancelled();
-        r.reason = Some(format!(
-            "{last_reason} after {} extension(s) of the workspace",
-            params.workspace.max_extensions
-        ));
+        r.reason = Some(if control.expired(t0) {
+            control.budget_reason()
+        } else {
+            format!(
+                "{last_reason} after {} extension(s) of the workspace",
+                params.workspace.max_extensions
+            )
+        });
         r.metrics.t_c = t0.elapsed().as_secs_f64();
         report.result = r;
         return Ok(report);
@@ -280,8 +292,8 @@ pub fn plan_trajectory_detailed(
     report.ga_sequence = configs.clone();
     let adj = TrajectoryAdjacency::new(problem, grid.clone(), params.adjacency)?;
     let mut cubic = cubic_result(problem, &configs, params.verify_samples, control.seed)?;
-    let short = if params.shortcut && !control.cancelled() {
-        shortcut(&adj, &configs)
+    let short = if params.shortcut && !control.cancelled() && !control.expired(t0) {
+        shortcut_until(&adj, &configs, control.deadline(t0))
     } else {
         configs.clone()
     };
@@ -302,13 +314,15 @@ pub fn plan_trajectory_detailed(
         if short != configs {
             tries.push(configs.clone());
         }
-        for seq in tries {
-            if control.cancelled() {
+        for (k, seq) in tries.into_iter().enumerate() {
+            // The budget: the first spline is always timed (initial population, scaling and
+            // verification at least); a second try only while time is left.
+            if control.cancelled() || (k > 0 && control.expired(t0)) {
                 break;
             }
             let knots = densify(&seq, params.knot_spacing);
             // Timed with knot insertion where the spline leaves free space (`time_path`).
-            match time_path(problem, &knots, &timing, control) {
+            match time_path(problem, &knots, &timing, &control.remaining(t0)) {
                 Ok(mut r) => {
                     r.method = "trajectory".into();
                     r.history = history.clone();
@@ -348,6 +362,16 @@ pub fn plan_trajectory_detailed(
 /// direct rest-to-rest step is collision-free (conservative motion check) and faster than
 /// the chain of steps it replaces.
 pub fn shortcut(adj: &TrajectoryAdjacency, configs: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    shortcut_until(adj, configs, None)
+}
+
+/// [`shortcut`] that stops at `deadline` (checked before each configuration): the rest of
+/// the sequence is then kept as it is.
+pub fn shortcut_until(
+    adj: &TrajectoryAdjacency,
+    configs: &[Vec<f64>],
+    deadline: Option<Instant>,
+) -> Vec<Vec<f64>> {
     let mut ws = adj.workspace();
     let mut mws = adj.base().workspace();
     let n = configs.len();
@@ -358,6 +382,10 @@ pub fn shortcut(adj: &TrajectoryAdjacency, configs: &[Vec<f64>]) -> Vec<Vec<f64>
     let mut out = vec![configs[0].clone()];
     let mut i = 0;
     while i + 1 < n {
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            out.extend_from_slice(&configs[i + 1..]);
+            break;
+        }
         let mut next = i + 1;
         let mut chain: f64 = step[i..].iter().sum();
         for j in (i + 2..n).rev() {
