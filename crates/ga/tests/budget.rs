@@ -168,3 +168,88 @@ fn sample_result_follows_zero_velocity_acceleration_ends() {
     zv.evaluate_qva(0.0, &mut q, &mut qd, &mut qdd);
     assert!(qdd.iter().all(|a| a.abs() < 1e-6), "{qdd:?}");
 }
+
+/// Table 3.10's thesis preset (plain GA of Table 3.9, crossover 0.95) at the mutation rates
+/// where it used to fail: every seed now returns a verified timing inside the Puma's joint
+/// ranges (joint 2 used to overshoot its 35° limit between knots 4 and 5).
+#[test]
+fn thesis_preset_timings_keep_the_joint_ranges() {
+    let s = load_scenario(repo("scenarios/thesis/tse_wang.toml")).unwrap();
+    let knots = s.knots.clone().unwrap();
+    for mu in [0.001, 0.4] {
+        for seed in 0..2 {
+            let mut p = PlannerParams::default();
+            p.timing = pumaga_ga::timing::TimeOptimizerParams::thesis();
+            p.timing.preset = None;
+            p.timing.ga.crossover_probability = 0.95;
+            p.timing.ga.mutation_probability = mu;
+            let r = plan(
+                &s.problem,
+                Method::Timing,
+                &p,
+                Some(&knots),
+                &RunControl::seed(seed),
+            )
+            .unwrap();
+            assert!(r.solved, "mutation {mu} seed {seed}: {:?}", r.reason);
+            assert!(r.verification.within_joint_limits);
+            let te = r.metrics.t_e.unwrap();
+            assert!(te < 21.0, "mutation {mu} seed {seed}: t_e {te}");
+        }
+    }
+}
+
+/// The closed-form range test of the time optimizer against dense sampling, on random
+/// interval shapes of the Tse & Wang knots (many of which overshoot joint 2's range).
+#[test]
+fn spline_range_test_agrees_with_dense_sampling() {
+    use pumaga_ga::timing::optimizer::spline_within_range;
+    use rand::{Rng, SeedableRng};
+    let s = load_scenario(repo("scenarios/thesis/tse_wang.toml")).unwrap();
+    let knots = s.knots.clone().unwrap();
+    let range: Vec<(f64, f64)> = s
+        .problem
+        .model
+        .joints
+        .iter()
+        .map(|j| (j.limits.min, j.limits.max))
+        .collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let (mut inside, mut outside) = (0, 0);
+    let mut q = vec![0.0; 6];
+    for _ in 0..200 {
+        let h: Vec<f64> = (0..knots.len() - 1)
+            .map(|_| rng.random_range(0.2..3.0))
+            .collect();
+        let sp = ClampedSpline::new(&knots, &h).unwrap();
+        let closed = spline_within_range(&sp, &range);
+        let t_end = sp.duration();
+        let mut sampled = true;
+        let mut worst: f64 = 0.0;
+        for k in 0..=20_000 {
+            sp.position(t_end * k as f64 / 20_000.0, &mut q);
+            for (v, &(lo, hi)) in q.iter().zip(&range) {
+                worst = worst.max(lo - v).max(v - hi);
+                sampled &= *v >= lo && *v <= hi;
+            }
+        }
+        if closed {
+            assert!(
+                sampled,
+                "closed form says inside, sampling finds {worst} rad outside"
+            );
+            inside += 1;
+        } else {
+            // Sampling may miss an overshoot of less than its resolution.
+            assert!(
+                !sampled || worst > -1e-6,
+                "closed form says outside, worst {worst}"
+            );
+            outside += 1;
+        }
+    }
+    assert!(
+        inside > 10 && outside > 10,
+        "inside {inside}, outside {outside}"
+    );
+}

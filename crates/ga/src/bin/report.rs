@@ -442,7 +442,7 @@ fn main() -> ExitCode {
     );
     match load(&cli.scenarios, "tse_wang") {
         Ok((problem, params, knots)) => {
-            let _ = writeln!(md, "Total time in s (velocity, acceleration and jerk limits of Table 3.8). \"thesis preset\": the plain GA of §3.4.2 with Table 3.9's parameters, crossover 0.95 and the mutation rate of the column; \"pumaga default\": the scenario's parameters (GA with feasibility scaling and local refinement). Tse & Wang 1998: 18.26–20.16 s; a multi-start gradient NLP: ≈ 17.23 s.\n");
+            let _ = writeln!(md, "Total time in s (velocity, acceleration and jerk limits of Table 3.8). \"thesis preset\": the plain GA of §3.4.2 with Table 3.9's parameters, crossover 0.95 and the mutation rate of the column; \"pumaga default\": the scenario's parameters (GA with feasibility scaling and local refinement). Tse & Wang 1998: 18.26–20.16 s; a multi-start gradient NLP: ≈ 17.23 s. Every result also keeps the Puma's joint position ranges (Table A.5) along the whole spline: knot 4 has joint 2 at 30° against a limit of 35°, and many interval shapes overshoot it between knots 4 and 5; the time optimizer rejects such shapes (objective +∞, since a time scaling cannot change the geometric path). Before it did, the plain GA returned overshooting timings (joint 2 up to 43°) that failed verification and were counted unsolved.\n");
             let _ = writeln!(
                 md,
                 "| mutation rate | thesis | pumaga, thesis preset | t_c |"

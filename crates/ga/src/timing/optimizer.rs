@@ -29,6 +29,9 @@
 //!   upper bound of `log T` within `μ log K`), with `μ` decreasing from 3·10⁻² to 10⁻⁵;
 //!   gradients by central differences. Every candidate is scored by its exact scaled time
 //!   and the best exact one is kept, so refinement never makes the GA's result worse.
+//! * **Joint position range**: a chromosome whose spline leaves a joint's position range
+//!   ([`spline_within_range`], closed form) is infeasible (objective `+∞`); uniform scaling
+//!   keeps the geometric path, so no time scale can repair it.
 //! * `t_TOPP` of the returned path is computed ([`topp_time`]) and reported with
 //!   `t_e / t_TOPP`.
 //! * The returned timing is scaled to feasibility on a grid `verify_factor` times finer than
@@ -314,7 +317,45 @@ pub struct TimeOptimizer<'m> {
     evaluator: LimitEvaluator<'m>,
     /// Creation bounds `t_j,max` of the normalised genes.
     tmax: Vec<f64>,
+    /// Position range `(min, max)` of each joint (from the model): a spline that leaves it
+    /// is infeasible at every time scale (scaling keeps the geometric path).
+    range: Option<Vec<(f64, f64)>>,
     params: TimeOptimizerParams,
+}
+
+/// True when every joint of `spline` stays within `range` over the whole motion: each
+/// segment's cubic is checked at its ends and at the interior roots of its derivative
+/// (closed form, no sampling).
+pub fn spline_within_range(spline: &ClampedSpline, range: &[(f64, f64)]) -> bool {
+    let h = spline.intervals();
+    for (j, &hj) in h.iter().enumerate() {
+        for (i, &(lo, hi)) in range.iter().enumerate().take(spline.dof()) {
+            let [a, b, c, d] = spline.coefficients(j, i);
+            let at = |t: f64| a + t * (b + t * (c + t * d));
+            let ok = |v: f64| v >= lo && v <= hi;
+            if !ok(at(0.0)) || !ok(at(hj)) {
+                return false;
+            }
+            // Roots of b + 2c t + 3d t² in (0, h_j).
+            let (qa, qb, qc) = (3.0 * d, 2.0 * c, b);
+            let mut roots = [f64::NAN; 2];
+            if qa.abs() < 1e-300 {
+                if qb.abs() > 1e-300 {
+                    roots[0] = -qc / qb;
+                }
+            } else {
+                let disc = qb * qb - 4.0 * qa * qc;
+                if disc >= 0.0 {
+                    let sq = disc.sqrt();
+                    roots = [(-qb - sq) / (2.0 * qa), (-qb + sq) / (2.0 * qa)];
+                }
+            }
+            if roots.iter().any(|&t| t > 0.0 && t < hj && !ok(at(t))) {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// Per-island workspace of [`TimeOptimizer`].
@@ -386,6 +427,12 @@ impl<'m> TimeOptimizer<'m> {
             .max(floor)
                 * 2.0;
         }
+        let range = model.map(|m| {
+            m.joints
+                .iter()
+                .map(|j| (j.limits.min, j.limits.max))
+                .collect()
+        });
         Ok(TimeOptimizer {
             knots: flat,
             dof,
@@ -393,6 +440,7 @@ impl<'m> TimeOptimizer<'m> {
             ends,
             evaluator,
             tmax: d,
+            range,
             params,
         })
     }
@@ -407,10 +455,16 @@ impl<'m> TimeOptimizer<'m> {
         &self.evaluator
     }
 
-    /// Minimal feasible scale `λ*` of the intervals `h` (`+∞` if infeasible at any scale).
+    /// Minimal feasible scale `λ*` of the intervals `h` (`+∞` if infeasible at any scale,
+    /// e.g. when the spline leaves a joint's position range).
     pub fn scale(&self, ws: &mut TimeWorkspace, h: &[f64]) -> f64 {
         if ws.spline.refit(h).is_err() {
             return f64::INFINITY;
+        }
+        if let Some(r) = &self.range {
+            if !spline_within_range(&ws.spline, r) {
+                return f64::INFINITY;
+            }
         }
         self.evaluator.min_scale(&ws.spline, &mut ws.limits)
     }
@@ -742,7 +796,8 @@ pub fn optimize_timing_until(
         return Err(Error::invalid(
             "limits",
             format!("{limits:?}"),
-            "no timing of this path meets the limits (e.g. gravity alone exceeds a torque limit)",
+            "no timing of this path meets the limits (e.g. gravity alone exceeds a torque \
+             limit, or every spline tried leaves a joint's position range)",
         ));
     }
     // Final feasibility scaling on the fine grid, with the dynamic limits reduced by
