@@ -253,3 +253,22 @@ fn spline_range_test_agrees_with_dense_sampling() {
         "inside {inside}, outside {outside}"
     );
 }
+
+/// The refinement keeps every interval above the GA's floor (`min_interval_fraction` of the
+/// mean): with Lin–Chang–Luh ends it used to collapse the end intervals to ~1e-300 s.
+#[test]
+fn refined_intervals_stay_above_the_floor() {
+    let s = load_scenario(repo("scenarios/thesis/example1_none.toml")).unwrap();
+    let pb = &s.problem;
+    let knots = line_knots(&pb.start, &pb.goal, 4);
+    let mut params = PlannerParams::default().timing;
+    params.ends = EndConditions::ZeroVelocityAcceleration;
+    let tr = optimize_timing(&knots, Some(&pb.model), &pb.limits, &params, 0, None).unwrap();
+    let mean = tr.total_time / tr.intervals.len() as f64;
+    for (j, h) in tr.intervals.iter().enumerate() {
+        assert!(
+            *h >= 0.999 * params.min_interval_fraction * mean,
+            "interval {j}: {h} s (mean {mean} s)"
+        );
+    }
+}

@@ -640,17 +640,26 @@ impl<'m> TimeOptimizer<'m> {
                     break;
                 }
             }
-            // Exact score of this level's point.
+            // Exact score of this level's point, normalised and held above the GA's floor
+            // `min_interval_fraction / n` (the log-space descent can otherwise drive an end
+            // interval to ~1e-300, which Lin–Chang–Luh ends allow: the spline then cannot be
+            // rebuilt from its knot times).
             for (b, &v) in h.iter_mut().zip(&y) {
                 *b = v.exp();
             }
+            let s: f64 = h.iter().sum();
+            if s.is_finite() && s > 0.0 {
+                for b in h.iter_mut() {
+                    *b /= s;
+                }
+            }
+            self.clamp_normalise(&mut h);
             let t = self.scaled_time(ws, &h);
             *evals += 1;
             if t < best_t {
                 best_t = t;
                 best.clear();
-                let s: f64 = h.iter().sum();
-                best.extend(h.iter().map(|x| x / s));
+                best.extend_from_slice(&h);
             }
         }
         best_t
