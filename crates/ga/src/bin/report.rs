@@ -633,7 +633,7 @@ fn main() -> ExitCode {
             "## Example 2 — {} generated problems (§3.5.1.2)\n",
             cli.problems
         );
-        let _ = writeln!(md, "The thesis' fifty problems of Rubio et al. are not listed, so pumaga generates its own from a fixed seed (`pumaga_ga::example2::example2(2011, {})`): Puma 560, one to three obstacles (spheres, cylispheres, plates), start and goal at least 5 cm clear, and a joint-space straight line between them that collides. One run per problem (seed 0), default parameters, a time budget of {} s per plan.\n", cli.problems, EXAMPLE2_BUDGET);
+        let _ = writeln!(md, "The thesis' fifty problems of Rubio et al. are not listed, so pumaga generates its own from a fixed seed (`pumaga_ga::example2::example2(2011, {})`): Puma 560, one to three obstacles (spheres, cylispheres, plates), start and goal at least 5 cm clear, and a joint-space straight line between them that collides. One run per problem (seed 0), default parameters, a time budget of {} s per plan: one wall-clock deadline for the whole plan, honoured by every phase (path GA and its workspace extensions, refinement, time optimizer, the trajectory GA's second stage); the returned result's verification runs after it, so t_c may exceed the budget by that and by the last generation or creation in progress.\n", cli.problems, EXAMPLE2_BUDGET);
         match example2(2011, cli.problems) {
             Ok(problems) => {
                 let params = PlannerParams::default();
