@@ -178,8 +178,10 @@ fn thesis_preset_timings_keep_the_joint_ranges() {
     let knots = s.knots.clone().unwrap();
     for mu in [0.001, 0.4] {
         for seed in 0..2 {
-            let mut p = PlannerParams::default();
-            p.timing = pumaga_ga::timing::TimeOptimizerParams::thesis();
+            let mut p = PlannerParams {
+                timing: pumaga_ga::timing::TimeOptimizerParams::thesis(),
+                ..PlannerParams::default()
+            };
             p.timing.preset = None;
             p.timing.ga.crossover_probability = 0.95;
             p.timing.ga.mutation_probability = mu;
