@@ -442,7 +442,7 @@ fn main() -> ExitCode {
     );
     match load(&cli.scenarios, "tse_wang") {
         Ok((problem, params, knots)) => {
-            let _ = writeln!(md, "Total time in s (velocity, acceleration and jerk limits of Table 3.8). \"thesis preset\": the plain GA of §3.4.2 with Table 3.9's parameters, crossover 0.95 and the mutation rate of the column; \"pumaga default\": the scenario's parameters (GA with feasibility scaling and local refinement). Tse & Wang 1998: 18.26–20.16 s; a multi-start gradient NLP: ≈ 17.23 s.\n");
+            let _ = writeln!(md, "Total time in s (velocity, acceleration and jerk limits of Table 3.8). \"thesis preset\": the plain GA of §3.4.2 with Table 3.9's parameters, crossover 0.95 and the mutation rate of the column; \"pumaga default\": the scenario's parameters (GA with feasibility scaling and local refinement). Tse & Wang 1998: 18.26–20.16 s; a multi-start gradient NLP: ≈ 17.23 s. Every result also keeps the Puma's joint position ranges (Table A.5) along the whole spline: knot 4 has joint 2 at 30° against a limit of 35°, and many interval shapes overshoot it between knots 4 and 5; the time optimizer rejects such shapes (objective +∞, since a time scaling cannot change the geometric path). Before it did, the plain GA returned overshooting timings (joint 2 up to 43°) that failed verification and were counted unsolved.\n");
             let _ = writeln!(
                 md,
                 "| mutation rate | thesis | pumaga, thesis preset | t_c |"
@@ -633,7 +633,7 @@ fn main() -> ExitCode {
             "## Example 2 — {} generated problems (§3.5.1.2)\n",
             cli.problems
         );
-        let _ = writeln!(md, "The thesis' fifty problems of Rubio et al. are not listed, so pumaga generates its own from a fixed seed (`pumaga_ga::example2::example2(2011, {})`): Puma 560, one to three obstacles (spheres, cylispheres, plates), start and goal at least 5 cm clear, and a joint-space straight line between them that collides. One run per problem (seed 0), default parameters, a time budget of {} s per plan.\n", cli.problems, EXAMPLE2_BUDGET);
+        let _ = writeln!(md, "The thesis' fifty problems of Rubio et al. are not listed, so pumaga generates its own from a fixed seed (`pumaga_ga::example2::example2(2011, {})`): Puma 560, one to three obstacles (spheres, cylispheres, plates), start and goal at least 5 cm clear, and a joint-space straight line between them that collides. One run per problem (seed 0), default parameters, a time budget of {} s per plan: one wall-clock deadline for the whole plan, honoured by every phase (path GA and its workspace extensions, refinement, time optimizer, the trajectory GA's second stage); the returned result's verification runs after it, so t_c may exceed the budget by that and by the last generation or creation in progress.\n", cli.problems, EXAMPLE2_BUDGET);
         match example2(2011, cli.problems) {
             Ok(problems) => {
                 let params = PlannerParams::default();
