@@ -19,8 +19,6 @@ use std::time::Instant;
 
 /// Time budget (s) of one Example 2 plan: a generated problem the planner cannot solve in
 /// this time counts as a failure.
-const EXAMPLE2_BUDGET: f64 = 20.0;
-
 #[derive(Parser, Debug)]
 #[command(name = "report", about = "Regenerate REPRODUCTION.md")]
 struct Cli {
@@ -33,6 +31,9 @@ struct Cli {
     /// Output file.
     #[arg(long, default_value = "REPRODUCTION.md")]
     out: PathBuf,
+    /// Time budget in seconds of each Example 2 plan (one deadline for the whole plan).
+    #[arg(long, default_value_t = 10.0)]
+    example2_budget: f64,
     /// Directory of the thesis scenarios.
     #[arg(long, default_value = "scenarios/thesis")]
     scenarios: PathBuf,
@@ -633,7 +634,7 @@ fn main() -> ExitCode {
             "## Example 2 — {} generated problems (§3.5.1.2)\n",
             cli.problems
         );
-        let _ = writeln!(md, "The thesis' fifty problems of Rubio et al. are not listed, so pumaga generates its own from a fixed seed (`pumaga_ga::example2::example2(2011, {})`): Puma 560, one to three obstacles (spheres, cylispheres, plates), start and goal at least 5 cm clear, and a joint-space straight line between them that collides. One run per problem (seed 0), default parameters, a time budget of {} s per plan: one wall-clock deadline for the whole plan, honoured by every phase (path GA and its workspace extensions, refinement, time optimizer, the trajectory GA's second stage); the returned result's verification runs after it, so t_c may exceed the budget by that and by the last generation or creation in progress.\n", cli.problems, EXAMPLE2_BUDGET);
+        let _ = writeln!(md, "The thesis' fifty problems of Rubio et al. are not listed, so pumaga generates its own from a fixed seed (`pumaga_ga::example2::example2(2011, {})`): Puma 560, one to three obstacles (spheres, cylispheres, plates), start and goal at least 5 cm clear, and a joint-space straight line between them that collides. One run per problem (seed 0), default parameters, a time budget of {} s per plan: one wall-clock deadline for the whole plan, honoured by every phase (path GA and its workspace extensions, refinement, time optimizer, the trajectory GA's second stage); the returned result's verification runs after it, so t_c may exceed the budget by that and by the last generation or creation in progress.\n", cli.problems, cli.example2_budget);
         match example2(2011, cli.problems) {
             Ok(problems) => {
                 let params = PlannerParams::default();
@@ -650,7 +651,7 @@ fn main() -> ExitCode {
                             None,
                             1,
                             &g.name,
-                            Some(EXAMPLE2_BUDGET),
+                            Some(cli.example2_budget),
                         ) {
                             Runs::Done(r) => runs.extend(r),
                             Runs::Unavailable(w) => {
