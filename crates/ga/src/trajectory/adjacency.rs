@@ -27,6 +27,7 @@
 //! asked first (see [`crate::adjacency`]).
 
 use super::cubic::{min_time, CubicWorkspace, MinTimeOptions};
+use super::sqp::{self, AdjacencySolver, SqpWorkspace};
 use crate::adjacency::{
     config_hash, genes_in_interval, mutate_gene, single_point_crossover, AdjWorkspace, Adjacency,
     AdjacencyParams, Node,
@@ -75,6 +76,9 @@ pub struct TrajectoryAdjacencyParams {
     pub samples: usize,
     /// The steady-state GA of §4.1.5 (duplicates rejected).
     pub ga: GaParams,
+    /// Solver of the sub-problem: `"ga"` (IK candidates, then the GA of §4.1.5) or `"sqp"`
+    /// (the SQP of §4.1.4, [`super::sqp`]).
+    pub solver: AdjacencySolver,
 }
 
 impl Default for TrajectoryAdjacencyParams {
@@ -103,6 +107,7 @@ impl Default for TrajectoryAdjacencyParams {
                 reject_duplicates: true,
                 ..GaParams::default()
             },
+            solver: AdjacencySolver::Ga,
         }
     }
 }
@@ -159,6 +164,7 @@ pub struct TrajWorkspace {
     ga: StepGaWorkspace,
     ssga: SteadyState<Vec<f64>>,
     q: Vec<f64>,
+    pub(crate) sqp: SqpWorkspace,
 }
 
 /// Workspace of the fallback GA's evaluation.
@@ -217,6 +223,11 @@ impl<'p> TrajectoryAdjacency<'p> {
         self.base.problem()
     }
 
+    /// The parameters.
+    pub fn params(&self) -> &TrajectoryAdjacencyParams {
+        &self.params
+    }
+
     /// Number of cached adjacencies.
     pub fn cache_len(&self) -> usize {
         self.cache
@@ -237,6 +248,7 @@ impl<'p> TrajectoryAdjacency<'p> {
             },
             ssga: SteadyState::new(),
             q: vec![0.0; m.dof()],
+            sqp: SqpWorkspace::new(m),
         }
     }
 
@@ -298,7 +310,11 @@ impl<'p> TrajectoryAdjacency<'p> {
         let grid = self.base.grid();
         let ga = self.params.ga_fallback
             && (!self.params.ga_goal_ward_only || grid.is_goal_ward(prev_cell, cell));
-        let v = self.solve_uncached(ws, prev, cell, key, ga).map(Arc::new);
+        let v = match self.params.solver {
+            AdjacencySolver::Sqp => sqp::solve_step(self, ws, prev, cell),
+            AdjacencySolver::Ga => self.solve_uncached(ws, prev, cell, key, ga),
+        }
+        .map(Arc::new);
         if let Ok(mut c) = sh.write() {
             c.entry(key).or_insert_with(|| v.clone());
         }

@@ -22,10 +22,13 @@
 pub mod adjacency;
 pub mod cubic;
 pub mod ga;
+pub mod sqp;
+pub mod table41;
 
 pub use adjacency::{TrajWorkspace, TrajectoryAdjacency, TrajectoryAdjacencyParams};
 pub use cubic::{min_time, CubicSequence, CubicWorkspace, MinTimeOptions};
 pub use ga::TrajectoryProblem;
+pub use sqp::{sqp_adjacent, AdjacencySolver, SqpOptions, SqpOutcome, SqpStart, SqpStatus};
 
 use crate::engine::{GaParams, Termination};
 use crate::path::{initial_grid, PathParams, RunControl};
