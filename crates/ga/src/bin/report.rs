@@ -498,7 +498,18 @@ fn main() -> ExitCode {
         md,
         "## Table 4.1 — adjacent configurations for trajectories: SQP against GA (§4.1.6)\n"
     );
-    let _ = writeln!(md, "Not reproduced in this build: pumaga has no SQP solver for the trajectory adjacency sub-problem yet (issue #5, item 2). Thesis: average motion time 1.02–1.52 s (SQP) against 0.34–0.36 s (GA); convergence 58.6–81.6 % (SQP) against 75–84 % (GA).\n");
+    let seed_list: Vec<u64> = (0..seeds).collect();
+    let t41 = Instant::now();
+    match pumaga_ga::trajectory::table41::table_4_1(&cli.scenarios, &seed_list) {
+        Ok(rows) => {
+            let _ = writeln!(md, "The §4.1 sub-problem (given C^p and a goal-ward neighbouring grid point, find C^k minimising eq. 4.2 with the tool within 0.02 m, collision-free, torque-feasible) drawn along a seeded walk of the GA solver over Example 1's initial grid from C^i, 20 per seed, seeds 0..{seeds}, and solved by both solvers (`pumaga_ga::trajectory::table41`). t_pk: average minimum rest-to-rest cubic time of the accepted configurations; t_calc: average wall-clock time per sub-problem (one thread; the thesis' in s, ours in ms); conv.: percentage of sub-problems with an accepted adjacent configuration. pumaga's GA solver tries the IK candidates first and runs the steady-state GA of §4.1.5 only when none is adjacent; its SQP starts from the point IK of the grid point and may leave the tool anywhere within the 0.02 m tolerance, which is why its t_pk is shorter (last column: its eq. 4.2 over the GA solver's, on the sub-problems both solved). The thesis' SQP t_pk of \"a sphere and a cylinder\" repeats its plate figure (1.3608 s) as printed. Whole table: {:.1} s.\n", t41.elapsed().as_secs_f64());
+            md.push_str(&pumaga_ga::trajectory::table41::table_4_1_markdown(&rows));
+            let _ = writeln!(md);
+        }
+        Err(e) => {
+            let _ = writeln!(md, "Not run: {e}\n");
+        }
+    }
 
     // Tables 4.2 and 4.3: direct method on Example 1 with 0–3 spheres.
     let _ = writeln!(md, "## Tables 4.2 and 4.3 — Example 1, direct trajectory planning (§4.3.1) against the indirect method\n");
