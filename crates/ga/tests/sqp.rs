@@ -274,6 +274,11 @@ fn trajectory_method_with_sqp_on_example1_sphere1() {
     let s = load_scenario(scenarios().join("example1_sphere1.toml")).unwrap();
     let mut params = s.planner_params().unwrap();
     params.trajectory.adjacency.solver = AdjacencySolver::Sqp;
+    // A smaller trajectory GA than the default (test time); the SQP answers every step.
+    params.trajectory.ga.population_size = 12;
+    params.trajectory.ga.islands = 2;
+    params.trajectory.ga.max_generations = 15;
+    params.trajectory.ga.stall_generations = Some(8);
     let r = plan(
         &s.problem,
         Method::Trajectory,
@@ -290,6 +295,20 @@ fn trajectory_method_with_sqp_on_example1_sphere1() {
     assert!(r.verification.passed());
     let t = r.metrics.t_e.unwrap();
     assert!(t.is_finite() && t > 0.0);
+}
+
+/// The full Table 4.1 of the report (seeds 0–4), printed: `cargo test -p pumaga-ga --test sqp
+/// -- --ignored --nocapture print_table_4_1`.
+#[test]
+#[ignore]
+fn print_table_4_1() {
+    let t0 = std::time::Instant::now();
+    let rows = pumaga_ga::trajectory::table41::table_4_1(&scenarios(), &[0, 1, 2, 3, 4]).unwrap();
+    println!(
+        "{}\nwhole table {:.1} s",
+        pumaga_ga::trajectory::table41::table_4_1_markdown(&rows),
+        t0.elapsed().as_secs_f64()
+    );
 }
 
 fn node_at(adj: &TrajectoryAdjacency, q: &[f64]) -> Option<Node> {

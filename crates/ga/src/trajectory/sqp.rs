@@ -24,7 +24,7 @@
 //! **Gradients.** Tool point and significant points: analytic, from the point Jacobians
 //! (eq. 2.5, [`kinematics::point_jacobian`] / [`kinematics::tool_jacobian`]). Clearance:
 //! analytic, witness points and point Jacobians ([`distance_gradient`]; segment–segment
-//! pairs likewise). The B and C terms of eq. 4.2: analytic (eq. 4.13). `t_pk(q)²`: central
+//! pairs likewise). The B and C terms of eq. 4.2: analytic (eq. 4.13). `t_pk(q)²`: forward
 //! finite differences (t_pk is a maximum over samples and joints of closed-form
 //! requirements, piecewise smooth; its analytic gradient would need RNEA derivatives).
 //!
@@ -126,7 +126,7 @@ pub struct SqpOptions {
     /// The tool is constrained within this fraction of the position tolerance (a margin for
     /// the acceptance test's forward kinematics).
     pub tolerance_fraction: f64,
-    /// Step of the central differences of t_pk², rad.
+    /// Step of the forward differences of t_pk², rad.
     pub fd_step: f64,
     /// Start point.
     pub start: SqpStart,
@@ -135,7 +135,7 @@ pub struct SqpOptions {
 impl Default for SqpOptions {
     fn default() -> Self {
         SqpOptions {
-            max_iterations: 40,
+            max_iterations: 30,
             step_tolerance: 1e-6,
             clearance_margin: 1e-3,
             tolerance_fraction: 0.98,
@@ -266,8 +266,8 @@ impl Ctx<'_> {
         t * t
     }
 
-    /// Objective and constraint values at `ws.qt` into `ws.tv`; returns f.
-    fn values(&self, ws: &mut SqpWorkspace) -> f64 {
+    /// Objective and constraint values at `ws.qt` into `ws.tv`; returns (f, t_pk²).
+    fn values(&self, ws: &mut SqpWorkspace) -> (f64, f64) {
         let (a, b, c) = self.weights;
         let qt = std::mem::take(&mut ws.qt);
         let t2 = self.t2(ws, &qt);
@@ -295,7 +295,7 @@ impl Ctx<'_> {
         }
         self.collisions(&ws.data, &ws.mid, &mut tv, None);
         ws.tv = tv;
-        f
+        (f, t2)
     }
 
     /// Clearance constraints at C^k (`d`) and the midpoint (`m`); with gradients when
@@ -368,11 +368,11 @@ impl Ctx<'_> {
         let n = self.n;
         let (a, b, c) = self.weights;
         ws.qt.copy_from_slice(&ws.q);
-        let f = self.values(ws);
+        let (f, t2) = self.values(ws);
         std::mem::swap(&mut ws.cv, &mut ws.tv);
         let q = std::mem::take(&mut ws.q);
-        let t2 = self.t2(ws, &q);
-        // Gradient of t_pk² by central differences.
+        // Gradient of t_pk² by forward differences (backward where the forward point has
+        // no finite t_pk).
         let mut g = V6::zeros();
         let mut qfd = std::mem::take(&mut ws.qfd);
         for i in 0..n {
@@ -380,13 +380,16 @@ impl Ctx<'_> {
             let h = self.fd;
             qfd[i] = q[i] + h;
             let fp = self.t2(ws, &qfd);
-            qfd[i] = q[i] - h;
-            let fm = self.t2(ws, &qfd);
-            let d = match (fp.is_finite(), fm.is_finite()) {
-                (true, true) => (fp - fm) / (2.0 * h),
-                (true, false) => (fp - t2) / h,
-                (false, true) => (t2 - fm) / h,
-                _ => 0.0,
+            let d = if fp.is_finite() {
+                (fp - t2) / h
+            } else {
+                qfd[i] = q[i] - h;
+                let fm = self.t2(ws, &qfd);
+                if fm.is_finite() {
+                    (t2 - fm) / h
+                } else {
+                    0.0
+                }
             };
             g[i] = a * d;
         }
@@ -618,7 +621,7 @@ pub fn sqp_adjacent(
             for i in 0..n {
                 sq.qt[i] = (sq.q[i] + alpha * d[i]).clamp(ctx.lo[i], ctx.hi[i]);
             }
-            let ft = ctx.values(sq);
+            let (ft, _) = ctx.values(sq);
             if ft.is_finite() {
                 let phi = ft + mu * violation(&sq.tv);
                 if phi <= phi0 + 1e-4 * alpha * dphi.min(0.0) {

@@ -7,12 +7,15 @@
 //! the second cylisphere (`example1_cyl2`'s second obstacle, axis x = −0.75, y = 0; the
 //! first cylisphere would enclose most of the sphere).
 //!
-//! **Sub-problems**: for each seed, a seeded walk over the initial grid of §4.1.3 from C^i:
-//! each draw picks a configuration already reached (uniformly; at first only C^i) and one of
-//! its goal-ward neighbours (the thesis' directions X, Y, Z, XY, XZ, YZ, XYZ; never the goal
-//! grid point itself, whose configuration is C^f), each (C^p, g) pair at most once. Both
-//! solvers get the same (C^p, g); the GA solver's answer, when there is one, joins the
-//! configurations reached, so the walk is the GA's and does not depend on the SQP.
+//! **Sub-problems**: for each seed, seeded goal-ward random walks over the initial grid of
+//! §4.1.3 from C^i, so that the sub-problems cross the prism and pass the obstacles: each
+//! draw steps from the current configuration C^p to one of its grid point's goal-ward
+//! neighbours g (the thesis' directions X, Y, Z, XY, XZ, YZ, XYZ; never the goal grid point
+//! itself, whose configuration is C^f), each (C^p, g) at most once. Both solvers get the
+//! same (C^p, g). The GA solver's answer, when there is one, becomes the next C^p; when it
+//! fails, or the walk has no goal-ward neighbour left, the walk restarts from a random
+//! configuration reached so far (C^i included). The walk is the GA's and does not depend on
+//! the SQP.
 //!
 //! **Figures** per environment and solver: percentage of convergence (an adjacent
 //! configuration accepted by the adjacency's test), the average t_pk of the accepted
@@ -21,7 +24,7 @@
 
 use super::adjacency::{TrajectoryAdjacency, TrajectoryAdjacencyParams};
 use super::sqp::{objective_4_2, AdjacencySolver};
-use crate::adjacency::Node;
+use crate::adjacency::{config_hash, Node};
 use crate::engine::GaRng;
 use crate::path::initial_grid;
 use crate::problem::PlanningProblem;
@@ -168,18 +171,20 @@ pub fn table_4_1_on(
             let mut nbrs = Vec::new();
             let mut count = 0;
             let mut tries = 0;
+            let mut current = 0usize;
             while count < per_seed && tries < 50 * per_seed {
                 tries += 1;
-                let i = rng.random_range(0..reached.len());
-                let (cell, prev) = reached[i].clone();
+                let (cell, prev) = reached[current].clone();
                 nbrs.clear();
                 grid.neighbours(cell, &mut nbrs);
                 nbrs.retain(|&(c, gw)| gw && c != grid.goal_id());
                 if nbrs.is_empty() {
+                    current = rng.random_range(0..reached.len());
                     continue;
                 }
                 let next = nbrs[rng.random_range(0..nbrs.len())].0;
-                if !drawn.insert((i, next)) {
+                if !drawn.insert((cell, config_hash(&prev.q), next)) {
+                    current = rng.random_range(0..reached.len());
                     continue;
                 }
                 count += 1;
@@ -204,8 +209,12 @@ pub fn table_4_1_on(
                     fo_ga += objective_4_2(&ga_adj, &mut wg, &prev, &x.q);
                     fo_sqp += objective_4_2(&sqp_adj, &mut ws, &prev, &y.q);
                 }
-                if let Some(n) = a {
-                    reached.push((next, n));
+                match a {
+                    Some(n) => {
+                        reached.push((next, n));
+                        current = reached.len() - 1;
+                    }
+                    None => current = rng.random_range(0..reached.len()),
                 }
             }
         }
