@@ -44,6 +44,15 @@
 //! [`TrajectoryAdjacency::check`] (joint limits, joint step, significant-point step,
 //! clearance, conservative motion check of C^p → C^k, finite t_pk). So an SQP answer is
 //! never one the GA solver would reject.
+//!
+//! **Cost.** A solve takes a few milliseconds (up to [`SqpOptions::max_iterations`]
+//! iterations, each 7 evaluations of t_pk for the objective and its gradient plus the line
+//! search), some 30–50 times the closed-form IK candidates of the GA solver, which answer
+//! most sub-problems without the GA: `solver = "sqp"` makes the trajectory planner much
+//! slower (Table 4.1 of the report). t_pk is a maximum over joints and samples, so at the
+//! optimum several pieces are often active and the SQP, which treats it as smooth, often
+//! ends on [`SqpStatus::LineSearchFailed`] or [`SqpStatus::MaxIterations`] at a feasible
+//! point; the acceptance test decides.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the per-joint formulas
 
