@@ -47,7 +47,7 @@
 //!
 //! **Cost.** A solve takes a few milliseconds (up to [`SqpOptions::max_iterations`]
 //! iterations, each 7 evaluations of t_pk for the objective and its gradient plus the line
-//! search), some 30–50 times the closed-form IK candidates of the GA solver, which answer
+//! search), tens of times as long as the closed-form IK candidates of the GA solver, which answer
 //! most sub-problems without the GA: `solver = "sqp"` makes the trajectory planner much
 //! slower (Table 4.1 of the report). t_pk is a maximum over joints and samples, so at the
 //! optimum several pieces are often active and the SQP, which treats it as smooth, often
