@@ -71,6 +71,8 @@ pub const MAX_DOF: usize = 6;
 
 type V6 = Vector6<f64>;
 type M6 = Matrix6<f64>;
+/// Point Jacobians at C^k and at the midpoint, and the gradients written.
+type CollisionGrads<'a> = (&'a [Vector3<f64>], &'a [Vector3<f64>], &'a mut Vec<V6>);
 
 /// Which solver builds the adjacent configurations of §4.1 (`[planner.trajectory.adjacency]
 /// solver = "ga" | "sqp"`).
@@ -314,7 +316,7 @@ impl Ctx<'_> {
         d: &Data,
         m: &Data,
         vals: &mut Vec<f64>,
-        mut grads: Option<(&[Vector3<f64>], &[Vector3<f64>], &mut Vec<V6>)>,
+        mut grads: Option<CollisionGrads<'_>>,
     ) {
         let model = self.model;
         let n = self.n;

@@ -164,7 +164,7 @@ pub fn table_4_1_on(
             )?;
             let mut wg = ga_adj.workspace();
             let mut ws = sqp_adj.workspace();
-            let mut rng = GaRng::seed_from_u64(seed ^ 0x7461_626c_6534_31);
+            let mut rng = GaRng::seed_from_u64(seed ^ 0x0074_6162_6c65_3431);
             let mut reached: Vec<(u32, Arc<Node>)> =
                 vec![(grid.start_id(), ga_adj.base().start().clone())];
             let mut drawn = HashSet::new();
