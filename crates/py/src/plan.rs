@@ -487,7 +487,8 @@ fn scenario_json(s: &pumaga_ga::scenario::Scenario) -> serde_json::Value {
 ///   energy (J); absent or None = unlimited. Or a Problem / Scenario (its limits).
 /// - `seed`: fixes the result (default: the scenario's, else 0). `threads`: size of the
 ///   worker pool (default: all cores); the result does not depend on it.
-/// - `time_budget`: wall-clock seconds for the GA (the result then depends on the machine).
+/// - `time_budget`: wall-clock seconds for the whole plan, every phase included (the result
+///   then depends on the machine).
 /// - `progress`: a callable(generation, best) is called after the GA's initial population
 ///   and after every epoch of the path GA (best d_s so far, m); an exception in it stops the
 ///   run and is raised. True prints those reports to stderr (the first at once, then at most

@@ -39,7 +39,8 @@ struct Cli {
     /// Worker threads (rayon); default: all cores. The result does not depend on it.
     #[arg(long)]
     threads: Option<usize>,
-    /// Wall-clock budget of the search, seconds (results then depend on machine speed).
+    /// Wall-clock budget of the whole plan, seconds: every phase stops at it and the best
+    /// verified result so far is returned (results then depend on machine speed).
     #[arg(long)]
     time_budget: Option<f64>,
     /// Output directory.
