@@ -3,7 +3,6 @@
 
 use proptest::prelude::*;
 use pumaga_core::collision;
-use pumaga_core::dynamics;
 use pumaga_core::geometry::{Obstacle, Scene};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
@@ -14,24 +13,15 @@ use pumaga_ga::planner::{plan, Method};
 use pumaga_ga::scenario::load_scenario;
 use pumaga_ga::trajectory::sqp::objective_4_2;
 use pumaga_ga::trajectory::{
-    sqp_adjacent, AdjacencySolver, CubicSequence, SqpOptions, SqpStart, TrajectoryAdjacency,
+    sqp_adjacent, AdjacencySolver, SqpOptions, SqpStart, TrajectoryAdjacency,
     TrajectoryAdjacencyParams,
 };
 use pumaga_ga::workspace::{increment_for, Grid};
 use pumaga_ga::{Limits, PlanningProblem, RunControl};
 use std::path::PathBuf;
 
-fn deg(v: [f64; 6]) -> Vec<f64> {
-    v.iter().map(|x| x.to_radians()).collect()
-}
-
-fn ex1_start() -> Vec<f64> {
-    deg([59.09, -145.38, 13.03, 1.13, 31.68, 0.0])
-}
-
-fn ex1_goal() -> Vec<f64> {
-    deg([-34.65, -169.14, 58.56, 0.0, 15.78, 0.0])
-}
+mod common;
+use common::{ex1_goal, ex1_start, peak_torque_ratio};
 
 fn tool(model: &Model, q: &[f64]) -> Point3<f64> {
     let mut d = Data::new(model);
@@ -62,34 +52,6 @@ fn sqp_params() -> TrajectoryAdjacencyParams {
         solver: AdjacencySolver::Sqp,
         ..TrajectoryAdjacencyParams::default()
     }
-}
-
-/// Peak |τ_i| / τ_max,i of the rest-to-rest cubic q0 → q1 of duration `t`, by full RNEA on
-/// `n` intervals (independent of `min_time`'s split into inertial and gravity parts).
-fn peak_torque_ratio(model: &Model, q0: &[f64], q1: &[f64], t: f64, n: usize) -> f64 {
-    let lim: Vec<f64> = model
-        .joints
-        .iter()
-        .map(|j| j.limits.torque.unwrap())
-        .collect();
-    let seq = CubicSequence::new(&[q0.to_vec(), q1.to_vec()], &[t]).unwrap();
-    let mut d = dynamics::Data::new(model);
-    let dof = model.dof();
-    let (mut q, mut qd, mut qdd, mut tau) = (
-        vec![0.0; dof],
-        vec![0.0; dof],
-        vec![0.0; dof],
-        vec![0.0; dof],
-    );
-    let mut peak = 0.0f64;
-    for k in 0..=n {
-        seq.evaluate_step(0, k as f64 / n as f64, &mut q, &mut qd, &mut qdd);
-        dynamics::rnea(model, &mut d, &q, &qd, &qdd, &mut tau).unwrap();
-        for i in 0..dof {
-            peak = peak.max(tau[i].abs() / lim[i]);
-        }
-    }
-    peak
 }
 
 /// Every constraint of the sub-problem checked independently of the solver: tool within the
