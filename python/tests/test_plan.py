@@ -224,9 +224,10 @@ def test_sample_errors(path_result, indirect_result):
 def test_to_json_round_trip(e1_sphere, path_result, indirect_result):
     for r in (path_result, indirect_result):
         d = json.loads(r.to_json())
-        assert list(d) == ["scenario", "method", "seed", "threads", "solved", "interrupted",
-                           "reason", "metrics", "q", "t", "interpolation", "verification",
-                           "history"]
+        keys = ["scenario", "method", "seed", "threads", "solved", "interrupted", "reason",
+                "metrics", "q", "t", "interpolation", "verification", "history"]
+        # A timed result also records the end conditions of its spline.
+        assert list(d) == keys + (["ends"] if r.t is not None else [])
         np.testing.assert_array_equal(np.array(d["q"]), r.q)
         assert d["method"] == r.method and d["solved"] == r.solved
         for k in ("d_s", "d_e", "t_c", "n_configs"):
@@ -503,16 +504,21 @@ def test_time_optimal_tse_wang(tse_wang):
     np.testing.assert_allclose(s["q"][-1], knots[-1], atol=1e-9)
     assert json.loads(r.to_json())["verification"]["collision_free"] is None
     # With the robot: the same timing (kinematic limits only), verified and with torques.
+    # The robot also bounds every joint's position range along the spline (a constraint the
+    # knots alone do not have), so the optimum may differ in the last digits.
     rr = pumaga.time_optimal(knots, limits, robot=tse_wang.robot)
-    assert rr.metrics["t_e"] == te
+    assert rr.metrics["t_e"] == pytest.approx(te, rel=1e-5)
+    qs = rr.sample(0.001)["q"]
+    lim = tse_wang.robot.joint_limits
+    assert np.all(qs >= lim[:, 0] - 1e-12) and np.all(qs <= lim[:, 1] + 1e-12)
     assert rr.verification["collision_free"] and rr.metrics["d_s"] > 0
     sr = rr.sample(0.05)
     k = len(sr["t"]) // 3
     np.testing.assert_allclose(sr["tau"][k], tse_wang.robot.rnea(sr["q"][k], sr["qd"][k],
                                                                   sr["qdd"][k]), rtol=1e-9)
-    # The scenario (method "timing") gives the same again.
+    # The scenario (method "timing", with its robot) gives the same as with the robot.
     rs = pumaga.plan(tse_wang)
-    assert rs.metrics["t_e"] == te
+    assert rs.metrics["t_e"] == rr.metrics["t_e"]
     # Deterministic by seed, independent of threads.
     r1 = pumaga.time_optimal(knots, limits, seed=0, threads=1)
     assert r1.metrics["t_e"] == te
