@@ -239,6 +239,31 @@ fn limits_arg(obj: &Bound<'_, PyAny>, dof: usize) -> PyResult<Limits> {
 }
 
 /// The knot sequence of the `timing` method, (k ≥ 2, dof).
+/// `threads=`: a worker-pool size ≥ 1, or `None` (all cores).
+fn threads_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    match obj.filter(|s| !s.is_none()) {
+        Some(s) => Ok(Some(int_arg(s, "threads", 1)? as usize)),
+        None => Ok(None),
+    }
+}
+
+/// `time_budget=`: a positive, finite number of seconds, or `None` (no budget).
+fn time_budget_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
+    let Some(b) = obj.filter(|s| !s.is_none()) else {
+        return Ok(None);
+    };
+    let v: f64 = b
+        .extract()
+        .map_err(|_| arg_err("time_budget", format!("expected seconds, got {b}")))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(arg_err(
+            "time_budget",
+            format!("{v} must be a positive number of seconds"),
+        ));
+    }
+    Ok(Some(v))
+}
+
 fn knots_arg(obj: &Bound<'_, PyAny>, field: &str, dof: usize) -> PyResult<Vec<Vec<f64>>> {
     let (rows, data) = matrix(obj, field, None, dof)?;
     if rows < 2 {
@@ -634,25 +659,8 @@ pub fn plan(
             Some(s) => int_arg(s, "seed", 0)?,
             None => t.seed,
         };
-        let threads = match threads.filter(|s| !s.is_none()) {
-            Some(s) => Some(int_arg(s, "threads", 1)? as usize),
-            None => None,
-        };
-        let time_budget = match time_budget.filter(|s| !s.is_none()) {
-            Some(b) => {
-                let b: f64 = b
-                    .extract()
-                    .map_err(|_| arg_err("time_budget", format!("expected seconds, got {b}")))?;
-                if !(b.is_finite() && b > 0.0) {
-                    return Err(arg_err(
-                        "time_budget",
-                        format!("{b} must be a positive number of seconds"),
-                    ));
-                }
-                Some(b)
-            }
-            None => None,
-        };
+        let threads = threads_arg(threads)?;
+        let time_budget = time_budget_arg(time_budget)?;
         let progress = progress_arg(progress)?;
         let mut table = t.planner.clone();
         merge(&mut table, params_table(params)?);
@@ -777,25 +785,8 @@ pub fn time_optimal(
             Some(s) => int_arg(s, "seed", 0)?,
             None => 0,
         };
-        let threads = match threads.filter(|s| !s.is_none()) {
-            Some(s) => Some(int_arg(s, "threads", 1)? as usize),
-            None => None,
-        };
-        let time_budget = match time_budget.filter(|s| !s.is_none()) {
-            Some(b) => {
-                let b: f64 = b
-                    .extract()
-                    .map_err(|_| arg_err("time_budget", format!("expected seconds, got {b}")))?;
-                if !(b.is_finite() && b > 0.0) {
-                    return Err(arg_err(
-                        "time_budget",
-                        format!("{b} must be a positive number of seconds"),
-                    ));
-                }
-                Some(b)
-            }
-            None => None,
-        };
+        let threads = threads_arg(threads)?;
+        let time_budget = time_budget_arg(time_budget)?;
         let mut table = params_table(params)?;
         if let Some(k) = table.keys().find(|k| k.as_str() != "timing") {
             return Err(arg_err(
