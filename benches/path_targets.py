@@ -3,13 +3,17 @@
 environment and seeds 0-4, d_s, d_e, wall time and peak resident memory of one `plan` process
 with 1 and with 2 threads, and checks that both thread counts give the identical path.
 
-Usage: cargo build --release --bin plan && python3 benches/path_targets.py [--seeds N] [--profile]
+Usage: cargo build --release --bin plan && python3 benches/path_targets.py [--seeds N] [--repeat R]
+       [--cases a,b] [--profile]
 Prints a Markdown table (median and worst over the seeds) for the README.
 
 How the 2-thread / 1-thread ratio is measured: the column `2thr/1thr` is the summed wall time
 of the five 2-thread processes over the summed wall time of the five 1-thread processes, each
 the whole `plan` process (start, scenario loading, planning, verification, result.json and
-the PNG plots the CLI draws). Wall times are only meaningful on an otherwise idle machine.
+the PNG plots the CLI draws), timed with perf_counter around the process. Each (seed, thread
+count) runs `--repeat` times (default 3, alternating 2 and 1 threads seed by seed) and the
+median of its wall times counts; all repeats must give the identical path. Wall times are
+only meaningful on an otherwise idle machine.
 `--profile` adds a table that does not depend on the load: each plan runs again with
 `PUMAGA_PROFILE=1` (the planner then reports per phase the thread CPU time of its serial parts
 and of every parallel task, see crates/ga/src/engine/profile.rs) and the process CPU time is
@@ -33,6 +37,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLAN = ROOT / "target" / "release" / "plan"
@@ -53,22 +58,40 @@ CASES = [
 
 
 def run(scenario, seed, threads):
-    with tempfile.TemporaryDirectory() as out:
-        cmd = ["/usr/bin/time", "-f", "%e %M", str(PLAN), str(scenario), "--method", "path",
-               "--seed", str(seed), "--threads", str(threads), "--out", out, "--quiet", "--json"]
-        p = subprocess.run(cmd, capture_output=True, text=True)
+    """One `plan` process: its wall time (perf_counter around the process) and peak RSS
+    (its own rusage, from wait4)."""
+    with tempfile.TemporaryDirectory() as out, tempfile.TemporaryFile("w+") as so, \
+            tempfile.TemporaryFile("w+") as se:
+        cmd = [str(PLAN), str(scenario), "--method", "path", "--seed", str(seed),
+               "--threads", str(threads), "--out", out, "--quiet", "--json"]
+        t0 = time.perf_counter()
+        p = subprocess.Popen(cmd, stdout=so, stderr=se, text=True)
+        _, status, usage = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t0
+        p.returncode = os.waitstatus_to_exitcode(status)
+        so.seek(0)
+        se.seek(0)
         if p.returncode not in (0, 3):
-            sys.exit(f"{' '.join(cmd)} failed ({p.returncode}): {p.stderr}")
-        wall, rss_kb = p.stderr.strip().splitlines()[-1].split()
-        r = json.loads(p.stdout)
+            sys.exit(f"{' '.join(cmd)} failed ({p.returncode}): {se.read()}")
+        r = json.loads(so.read())
         return {
             "solved": r["solved"] and r["verification"]["collision_free"],
             "d_s": r["metrics"]["d_s"],
             "d_e": r["metrics"]["d_e"],
-            "wall": float(wall),
-            "rss_mb": int(rss_kb) / 1024.0,
+            "wall": wall,
+            "rss_mb": usage.ru_maxrss / 1024.0,
             "q": r["q"],
         }
+
+
+def timed(scenario, seed, threads, repeat):
+    """`run` `repeat` times: the first run's result with the median wall time."""
+    runs = [run(scenario, seed, threads) for _ in range(repeat)]
+    assert all(r["q"] == runs[0]["q"] for r in runs), "same seed, different path"
+    r = dict(runs[0])
+    r["wall"] = statistics.median(x["wall"] for x in runs)
+    r["rss_mb"] = max(x["rss_mb"] for x in runs)
+    return r
 
 
 WORK = re.compile(r"work: serial ([0-9.]+) ms \+ parallel ([0-9.]+) ms .*critical path ([0-9.]+) ms"
@@ -120,16 +143,22 @@ def main():
     ap.add_argument("--profile", action="store_true",
                     help="also the CPU-time (Amdahl) estimate of the 2-thread ratio")
     ap.add_argument("--profile-only", action="store_true", help="only that table")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs per seed and thread count; their median wall time counts")
+    ap.add_argument("--cases", help="comma-separated environments (default: all)")
     args = ap.parse_args()
     if args.profile_only:
         profile_table(args.seeds)
         return
     print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | peak RSS MB | same result 1/2 thr |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for name, bar in CASES:
+    cases = [c for c in CASES if not args.cases or c[0] in args.cases.split(",")]
+    for name, bar in cases:
         scen = ROOT / "scenarios" / "thesis" / f"{name}.toml"
-        two = [run(scen, s, 2) for s in range(args.seeds)]
-        one = [run(scen, s, 1) for s in range(args.seeds)]
+        two, one = [], []
+        for s in range(args.seeds):
+            two.append(timed(scen, s, 2, args.repeat))
+            one.append(timed(scen, s, 1, args.repeat))
         ds = [r["d_s"] for r in two]
         med = statistics.median(ds)
         w2 = [r["wall"] for r in two]
@@ -137,7 +166,7 @@ def main():
         same = all(a["q"] == b["q"] for a, b in zip(one, two))
         solved = all(r["solved"] for r in two + one)
         print(f"| {name} | {med:.4f} ({max(ds):.4f}) | {bar} | {'yes' if med <= bar and solved else 'NO'} "
-              f"| {statistics.median(w2):.2f} ({max(w2):.2f}) | {statistics.median(w1):.2f} "
+              f"| {statistics.median(w2):.3f} ({max(w2):.3f}) | {statistics.median(w1):.3f} "
               f"| {sum(w2) / sum(w1):.2f} | {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
         sys.stdout.flush()
     if args.profile:

@@ -32,6 +32,7 @@
 //! the GA starts again, up to `workspace.max_extensions` times.
 
 use crate::adjacency::{AdjWorkspace, Adjacency, AdjacencyParams, Node};
+use crate::engine::team::with_team;
 use crate::engine::{
     profile, GaParams, GaRng, IslandGa, Offspring, Problem, Progress, Termination,
 };
@@ -903,7 +904,6 @@ struct Grad {
 
 /// What one relaxation move of configuration k produced.
 struct Move {
-    k: usize,
     /// The adaptive step after the move.
     h: f64,
     /// `(q, points, gain)` when accepted.
@@ -1011,7 +1011,6 @@ fn relax_move(
 /// are unchanged (versions), and a smoothing move that was rejected is not tried again
 /// until one of the three changes (it depends on nothing else).
 fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, stop: &dyn Fn() -> bool) {
-    use rayon::prelude::*;
     use std::sync::Mutex;
     const RELAX_STEP: f64 = 0.03;
     let problem = adj.problem();
@@ -1066,25 +1065,30 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, stop: &dyn
     let key = |v: &[u32], k: usize| [v[k - 1], v[k], v[k + 1]];
     let mut memo: Vec<Option<([u32; 3], Grad)>> = (0..kn).map(|_| None).collect();
     let mut smoothing_failed: Vec<Option<[u32; 3]>> = vec![None; kn];
-    // One workspace per thread of the pool, created once.
-    let workspaces: Vec<Mutex<RelaxWs>> = (0..rayon::current_num_threads())
-        .map(|_| Mutex::new(RelaxWs::new(adj)))
-        .collect();
     let mut quiet = 0;
     drop(span);
     let mut task_times = Vec::new();
     let (mut n_memo, mut n_fresh, mut n_skip_smooth, mut n_skip_h, mut n_acc) = (0, 0, 0, 0, 0);
-    for sweep in 0..sweeps {
-        if stop() {
-            break;
-        }
-        let smoothing = sweep % 2 == 1;
-        let mut gain = 0.0;
-        for colour in [1, 2] {
-            let wall = Instant::now();
-            let todo: Vec<usize> = (colour..kn - 1)
-                .step_by(2)
-                .filter(|&k| {
+    let mut todo: Vec<usize> = Vec::with_capacity(kn / 2 + 1);
+    // One slot per configuration for the move computed in the current half-sweep.
+    let slots: Vec<Mutex<Option<(Move, (usize, f64))>>> =
+        (0..kn).map(|_| Mutex::new(None)).collect();
+    // The sweeps' half-sweeps on one team: its helpers stay between them.
+    with_team(|team| {
+        // One workspace per member of the team, created once.
+        let workspaces: Vec<Mutex<RelaxWs>> = (0..team.members())
+            .map(|_| Mutex::new(RelaxWs::new(adj)))
+            .collect();
+        for sweep in 0..sweeps {
+            if stop() {
+                break;
+            }
+            let smoothing = sweep % 2 == 1;
+            let mut gain = 0.0;
+            for colour in [1, 2] {
+                let wall = Instant::now();
+                todo.clear();
+                todo.extend((colour..kn - 1).step_by(2).filter(|&k| {
                     if !smoothing && h[k] < 1e-5 {
                         n_skip_h += 1;
                         return false;
@@ -1094,91 +1098,81 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, stop: &dyn
                         return false;
                     }
                     true
-                })
-                .collect();
-            // Each batch of moves one thread runs in a row is timed as a whole (a thread CPU
-            // clock read costs about as much as a move).
-            let batches: Vec<(Vec<Move>, (usize, f64))> = todo
-                .into_par_iter()
-                .fold(
-                    || {
-                        let t = if prof { profile::thread_cpu() } else { 0.0 };
-                        (Vec::new(), t)
-                    },
-                    |(mut batch, t), k| {
-                        let i = rayon::current_thread_index().unwrap_or(0) % workspaces.len();
-                        let mut rw = workspaces[i].lock().unwrap_or_else(|e| e.into_inner());
-                        let cached = memo[k]
-                            .as_ref()
-                            .filter(|(kk, _)| *kk == key(&version, k))
-                            .map(|(_, g)| g);
-                        let (hk, accepted, fresh) = relax_move(
-                            adj,
-                            &mut rw,
-                            smoothing,
-                            h[k],
-                            cached,
-                            (&dense[k - 1], &pts[k - 1]),
-                            &dense[k],
-                            &pts[k],
-                            (&dense[k + 1], &pts[k + 1]),
-                        );
-                        batch.push(Move {
-                            k,
-                            h: hk,
-                            smoothing_rejected: smoothing && accepted.is_none(),
-                            accepted,
-                            fresh,
-                        });
-                        (batch, t)
-                    },
-                )
-                .map(|(batch, t)| {
+                }));
+                team.run(todo.len(), &|j, member| {
+                    let k = todo[j];
+                    let t = if prof { profile::thread_cpu() } else { 0.0 };
+                    let mut rw = workspaces[member].lock().unwrap_or_else(|e| e.into_inner());
+                    let cached = memo[k]
+                        .as_ref()
+                        .filter(|(kk, _)| *kk == key(&version, k))
+                        .map(|(_, g)| g);
+                    let (hk, accepted, fresh) = relax_move(
+                        adj,
+                        &mut rw,
+                        smoothing,
+                        h[k],
+                        cached,
+                        (&dense[k - 1], &pts[k - 1]),
+                        &dense[k],
+                        &pts[k],
+                        (&dense[k + 1], &pts[k + 1]),
+                    );
+                    let mv = Move {
+                        h: hk,
+                        smoothing_rejected: smoothing && accepted.is_none(),
+                        accepted,
+                        fresh,
+                    };
                     let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
-                    (batch, (profile::thread_index(), dt))
-                })
-                .collect();
-            if prof {
-                task_times.clear();
-                task_times.extend(batches.iter().map(|b| b.1));
-                profile::region(
-                    "refine: relax sweeps",
-                    wall.elapsed().as_secs_f64(),
-                    &task_times,
-                );
-            }
-            // rayon keeps the order; sorting makes the summation order of `gain` explicit.
-            let mut moves: Vec<Move> = batches.into_iter().flat_map(|b| b.0).collect();
-            moves.sort_unstable_by_key(|m| m.k);
-            let _span = profile::span("refine: relax updates");
-            for mv in moves {
-                let k = mv.k;
-                h[k] = mv.h;
-                let kk = key(&version, k);
-                match mv.fresh {
-                    Some(g) => {
-                        n_fresh += 1;
-                        memo[k] = Some((kk, g));
+                    *slots[k].lock().unwrap_or_else(|e| e.into_inner()) = Some((mv, (member, dt)));
+                });
+                if prof {
+                    task_times.clear();
+                }
+                let _span = profile::span("refine: relax updates");
+                // In increasing k, so the summation order of `gain` is fixed.
+                for &k in &todo {
+                    let slot = slots[k].lock().unwrap_or_else(|e| e.into_inner()).take();
+                    let (mv, time) = slot.expect("every move ran");
+                    if prof {
+                        task_times.push(time);
                     }
-                    None => n_memo += 1,
+                    h[k] = mv.h;
+                    let kk = key(&version, k);
+                    match mv.fresh {
+                        Some(g) => {
+                            n_fresh += 1;
+                            memo[k] = Some((kk, g));
+                        }
+                        None => n_memo += 1,
+                    }
+                    if mv.smoothing_rejected {
+                        smoothing_failed[k] = Some(kk);
+                    }
+                    if let Some((q, p, g)) = mv.accepted {
+                        n_acc += 1;
+                        gain += g;
+                        dense[k] = q;
+                        pts[k] = p;
+                        version[k] = version[k].wrapping_add(1);
+                    }
                 }
-                if mv.smoothing_rejected {
-                    smoothing_failed[k] = Some(kk);
-                }
-                if let Some((q, p, g)) = mv.accepted {
-                    n_acc += 1;
-                    gain += g;
-                    dense[k] = q;
-                    pts[k] = p;
-                    version[k] = version[k].wrapping_add(1);
+                drop(_span);
+                if prof {
+                    profile::region(
+                        "refine: relax sweeps",
+                        wall.elapsed().as_secs_f64(),
+                        &task_times,
+                    );
                 }
             }
+            quiet = if gain < 1e-6 { quiet + 1 } else { 0 };
+            if quiet >= 2 {
+                break;
+            }
         }
-        quiet = if gain < 1e-6 { quiet + 1 } else { 0 };
-        if quiet >= 2 {
-            break;
-        }
-    }
+    });
     profile::count("relax: configurations", kn as u64);
     profile::count("relax: gradients computed", n_fresh);
     profile::count("relax: gradients from memo", n_memo);

@@ -4,13 +4,13 @@
 use super::params::GaParams;
 use super::profile;
 use super::steady::{Individual, SteadyState};
+use super::team::{with_team, Team};
 use super::{GaRng, Offspring, Problem};
 use pumaga_core::{Error, Result};
 use rand::SeedableRng;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 struct Island<P: Problem> {
@@ -23,8 +23,9 @@ struct Island<P: Problem> {
 
 /// Several steady-state populations ("islands", GAlib demes) of one problem. Each island has
 /// its own workspace and its own random stream `ChaCha8Rng::seed_from_u64(seed)` with
-/// `set_stream(island index)`, so islands evolve independently and in parallel (rayon) and
-/// the result does not depend on the thread count. [`IslandModel::migrate`] then copies each
+/// `set_stream(island index)`, so islands evolve independently and in parallel (a
+/// [`Team`] of the rayon pool's threads, which claim islands one at a time) and the result
+/// does not depend on the thread count. [`IslandModel::migrate`] then copies each
 /// island's best `migration_count` individuals over the worst of the next island in the ring
 /// (island i receives from island i − 1, island 0 from the last), in a fixed order.
 pub struct IslandModel<'p, P: Problem> {
@@ -39,6 +40,11 @@ impl<'p, P: Problem> IslandModel<'p, P> {
     /// Validates `params`, creates one workspace per island (in island order) and initialises
     /// the populations in parallel. Fails if an island cannot create any individual.
     pub fn new(problem: &'p P, params: &GaParams, seed: u64) -> Result<Self> {
+        with_team(|team| Self::new_on(team, problem, params, seed))
+    }
+
+    /// [`IslandModel::new`] on the members of `team`.
+    fn new_on(team: &Team, problem: &'p P, params: &GaParams, seed: u64) -> Result<Self> {
         params.validate()?;
         let mut islands: Vec<Island<P>> = (0..params.islands)
             .map(|i| {
@@ -52,25 +58,11 @@ impl<'p, P: Problem> IslandModel<'p, P> {
                 }
             })
             .collect();
-        let prof = profile::enabled();
-        let wall = Instant::now();
-        let outcomes: Vec<(Result<()>, (usize, f64))> = islands
-            .par_iter_mut()
-            .map(|isl| {
-                let t = if prof { profile::thread_cpu() } else { 0.0 };
-                let r = isl
-                    .ga
-                    .initialise(problem, &mut isl.ws, params, &mut isl.rng);
-                let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
-                (r, (profile::thread_index(), dt))
-            })
-            .collect();
-        if prof {
-            let t: Vec<(usize, f64)> = outcomes.iter().map(|o| o.1).collect();
-            profile::region("ga: initial populations", wall.elapsed().as_secs_f64(), &t);
-        }
-        let outcomes = outcomes.into_iter().map(|o| o.0);
-        for (i, outcome) in outcomes.enumerate() {
+        let outcomes = run_islands(team, "ga: initial populations", &mut islands, |isl| {
+            isl.ga
+                .initialise(problem, &mut isl.ws, params, &mut isl.rng)
+        });
+        for (i, outcome) in outcomes.into_iter().enumerate() {
             match outcome {
                 Ok(()) => {}
                 Err(Error::NoConvergence { reason }) => {
@@ -150,28 +142,29 @@ impl<'p, P: Problem> IslandModel<'p, P> {
         cancel: Option<&AtomicBool>,
         deadline: Option<Instant>,
     ) -> u64 {
+        with_team(|team| self.evolve_on(team, generations, cancel, deadline))
+    }
+
+    /// [`IslandModel::evolve_until`] on the members of `team`.
+    fn evolve_on(
+        &mut self,
+        team: &Team,
+        generations: u64,
+        cancel: Option<&AtomicBool>,
+        deadline: Option<Instant>,
+    ) -> u64 {
         let problem = self.problem;
-        let prof = profile::enabled();
-        let wall = Instant::now();
-        let times: Vec<(usize, f64)> = self
-            .islands
-            .par_iter_mut()
-            .map(|isl| {
-                let t = if prof { profile::thread_cpu() } else { 0.0 };
-                for _ in 0..generations {
-                    if cancel.is_some_and(|c| c.load(Ordering::Relaxed))
-                        || deadline.is_some_and(|d| Instant::now() >= d)
-                    {
-                        break;
-                    }
-                    isl.ga.step(problem, &mut isl.ws, &mut isl.rng);
-                    isl.history.push(isl.ga.population()[0].objective);
+        run_islands(team, "ga: epochs", &mut self.islands, |isl| {
+            for _ in 0..generations {
+                if cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+                    || deadline.is_some_and(|d| Instant::now() >= d)
+                {
+                    break;
                 }
-                let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
-                (profile::thread_index(), dt)
-            })
-            .collect();
-        profile::region("ga: epochs", wall.elapsed().as_secs_f64(), &times);
+                isl.ga.step(problem, &mut isl.ws, &mut isl.rng);
+                isl.history.push(isl.ga.population()[0].objective);
+            }
+        });
         let done = self
             .islands
             .iter()
@@ -214,6 +207,41 @@ impl<'p, P: Problem> IslandModel<'p, P> {
             }
         }
     }
+}
+
+/// Runs `f` on every island on the members of `team` (one item per island) and returns the
+/// results in island order; with profiling on, the region is recorded as `phase`.
+fn run_islands<P: Problem, R: Send>(
+    team: &Team,
+    phase: &'static str,
+    islands: &mut [Island<P>],
+    f: impl Fn(&mut Island<P>) -> R + Sync,
+) -> Vec<R> {
+    let prof = profile::enabled();
+    let wall = Instant::now();
+    let slots: Vec<Mutex<(&mut Island<P>, Option<(R, (usize, f64))>)>> =
+        islands.iter_mut().map(|i| Mutex::new((i, None))).collect();
+    team.run(slots.len(), &|i, member| {
+        let mut slot = slots[i].lock().unwrap_or_else(|e| e.into_inner());
+        let t = if prof { profile::thread_cpu() } else { 0.0 };
+        let r = f(&mut *slot.0);
+        let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
+        slot.1 = Some((r, (member, dt)));
+    });
+    let out: Vec<(R, (usize, f64))> = slots
+        .into_iter()
+        .map(|s| {
+            s.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .1
+                .expect("every island ran")
+        })
+        .collect();
+    if prof {
+        let times: Vec<(usize, f64)> = out.iter().map(|o| o.1).collect();
+        profile::region(phase, wall.elapsed().as_secs_f64(), &times);
+    }
+    out.into_iter().map(|o| o.0).collect()
 }
 
 /// Why a run ended.
@@ -418,9 +446,14 @@ impl<'a, P: Problem> IslandGa<'a, P> {
     }
 
     fn run_inner(&mut self) -> Result<GaResult<P::Genome>> {
+        // One team for the whole run: its helpers stay between the epochs.
+        with_team(|team| self.run_on(team))
+    }
+
+    fn run_on(&mut self, team: &Team) -> Result<GaResult<P::Genome>> {
         let start = Instant::now();
         let prm = self.params;
-        let mut model = IslandModel::new(self.problem, &prm, self.seed)?;
+        let mut model = IslandModel::new_on(team, self.problem, &prm, self.seed)?;
         let k = model.num_islands();
         // A budget too large for a `Duration` is no budget; the deadline, if earlier, counts.
         let budget_end = prm
@@ -469,7 +502,7 @@ impl<'a, P: Problem> IslandGa<'a, P> {
                 break Termination::TimeBudget;
             }
             let epoch = prm.migration_interval.min(prm.max_generations - g);
-            model.evolve_until(epoch, cancel.as_deref(), deadline);
+            model.evolve_on(team, epoch, cancel.as_deref(), deadline);
             if !cancelled() {
                 let _s = profile::span("ga: migration");
                 model.migrate();

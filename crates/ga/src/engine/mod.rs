@@ -22,6 +22,7 @@ mod params;
 pub mod profile;
 mod select;
 mod steady;
+pub mod team;
 
 pub use island::{run, GaResult, IslandGa, IslandModel, Progress, Termination};
 pub use params::{GaParams, Scaling, Selection};
