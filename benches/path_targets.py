@@ -11,9 +11,10 @@ How the 2-thread / 1-thread ratio is measured: the column `2thr/1thr` is the sum
 of the five 2-thread processes over the summed wall time of the five 1-thread processes, each
 the whole `plan` process (start, scenario loading, planning, verification, result.json and
 the PNG plots the CLI draws), timed with perf_counter around the process. Each (seed, thread
-count) runs `--repeat` times (default 3, alternating 2 and 1 threads seed by seed) and the
-median of its wall times counts; all repeats must give the identical path. Wall times are
-only meaningful on an otherwise idle machine.
+count) runs `--repeat` times (default 5; 2-thread and 1-thread runs interleaved, after an
+untimed warm-up pair) and the median of its wall times counts; all repeats must give the
+identical path. Wall times are only meaningful on an otherwise idle machine; on a virtual
+machine they also move with the host's load (repeat the table to see by how much).
 `--profile` adds a table that does not depend on the load: each plan runs again with
 `PUMAGA_PROFILE=1` (the planner then reports per phase the thread CPU time of its serial parts
 and of every parallel task, see crates/ga/src/engine/profile.rs) and the process CPU time is
@@ -84,14 +85,23 @@ def run(scenario, seed, threads):
         }
 
 
-def timed(scenario, seed, threads, repeat):
-    """`run` `repeat` times: the first run's result with the median wall time."""
-    runs = [run(scenario, seed, threads) for _ in range(repeat)]
+def summary(runs):
+    """The first run's result with the median wall time of all and their largest RSS."""
     assert all(r["q"] == runs[0]["q"] for r in runs), "same seed, different path"
     r = dict(runs[0])
     r["wall"] = statistics.median(x["wall"] for x in runs)
     r["rss_mb"] = max(x["rss_mb"] for x in runs)
     return r
+
+
+def timed_pair(scenario, seed, repeat):
+    """`repeat` runs with 2 threads and `repeat` with 1, interleaved (2, 1, 2, 1, ...) so
+    that a drift of the machine's speed touches both alike; their `summary`s."""
+    two, one = [], []
+    for _ in range(repeat):
+        two.append(run(scenario, seed, 2))
+        one.append(run(scenario, seed, 1))
+    return summary(two), summary(one)
 
 
 WORK = re.compile(r"work: serial ([0-9.]+) ms \+ parallel ([0-9.]+) ms .*critical path ([0-9.]+) ms"
@@ -116,11 +126,11 @@ def profiled(scenario, seed, threads):
         return cpu, serial, par, crit - serial, lpt - serial
 
 
-def profile_table(seeds):
+def profile_table(cases, seeds):
     print()
     print("| environment | 1 thr CPU ms | parallel ms | serial ms (in planner) | ideal 2thr/1thr | observed critical path 2thr/1thr |")
     print("|---|---|---|---|---|---|")
-    for name, _ in CASES:
+    for name, _ in cases:
         scen = ROOT / "scenarios" / "thesis" / f"{name}.toml"
         t1 = s_in = p1 = l1 = c2 = 0.0
         for s in range(seeds):
@@ -143,22 +153,26 @@ def main():
     ap.add_argument("--profile", action="store_true",
                     help="also the CPU-time (Amdahl) estimate of the 2-thread ratio")
     ap.add_argument("--profile-only", action="store_true", help="only that table")
-    ap.add_argument("--repeat", type=int, default=3,
+    ap.add_argument("--repeat", type=int, default=5,
                     help="runs per seed and thread count; their median wall time counts")
     ap.add_argument("--cases", help="comma-separated environments (default: all)")
     args = ap.parse_args()
+    cases = [c for c in CASES if not args.cases or c[0] in args.cases.split(",")]
     if args.profile_only:
-        profile_table(args.seeds)
+        profile_table(cases, args.seeds)
         return
     print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | peak RSS MB | same result 1/2 thr |")
     print("|---|---|---|---|---|---|---|---|---|")
-    cases = [c for c in CASES if not args.cases or c[0] in args.cases.split(",")]
+    # Untimed warm-up: the first processes after a build page the binary and the font in.
+    for t in (2, 1):
+        run(ROOT / "scenarios" / "thesis" / f"{cases[0][0]}.toml", 0, t)
     for name, bar in cases:
         scen = ROOT / "scenarios" / "thesis" / f"{name}.toml"
         two, one = [], []
         for s in range(args.seeds):
-            two.append(timed(scen, s, 2, args.repeat))
-            one.append(timed(scen, s, 1, args.repeat))
+            a, b = timed_pair(scen, s, args.repeat)
+            two.append(a)
+            one.append(b)
         ds = [r["d_s"] for r in two]
         med = statistics.median(ds)
         w2 = [r["wall"] for r in two]
@@ -170,7 +184,7 @@ def main():
               f"| {sum(w2) / sum(w1):.2f} | {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
         sys.stdout.flush()
     if args.profile:
-        profile_table(args.seeds)
+        profile_table(cases, args.seeds)
 
 
 if __name__ == "__main__":

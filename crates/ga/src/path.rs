@@ -1070,8 +1070,9 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, stop: &dyn
     let mut task_times = Vec::new();
     let (mut n_memo, mut n_fresh, mut n_skip_smooth, mut n_skip_h, mut n_acc) = (0, 0, 0, 0, 0);
     let mut todo: Vec<usize> = Vec::with_capacity(kn / 2 + 1);
+    let mut order: Vec<usize> = Vec::with_capacity(kn / 2 + 1);
     // One slot per configuration for the move computed in the current half-sweep.
-    let slots: Vec<Mutex<Option<(Move, (usize, f64))>>> =
+    let slots: Vec<Mutex<Option<(Move, profile::TaskTime)>>> =
         (0..kn).map(|_| Mutex::new(None)).collect();
     // The sweeps' half-sweeps on one team: its helpers stay between them.
     with_team(|team| {
@@ -1099,8 +1100,18 @@ fn relax(adj: &Adjacency, configs: &mut Vec<Vec<f64>>, sweeps: usize, stop: &dyn
                     }
                     true
                 }));
-                team.run(todo.len(), &|j, member| {
-                    let k = todo[j];
+                // Items that must compute a fresh gradient (seven forward kinematics more
+                // than the others) first, so that the region does not end waiting for one.
+                order.clear();
+                let memo_valid = |k: usize| {
+                    memo[k]
+                        .as_ref()
+                        .is_some_and(|(kk, _)| *kk == key(&version, k))
+                };
+                order.extend(todo.iter().copied().filter(|&k| !memo_valid(k)));
+                order.extend(todo.iter().copied().filter(|&k| memo_valid(k)));
+                team.run(order.len(), &|j, member| {
+                    let k = order[j];
                     let t = if prof { profile::thread_cpu() } else { 0.0 };
                     let mut rw = workspaces[member].lock().unwrap_or_else(|e| e.into_inner());
                     let cached = memo[k]

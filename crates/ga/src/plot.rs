@@ -117,10 +117,16 @@ macro_rules! render {
                 $draw(&root)?;
                 root.present()?;
             } else {
-                let root = BitMapBackend::new(path, $size).into_drawing_area();
-                root.fill(&WHITE)?;
-                $draw(&root)?;
-                root.present()?;
+                // Drawn into a white buffer (filling through the backend costs a few
+                // milliseconds per megapixel), then encoded.
+                let (w, h) = $size;
+                let mut rgb = vec![255u8; w as usize * h as usize * 3];
+                {
+                    let root = BitMapBackend::with_buffer(&mut rgb, $size).into_drawing_area();
+                    $draw(&root)?;
+                    root.present()?;
+                }
+                write_png(path, &rgb, w, h)?;
             }
             Ok(())
         })();
@@ -129,6 +135,22 @@ macro_rules! render {
             message: format!("plotting failed: {e}"),
         })
     }};
+}
+
+/// Writes an 8-bit RGB image as PNG: fast deflate after the Paeth filter, which on plots
+/// (flat areas, thin lines) gives files as small as the adaptive filter (that tries all five
+/// filters on every row) in less time.
+fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> DrawResult {
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    use image::ImageEncoder;
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    PngEncoder::new_with_quality(file, CompressionType::Fast, FilterType::Paeth).write_image(
+        rgb,
+        w,
+        h,
+        image::ColorType::Rgb8,
+    )?;
+    Ok(())
 }
 
 /// Colour of joint `i` (a ten-colour qualitative palette, repeated).

@@ -19,6 +19,9 @@ struct Island<P: Problem> {
     rng: GaRng,
     /// Best objective after initialisation (entry 0) and after each generation.
     history: Vec<f64>,
+    /// Wall time of this island's last parallel task, seconds: the next region hands out
+    /// the islands longest first (which thread runs an island does not change its result).
+    last_wall: f64,
 }
 
 /// Several steady-state populations ("islands", GAlib demes) of one problem. Each island has
@@ -55,6 +58,7 @@ impl<'p, P: Problem> IslandModel<'p, P> {
                     ws: problem.workspace(),
                     rng,
                     history: Vec::with_capacity(params.max_generations.min(1 << 16) as usize + 1),
+                    last_wall: 0.0,
                 }
             })
             .collect();
@@ -219,12 +223,18 @@ fn run_islands<P: Problem, R: Send>(
 ) -> Vec<R> {
     let prof = profile::enabled();
     let wall = Instant::now();
-    let slots: Vec<Mutex<(&mut Island<P>, Option<(R, (usize, f64))>)>> =
-        islands.iter_mut().map(|i| Mutex::new((i, None))).collect();
-    team.run(slots.len(), &|i, member| {
-        let mut slot = slots[i].lock().unwrap_or_else(|e| e.into_inner());
+    // Longest first (by the last region's wall times; ties in island order), so that the
+    // region does not end with one thread waiting for a long island.
+    let mut order: Vec<usize> = (0..islands.len()).collect();
+    order.sort_by(|&a, &b| islands[b].last_wall.total_cmp(&islands[a].last_wall));
+    type Slot<'i, P, R> = Mutex<(&'i mut Island<P>, Option<(R, profile::TaskTime)>)>;
+    let slots: Vec<Slot<P, R>> = islands.iter_mut().map(|i| Mutex::new((i, None))).collect();
+    team.run(slots.len(), &|j, member| {
+        let mut slot = slots[order[j]].lock().unwrap_or_else(|e| e.into_inner());
         let t = if prof { profile::thread_cpu() } else { 0.0 };
+        let w = Instant::now();
         let r = f(&mut *slot.0);
+        slot.0.last_wall = w.elapsed().as_secs_f64();
         let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
         slot.1 = Some((r, (member, dt)));
     });

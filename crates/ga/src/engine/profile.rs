@@ -10,6 +10,9 @@ use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
+/// (member of the team that ran a task, its thread CPU time in seconds).
+pub type TaskTime = (usize, f64);
+
 static STATE: AtomicU8 = AtomicU8::new(0); // 0 unknown, 1 off, 2 on
 
 /// True when `PUMAGA_PROFILE` is set (to anything but "0" or "").

@@ -75,7 +75,7 @@ impl Shared {
         let mut spins = 0u32;
         while !ready() {
             spins += 1;
-            if spins % 64 == 0 {
+            if spins.is_multiple_of(64) {
                 if t0.elapsed() > SPIN {
                     let mut g = self.lock.lock().unwrap_or_else(|e| e.into_inner());
                     self.sleepers.fetch_add(1, Ordering::SeqCst);
