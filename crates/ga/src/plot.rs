@@ -96,6 +96,7 @@ pub fn without_text<R>(f: impl FnOnce() -> R) -> R {
 }
 
 type DrawResult = std::result::Result<(), Box<dyn StdError>>;
+type DrawOutcome<T> = std::result::Result<T, Box<dyn StdError>>;
 
 /// Creates the parent folder, picks the backend from the extension (`.svg` → SVG, anything
 /// else → PNG), runs `$draw(&root)` and writes the file; plotting errors become `Error::Io`.
@@ -854,101 +855,203 @@ pub fn plot_scene_3d(
     configs: &[Vec<f64>],
     path: impl AsRef<Path>,
 ) -> Result<()> {
-    if configs.is_empty() {
-        return Err(Error::invalid(
-            "configs",
-            0,
-            "need at least one configuration",
+    let plot = ScenePlot::new(model, scene, configs)?;
+    let path = path.as_ref();
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+    {
+        let (model, robot, cube) = (plot.model, &plot.robot, &plot.cube);
+        return render!(path, SCENE_SIZE, |root| draw_scene(
+            root, model, robot, cube
         ));
     }
-    let mut data = kinematics::Data::new(model);
-    // World points of every configuration, and the tool point.
-    let mut frames: Vec<Vec<Point3<f64>>> = Vec::with_capacity(configs.len());
-    let mut tool: Vec<Point3<f64>> = Vec::with_capacity(configs.len());
-    for (k, q) in configs.iter().enumerate() {
-        pumaga_core::error::check_vector(&format!("configs[{k}]"), q, model.dof())?;
-        kinematics::forward(model, &mut data, q)?;
-        frames.push(data.points.clone());
-        tool.push(kinematics::tool_point(&data));
-    }
-    let n = configs.len();
-    // Which configurations to draw: intermediates first (back), then start and goal.
-    let mut shown: Vec<(usize, RGBAColor, f64)> = Vec::new();
-    if n > 2 {
-        let m = (n - 2).min(5);
-        for j in 0..m {
-            let k = 1 + ((j + 1) * (n - 1)) / (m + 1);
-            let k = k.clamp(1, n - 2);
-            if shown.iter().any(|s| s.0 == k) {
-                continue;
-            }
-            // Fading: light near the start, darker towards the goal.
-            let f = (j + 1) as f64 / (m + 1) as f64;
-            let g = (200.0 - 90.0 * f) as u8;
-            shown.push((k, RGBColor(g, g, g).mix(0.55), 0.8));
+    plot.write_png(path, || plot.draw_top_view())
+}
+
+/// The figure of [`plot_scene_3d`], prepared for drawing in two parts: the top view (the
+/// right half) on its own, so that another thread can draw it, and the rest with the PNG
+/// file ([`ScenePlot::write_png`]). [`plot_scene_3d`] draws its PNG this way too, so the
+/// file does not depend on the thread that drew the top view.
+pub struct ScenePlot<'m> {
+    model: &'m Model,
+    robot: RobotDrawing,
+    cube: Cube,
+}
+
+/// The top view of a [`ScenePlot`], drawn (RGB, 8 bits, `w` × `h` pixels at `(x, y)` of
+/// the figure).
+pub struct ViewPixels {
+    rgb: Vec<u8>,
+    x: u32,
+    y: u32,
+    w: u32,
+    h: u32,
+}
+
+impl<'m> ScenePlot<'m> {
+    /// Prepares the figure of `configs` (errors as [`plot_scene_3d`]).
+    pub fn new(model: &'m Model, scene: &Scene, configs: &[Vec<f64>]) -> Result<Self> {
+        if configs.is_empty() {
+            return Err(Error::invalid(
+                "configs",
+                0,
+                "need at least one configuration",
+            ));
         }
-    }
-    shown.push((0, START_COLOR.mix(0.85), 1.0));
-    if n > 1 {
-        shown.push((n - 1, GOAL_COLOR.mix(0.85), 1.0));
+        let mut data = kinematics::Data::new(model);
+        // World points of every configuration, and the tool point.
+        let mut frames: Vec<Vec<Point3<f64>>> = Vec::with_capacity(configs.len());
+        let mut tool: Vec<Point3<f64>> = Vec::with_capacity(configs.len());
+        for (k, q) in configs.iter().enumerate() {
+            pumaga_core::error::check_vector(&format!("configs[{k}]"), q, model.dof())?;
+            kinematics::forward(model, &mut data, q)?;
+            frames.push(data.points.clone());
+            tool.push(kinematics::tool_point(&data));
+        }
+        let n = configs.len();
+        // Which configurations to draw: intermediates first (back), then start and goal.
+        let mut shown: Vec<(usize, RGBAColor, f64)> = Vec::new();
+        if n > 2 {
+            let m = (n - 2).min(5);
+            for j in 0..m {
+                let k = 1 + ((j + 1) * (n - 1)) / (m + 1);
+                let k = k.clamp(1, n - 2);
+                if shown.iter().any(|s| s.0 == k) {
+                    continue;
+                }
+                // Fading: light near the start, darker towards the goal.
+                let f = (j + 1) as f64 / (m + 1) as f64;
+                let g = (200.0 - 90.0 * f) as u8;
+                shown.push((k, RGBColor(g, g, g).mix(0.55), 0.8));
+            }
+        }
+        shown.push((0, START_COLOR.mix(0.85), 1.0));
+        if n > 1 {
+            shown.push((n - 1, GOAL_COLOR.mix(0.85), 1.0));
+        }
+
+        let mut strokes = Vec::new();
+        let mut fills = Vec::new();
+        for o in scene.obstacles() {
+            obstacle_wireframe(o, &mut strokes, &mut fills);
+        }
+
+        // Bounding cube of everything drawn (the base origin included).
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        let mut grow = |p: &Point3<f64>, r: f64| {
+            for a in 0..3 {
+                if p[a].is_finite() {
+                    lo[a] = lo[a].min(p[a] - r);
+                    hi[a] = hi[a].max(p[a] + r);
+                }
+            }
+        };
+        grow(&Point3::from(model.base.translation.vector), 0.0);
+        for pts in &frames {
+            for seg in &model.segments {
+                grow(&pts[seg.a], seg.radius);
+                grow(&pts[seg.b], seg.radius);
+            }
+            for p in pts {
+                grow(p, 0.0);
+            }
+        }
+        for p in &tool {
+            grow(p, 0.0);
+        }
+        for s in &strokes {
+            for p in &s.pts {
+                grow(p, 0.0);
+            }
+        }
+        for f in &fills {
+            for p in &f.pts {
+                grow(p, 0.0);
+            }
+        }
+        let center = (lo + hi) / 2.0;
+        let half = ((hi - lo).max() / 2.0).max(0.05) * 1.08;
+        let cube = Cube {
+            lo: center - Vector3::repeat(half),
+            hi: center + Vector3::repeat(half),
+        };
+        Ok(ScenePlot {
+            model,
+            robot: RobotDrawing {
+                frames,
+                tool,
+                shown,
+                strokes,
+                fills,
+            },
+            cube,
+        })
     }
 
-    let mut strokes = Vec::new();
-    let mut fills = Vec::new();
-    for o in scene.obstacles() {
-        obstacle_wireframe(o, &mut strokes, &mut fills);
+    /// Where view `k` (0 oblique, 1 top) lies in the figure: the layout of the title and
+    /// legend, computed on a drawing that keeps nothing.
+    fn view_rect(&self, k: usize) -> DrawOutcome<(u32, u32, u32, u32)> {
+        let mut svg = String::new();
+        let root = SVGBackend::with_string(&mut svg, SCENE_SIZE).into_drawing_area();
+        let views = draw_scene_header(&root, self.model, &self.robot)?;
+        let (x, y) = views[k].get_base_pixel();
+        let (w, h) = views[k].dim_in_pixel();
+        Ok((x.max(0) as u32, y.max(0) as u32, w, h))
     }
 
-    // Bounding cube of everything drawn (the base origin included).
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    let mut grow = |p: &Point3<f64>, r: f64| {
-        for a in 0..3 {
-            if p[a].is_finite() {
-                lo[a] = lo[a].min(p[a] - r);
-                hi[a] = hi[a].max(p[a] + r);
+    /// Draws the top view alone (may run on another thread than [`ScenePlot::write_png`]).
+    pub fn draw_top_view(&self) -> Result<ViewPixels> {
+        let res: DrawOutcome<ViewPixels> = (|| {
+            let (x, y, w, h) = self.view_rect(1)?;
+            let mut rgb = vec![255u8; w as usize * h as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+                draw_scene_view(&root, self.model, &self.robot, &self.cube, 1)?;
+                root.present()?;
             }
-        }
-    };
-    grow(&Point3::from(model.base.translation.vector), 0.0);
-    for pts in &frames {
-        for seg in &model.segments {
-            grow(&pts[seg.a], seg.radius);
-            grow(&pts[seg.b], seg.radius);
-        }
-        for p in pts {
-            grow(p, 0.0);
-        }
+            Ok(ViewPixels { rgb, x, y, w, h })
+        })();
+        res.map_err(|e| Error::Io {
+            path: "scene top view".into(),
+            message: format!("plotting failed: {e}"),
+        })
     }
-    for p in &tool {
-        grow(p, 0.0);
+
+    /// Draws the title, legend and oblique view, places the top view that `top` returns
+    /// and writes the figure to `path` as PNG.
+    pub fn write_png(&self, path: &Path, top: impl FnOnce() -> Result<ViewPixels>) -> Result<()> {
+        let res: DrawResult = (|| {
+            if let Some(dir) = path.parent() {
+                if !dir.as_os_str().is_empty() {
+                    std::fs::create_dir_all(dir)?;
+                }
+            }
+            let (w, h) = SCENE_SIZE;
+            let mut rgb = vec![255u8; w as usize * h as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, SCENE_SIZE).into_drawing_area();
+                let views = draw_scene_header(&root, self.model, &self.robot)?;
+                draw_scene_view(&views[0], self.model, &self.robot, &self.cube, 0)?;
+                root.present()?;
+            }
+            let v = top()?;
+            if v.x + v.w > w || v.y + v.h > h || v.rgb.len() != v.w as usize * v.h as usize * 3 {
+                return Err("top view does not fit the figure".into());
+            }
+            let row = v.w as usize * 3;
+            for (j, src) in v.rgb.chunks_exact(row).enumerate() {
+                let at = ((v.y as usize + j) * w as usize + v.x as usize) * 3;
+                rgb[at..at + row].copy_from_slice(src);
+            }
+            write_png(path, &rgb, w, h)
+        })();
+        res.map_err(|e| Error::Io {
+            path: path.display().to_string(),
+            message: format!("plotting failed: {e}"),
+        })
     }
-    for s in &strokes {
-        for p in &s.pts {
-            grow(p, 0.0);
-        }
-    }
-    for f in &fills {
-        for p in &f.pts {
-            grow(p, 0.0);
-        }
-    }
-    let center = (lo + hi) / 2.0;
-    let half = ((hi - lo).max() / 2.0).max(0.05) * 1.08;
-    let cube = Cube {
-        lo: center - Vector3::repeat(half),
-        hi: center + Vector3::repeat(half),
-    };
-    let robot = RobotDrawing {
-        frames,
-        tool,
-        shown,
-        strokes,
-        fills,
-    };
-    render!(path.as_ref(), SCENE_SIZE, |root| draw_scene(
-        root, model, &robot, &cube
-    ))
 }
 
 struct Cube {
@@ -971,6 +1074,44 @@ fn draw_scene<DB: DrawingBackend>(
     r: &RobotDrawing,
     cube: &Cube,
 ) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let views = draw_scene_header(root, model, r)?;
+    for (k, area) in views.iter().enumerate() {
+        draw_scene_view(area, model, r, cube, k)?;
+    }
+    Ok(())
+}
+
+/// (title, yaw, pitch, scale) of the scene's two views in plotters' projection (its Y axis
+/// is vertical).
+const SCENE_VIEWS: [(&str, f64, f64, f64); 2] = [
+    ("oblique view", 0.75, 0.45, 0.8),
+    ("top view (from +z)", 0.0, std::f64::consts::FRAC_PI_2, 0.95),
+];
+
+/// View `k` of [`SCENE_VIEWS`] in `area`.
+fn draw_scene_view<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    model: &Model,
+    r: &RobotDrawing,
+    cube: &Cube,
+    k: usize,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (title, yaw, pitch, scale) = SCENE_VIEWS[k];
+    draw_view(area, model, r, cube, title, yaw, pitch, scale, k == 1)
+}
+
+/// The scene's title and legend; returns the areas of its two views.
+fn draw_scene_header<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    model: &Model,
+    r: &RobotDrawing,
+) -> DrawOutcome<Vec<DrawingArea<DB, Shift>>>
 where
     DB::ErrorType: 'static,
 {
@@ -1004,16 +1145,7 @@ where
         ));
     }
     draw_legend_strip(&legend, &entries)?;
-    let views = body.split_evenly((1, 2));
-    // (title, yaw, pitch, scale) of plotters' projection (its Y axis is vertical).
-    let specs = [
-        ("oblique view", 0.75, 0.45, 0.8),
-        ("top view (from +z)", 0.0, std::f64::consts::FRAC_PI_2, 0.95),
-    ];
-    for (k, (area, (title, yaw, pitch, scale))) in views.iter().zip(specs).enumerate() {
-        draw_view(area, model, r, cube, title, yaw, pitch, scale, k == 1)?;
-    }
-    Ok(())
+    Ok(body.split_evenly((1, 2)))
 }
 
 #[allow(clippy::too_many_arguments)]

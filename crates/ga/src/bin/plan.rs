@@ -138,9 +138,11 @@ fn run(
     Ok((result, samples))
 }
 
-/// Plots of the result (a plot that cannot be drawn is a warning, not a failure). The three
-/// plots are independent, so they are drawn in parallel (rayon): on a sub-second plan the
-/// drawing would otherwise be a large serial part of the run.
+/// Plots of the result (a plot that cannot be drawn is a warning, not a failure). With more
+/// than one thread they are drawn on two: on a sub-second plan the drawing would otherwise be
+/// a large serial part of the run. The scene, the largest, is split: a second thread draws
+/// its top view, then the two other plots, while this one draws the rest of the scene and
+/// encodes it.
 fn write_plots(
     cli: &Cli,
     scenario: &Scenario,
@@ -151,14 +153,7 @@ fn write_plots(
     if result.q.is_empty() {
         return Vec::new();
     }
-    let scene = || {
-        plot::plot_scene_3d(
-            &problem.model,
-            &problem.scene,
-            &result.q,
-            cli.out.join("scene.png"),
-        )
-    };
+    let scene_path = cli.out.join("scene.png");
     let profiles = || match samples {
         Some(s) => plot::plot_joint_profiles(s, &problem.limits, cli.out.join("profiles.png")),
         None => plot::plot_path_profile(&result.q, cli.out.join("profiles.png")),
@@ -178,8 +173,49 @@ fn write_plots(
             label,
         ))
     };
-    let (scene, (profiles, convergence)) =
-        rayon::join(scene, || rayon::join(profiles, convergence));
+    let (scene, profiles, convergence) =
+        match plot::ScenePlot::new(&problem.model, &problem.scene, &result.q) {
+            Err(e) => (Err(e), profiles(), convergence()),
+            Ok(plot) if rayon::current_num_threads() > 1 => {
+                // Two threads: the second draws the scene's top view first (the other half
+                // of the scene is drawn here, then encoded), then the two other plots.
+                let text = plot::text_available();
+                std::thread::scope(|s| {
+                    let (tx, rx) = std::sync::mpsc::channel();
+                    let plot = &plot;
+                    let other = s.spawn(move || {
+                        let work = || {
+                            let _ = tx.send(plot.draw_top_view());
+                            (profiles(), convergence())
+                        };
+                        if text {
+                            work()
+                        } else {
+                            plot::without_text(work)
+                        }
+                    });
+                    let scene = plot.write_png(&scene_path, || {
+                        rx.recv().unwrap_or_else(|_| plot.draw_top_view())
+                    });
+                    match other.join() {
+                        Ok((p, c)) => (scene, p, c),
+                        Err(_) => (
+                            scene,
+                            Err(pumaga_core::Error::Io {
+                                path: "profiles.png".into(),
+                                message: "plotting thread panicked".into(),
+                            }),
+                            None,
+                        ),
+                    }
+                })
+            }
+            Ok(plot) => (
+                plot.write_png(&scene_path, || plot.draw_top_view()),
+                profiles(),
+                convergence(),
+            ),
+        };
     let mut written = Vec::new();
     let drawn = [
         ("scene.png", Some(scene)),
