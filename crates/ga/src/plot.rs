@@ -118,8 +118,7 @@ macro_rules! render {
                 $draw(&root)?;
                 root.present()?;
             } else {
-                // Drawn into a white buffer (filling through the backend costs a few
-                // milliseconds per megapixel), then encoded.
+                // Drawn into a white buffer, then encoded by `write_png`.
                 let (w, h) = $size;
                 let mut rgb = vec![255u8; w as usize * h as usize * 3];
                 {
@@ -139,8 +138,8 @@ macro_rules! render {
 }
 
 /// Writes an 8-bit RGB image as PNG: fast deflate after the Paeth filter, which on plots
-/// (flat areas, thin lines) gives files as small as the adaptive filter (that tries all five
-/// filters on every row) in less time.
+/// (flat areas, thin lines) gives files within a few per cent of the adaptive filter's (that
+/// tries all five filters on every row) in less time.
 fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> DrawResult {
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     use image::ImageEncoder;

@@ -256,6 +256,33 @@ fn scene_top_view_keeps_spheres_round() {
 }
 
 #[test]
+fn scene_drawn_in_two_parts_on_two_threads_is_the_same_file() {
+    let sc = scenario("example1_sphere1.toml");
+    let p = &sc.problem;
+    let path = linear_path(&p.start, &p.goal, 12);
+    let dir = out_dir("scene_parts");
+    let (one, two) = (dir.join("one.png"), dir.join("two.png"));
+    plot::plot_scene_3d(&p.model, &p.scene, &path, &one).unwrap();
+    let scene = plot::ScenePlot::new(&p.model, &p.scene, &path).unwrap();
+    std::thread::scope(|s| {
+        let top = s.spawn(|| scene.draw_top_view());
+        scene
+            .write_png(&two, || top.join().expect("top view thread"))
+            .unwrap();
+    });
+    let a = std::fs::read(&one).unwrap();
+    let b = std::fs::read(&two).unwrap();
+    assert!(
+        a == b,
+        "the scene depends on the thread that drew its top view"
+    );
+    // And the top view is really there: the right half is not blank.
+    let img = read_png(&two, plot::SCENE_SIZE);
+    let half = img.width() / 2;
+    assert!(count(&img, half, img.width(), 110, greenish) > 500);
+}
+
+#[test]
 fn scene_with_every_obstacle_type_and_svg() {
     let model = puma560();
     let pose = Pose::from_parts(
