@@ -104,11 +104,7 @@ macro_rules! render {
     ($path:expr, $size:expr, $draw:expr) => {{
         let path: &Path = $path;
         let res: DrawResult = (|| {
-            if let Some(dir) = path.parent() {
-                if !dir.as_os_str().is_empty() {
-                    std::fs::create_dir_all(dir)?;
-                }
-            }
+            create_parent_dir(path)?;
             let svg = path
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
@@ -120,7 +116,7 @@ macro_rules! render {
             } else {
                 // Drawn into a white buffer, then encoded by `write_png`.
                 let (w, h) = $size;
-                let mut rgb = vec![255u8; w as usize * h as usize * 3];
+                let mut rgb = white_rgb($size);
                 {
                     let root = BitMapBackend::with_buffer(&mut rgb, $size).into_drawing_area();
                     $draw(&root)?;
@@ -130,11 +126,29 @@ macro_rules! render {
             }
             Ok(())
         })();
-        res.map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            message: format!("plotting failed: {e}"),
-        })
+        res.map_err(|e| plot_error(&path.display().to_string(), e))
     }};
+}
+
+/// Creates the folder `path` goes into (if it has one).
+fn create_parent_dir(path: &Path) -> std::io::Result<()> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => std::fs::create_dir_all(dir),
+        _ => Ok(()),
+    }
+}
+
+/// A plotting failure as the crate's error.
+fn plot_error(what: &str, e: Box<dyn StdError>) -> Error {
+    Error::Io {
+        path: what.to_string(),
+        message: format!("plotting failed: {e}"),
+    }
+}
+
+/// A white 8-bit RGB image of `(w, h)` pixels.
+fn white_rgb((w, h): (u32, u32)) -> Vec<u8> {
+    vec![255u8; w as usize * h as usize * 3]
 }
 
 /// Writes an 8-bit RGB image as PNG: fast deflate after the Paeth filter, which on plots
@@ -878,12 +892,9 @@ pub struct ScenePlot<'m> {
     cube: Cube,
 }
 
-/// The top view of a [`ScenePlot`], drawn (RGB, 8 bits, `w` × `h` pixels at `(x, y)` of
-/// the figure).
+/// The top view of a [`ScenePlot`], drawn (RGB, 8 bits, `w` × `h` pixels).
 pub struct ViewPixels {
     rgb: Vec<u8>,
-    x: u32,
-    y: u32,
     w: u32,
     h: u32,
 }
@@ -989,67 +1000,59 @@ impl<'m> ScenePlot<'m> {
         })
     }
 
-    /// Where view `k` (0 oblique, 1 top) lies in the figure: the layout of the title and
-    /// legend, computed on a drawing that keeps nothing.
-    fn view_rect(&self, k: usize) -> DrawOutcome<(u32, u32, u32, u32)> {
+    /// Size of the top view in the figure: the layout of the title and legend, computed on
+    /// a drawing that keeps nothing.
+    fn top_view_size(&self) -> DrawOutcome<(u32, u32)> {
         let mut svg = String::new();
         let root = SVGBackend::with_string(&mut svg, SCENE_SIZE).into_drawing_area();
         let views = draw_scene_header(&root, self.model, &self.robot)?;
-        let (x, y) = views[k].get_base_pixel();
-        let (w, h) = views[k].dim_in_pixel();
-        Ok((x.max(0) as u32, y.max(0) as u32, w, h))
+        Ok(views[1].dim_in_pixel())
     }
 
     /// Draws the top view alone (may run on another thread than [`ScenePlot::write_png`]).
     pub fn draw_top_view(&self) -> Result<ViewPixels> {
         let res: DrawOutcome<ViewPixels> = (|| {
-            let (x, y, w, h) = self.view_rect(1)?;
-            let mut rgb = vec![255u8; w as usize * h as usize * 3];
+            let (w, h) = self.top_view_size()?;
+            let mut rgb = white_rgb((w, h));
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
                 draw_scene_view(&root, self.model, &self.robot, &self.cube, 1)?;
                 root.present()?;
             }
-            Ok(ViewPixels { rgb, x, y, w, h })
+            Ok(ViewPixels { rgb, w, h })
         })();
-        res.map_err(|e| Error::Io {
-            path: "scene top view".into(),
-            message: format!("plotting failed: {e}"),
-        })
+        res.map_err(|e| plot_error("scene top view", e))
     }
 
     /// Draws the title, legend and oblique view, places the top view that `top` returns
     /// and writes the figure to `path` as PNG.
     pub fn write_png(&self, path: &Path, top: impl FnOnce() -> Result<ViewPixels>) -> Result<()> {
         let res: DrawResult = (|| {
-            if let Some(dir) = path.parent() {
-                if !dir.as_os_str().is_empty() {
-                    std::fs::create_dir_all(dir)?;
-                }
-            }
+            create_parent_dir(path)?;
             let (w, h) = SCENE_SIZE;
-            let mut rgb = vec![255u8; w as usize * h as usize * 3];
-            {
+            let mut rgb = white_rgb(SCENE_SIZE);
+            // Where the top view goes, and its size.
+            let ((x, y), size) = {
                 let root = BitMapBackend::with_buffer(&mut rgb, SCENE_SIZE).into_drawing_area();
                 let views = draw_scene_header(&root, self.model, &self.robot)?;
                 draw_scene_view(&views[0], self.model, &self.robot, &self.cube, 0)?;
                 root.present()?;
-            }
+                (views[1].get_base_pixel(), views[1].dim_in_pixel())
+            };
             let v = top()?;
-            if v.x + v.w > w || v.y + v.h > h || v.rgb.len() != v.w as usize * v.h as usize * 3 {
+            let (x, y) = (x.max(0) as usize, y.max(0) as usize);
+            if (v.w, v.h) != size || x + v.w as usize > w as usize || y + v.h as usize > h as usize
+            {
                 return Err("top view does not fit the figure".into());
             }
             let row = v.w as usize * 3;
             for (j, src) in v.rgb.chunks_exact(row).enumerate() {
-                let at = ((v.y as usize + j) * w as usize + v.x as usize) * 3;
+                let at = ((y + j) * w as usize + x) * 3;
                 rgb[at..at + row].copy_from_slice(src);
             }
             write_png(path, &rgb, w, h)
         })();
-        res.map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            message: format!("plotting failed: {e}"),
-        })
+        res.map_err(|e| plot_error(&path.display().to_string(), e))
     }
 }
 

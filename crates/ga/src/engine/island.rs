@@ -238,7 +238,7 @@ fn run_islands<P: Problem, R: Send>(
         let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
         slot.1 = Some((r, (member, dt)));
     });
-    let out: Vec<(R, (usize, f64))> = slots
+    let out: Vec<(R, profile::TaskTime)> = slots
         .into_iter()
         .map(|s| {
             s.into_inner()
@@ -248,7 +248,7 @@ fn run_islands<P: Problem, R: Send>(
         })
         .collect();
     if prof {
-        let times: Vec<(usize, f64)> = out.iter().map(|o| o.1).collect();
+        let times: Vec<profile::TaskTime> = out.iter().map(|o| o.1).collect();
         profile::region(phase, wall.elapsed().as_secs_f64(), &times);
     }
     out.into_iter().map(|o| o.0).collect()

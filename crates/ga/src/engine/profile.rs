@@ -134,7 +134,7 @@ pub fn makespan(t: &[f64], k: usize) -> f64 {
 
 /// A parallel region that ran `tasks` (`(thread index, CPU seconds)` of each task, or of
 /// each batch of tasks that one thread ran in a row) in `wall` seconds.
-pub fn region(name: &'static str, wall: f64, tasks: &[(usize, f64)]) {
+pub fn region(name: &'static str, wall: f64, tasks: &[TaskTime]) {
     if !enabled() {
         return;
     }
