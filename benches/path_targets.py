@@ -13,7 +13,14 @@ the whole `plan` process (start, scenario loading, planning, verification, resul
 the PNG plots the CLI draws), timed with perf_counter around the process. Each (seed, thread
 count) runs `--repeat` times (default 5; 2-thread and 1-thread runs interleaved, after an
 untimed warm-up pair) and the median of its wall times counts; all repeats must give the
-identical path. Wall times are only meaningful on an otherwise idle machine; on a virtual
+identical path.
+
+The column `machine bound` is what the machine allows at the time: interleaved with the
+others, two 1-thread processes of the same plan run at once (nothing shared but the machine),
+and half their wall time (until both end) over the 1-thread wall time is the ratio a plan
+split perfectly in two halves would reach. It is 0.5 on a machine whose two cores do not
+slow each other down; on this virtual machine it has read 0.50-0.62, moving with the host's
+load. Wall times are only meaningful on an otherwise idle machine; on a virtual
 machine they also move with the host's load (repeat the table to see by how much).
 `--profile` adds a table that does not depend on the load: each plan runs again with
 `PUMAGA_PROFILE=1` (the planner then reports per phase the thread CPU time of its serial parts
@@ -58,31 +65,39 @@ CASES = [
 ]
 
 
-def run(scenario, seed, threads):
-    """One `plan` process: its wall time (perf_counter around the process) and peak RSS
-    (its own rusage, from wait4)."""
-    with tempfile.TemporaryDirectory() as out, tempfile.TemporaryFile("w+") as so, \
-            tempfile.TemporaryFile("w+") as se:
+def run(scenario, seed, threads, copies=1):
+    """One `plan` process (or `copies` identical ones started together, each with its own
+    output folder): its wall time (perf_counter around the process; with copies, until the
+    last one ends) and peak RSS (its own rusage, from wait4)."""
+    with tempfile.TemporaryDirectory() as out:
         cmd = [str(PLAN), str(scenario), "--method", "path", "--seed", str(seed),
-               "--threads", str(threads), "--out", out, "--quiet", "--json"]
+               "--threads", str(threads), "--quiet", "--json"]
+        outs = [(tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+"))
+                for _ in range(copies)]
         t0 = time.perf_counter()
-        p = subprocess.Popen(cmd, stdout=so, stderr=se, text=True)
-        _, status, usage = os.wait4(p.pid, 0)
+        procs = [subprocess.Popen(cmd + ["--out", f"{out}/{i}"], stdout=so, stderr=se, text=True)
+                 for i, (so, se) in enumerate(outs)]
+        ends = [os.wait4(p.pid, 0) for p in procs]
         wall = time.perf_counter() - t0
-        p.returncode = os.waitstatus_to_exitcode(status)
-        so.seek(0)
-        se.seek(0)
-        if p.returncode not in (0, 3):
-            sys.exit(f"{' '.join(cmd)} failed ({p.returncode}): {se.read()}")
-        r = json.loads(so.read())
-        return {
-            "solved": r["solved"] and r["verification"]["collision_free"],
-            "d_s": r["metrics"]["d_s"],
-            "d_e": r["metrics"]["d_e"],
-            "wall": wall,
-            "rss_mb": usage.ru_maxrss / 1024.0,
-            "q": r["q"],
-        }
+        results = []
+        for p, (_, status, usage), (so, se) in zip(procs, ends, outs):
+            p.returncode = os.waitstatus_to_exitcode(status)
+            so.seek(0)
+            se.seek(0)
+            if p.returncode not in (0, 3):
+                sys.exit(f"{' '.join(cmd)} failed ({p.returncode}): {se.read()}")
+            r = json.loads(so.read())
+            so.close()
+            se.close()
+            results.append({
+                "solved": r["solved"] and r["verification"]["collision_free"],
+                "d_s": r["metrics"]["d_s"],
+                "d_e": r["metrics"]["d_e"],
+                "wall": wall,
+                "rss_mb": usage.ru_maxrss / 1024.0,
+                "q": r["q"],
+            })
+        return results[0]
 
 
 def summary(runs):
@@ -95,13 +110,15 @@ def summary(runs):
 
 
 def timed_pair(scenario, seed, repeat):
-    """`repeat` runs with 2 threads and `repeat` with 1, interleaved (2, 1, 2, 1, ...) so
-    that a drift of the machine's speed touches both alike; their `summary`s."""
-    two, one = [], []
+    """`repeat` runs with 2 threads, `repeat` with 1 and `repeat` of two 1-thread processes
+    at once, interleaved (2, 1, 1+1, 2, 1, 1+1, ...) so that a drift of the machine's speed
+    touches all alike; their `summary`s."""
+    two, one, both = [], [], []
     for _ in range(repeat):
         two.append(run(scenario, seed, 2))
         one.append(run(scenario, seed, 1))
-    return summary(two), summary(one)
+        both.append(run(scenario, seed, 1, copies=2))
+    return summary(two), summary(one), summary(both)
 
 
 WORK = re.compile(r"work: serial ([0-9.]+) ms \+ parallel ([0-9.]+) ms .*critical path ([0-9.]+) ms"
@@ -161,27 +178,30 @@ def main():
     if args.profile_only:
         profile_table(cases, args.seeds)
         return
-    print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | peak RSS MB | same result 1/2 thr |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | machine bound | peak RSS MB | same result 1/2 thr |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     # Untimed warm-up: the first processes after a build page the binary and the font in.
     for t in (2, 1):
         run(ROOT / "scenarios" / "thesis" / f"{cases[0][0]}.toml", 0, t)
     for name, bar in cases:
         scen = ROOT / "scenarios" / "thesis" / f"{name}.toml"
-        two, one = [], []
+        two, one, both = [], [], []
         for s in range(args.seeds):
-            a, b = timed_pair(scen, s, args.repeat)
+            a, b, c = timed_pair(scen, s, args.repeat)
             two.append(a)
             one.append(b)
+            both.append(c)
         ds = [r["d_s"] for r in two]
         med = statistics.median(ds)
         w2 = [r["wall"] for r in two]
         w1 = [r["wall"] for r in one]
-        same = all(a["q"] == b["q"] for a, b in zip(one, two))
+        w11 = [r["wall"] for r in both]
+        same = all(a["q"] == b["q"] == c["q"] for a, b, c in zip(one, two, both))
         solved = all(r["solved"] for r in two + one)
         print(f"| {name} | {med:.4f} ({max(ds):.4f}) | {bar} | {'yes' if med <= bar and solved else 'NO'} "
               f"| {statistics.median(w2):.3f} ({max(w2):.3f}) | {statistics.median(w1):.3f} "
-              f"| {sum(w2) / sum(w1):.2f} | {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
+              f"| {sum(w2) / sum(w1):.2f} | {0.5 * sum(w11) / sum(w1):.2f} "
+              f"| {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
         sys.stdout.flush()
     if args.profile:
         profile_table(cases, args.seeds)
