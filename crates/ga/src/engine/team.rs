@@ -33,7 +33,8 @@ const SPIN: Duration = Duration::from_micros(200);
 /// The work of one region: `f(item, member)`.
 type Work<'a> = dyn Fn(usize, usize) + Sync + 'a;
 
-/// One region's work as published to the helpers (on the caller's stack during [`Team::run`]).
+/// One region's work as published to the helpers (on the caller's stack during
+/// [`Team::run_beside`]).
 struct Job<'a> {
     work: &'a Work<'a>,
 }
@@ -119,7 +120,7 @@ impl Shared {
                 continue;
             }
             // SAFETY: the claim succeeded on the current region's word, so item `next` of
-            // that region is unfinished until this member counts it below; `Team::run`
+            // that region is unfinished until this member counts it below; `Team::run_beside`
             // keeps the region's job alive (and `job` pointing at it) until every item is
             // counted, and publishes `job` before the claim word (SeqCst).
             let job = unsafe { &*self.job.load(Ordering::SeqCst) };
@@ -173,16 +174,31 @@ impl Team<'_> {
     /// the same time (index of a per-member workspace). A panic of `work` is resumed here
     /// once every claimed item is done. Panics if `n > MAX_ITEMS`.
     pub fn run(&self, n: usize, work: &(dyn Fn(usize, usize) + Sync)) {
+        self.run_beside(n, work, || ());
+    }
+
+    /// As [`Team::run`], but the calling thread (member 0) first runs `caller` while the
+    /// helpers claim the items; then it claims the items no helper has claimed (helpers that
+    /// did not show up) and waits for the claimed ones. `caller` need not be `Send` or `Sync`
+    /// (it may hold the caller's `FnMut` callbacks). A panic of `caller` or of `work` is
+    /// resumed once every claimed item is done.
+    pub fn run_beside<R>(
+        &self,
+        n: usize,
+        work: &(dyn Fn(usize, usize) + Sync),
+        caller: impl FnOnce() -> R,
+    ) -> R {
         assert!(
             n <= MAX_ITEMS,
             "team region of {n} items (at most {MAX_ITEMS})"
         );
         let Some(s) = self.shared else {
+            let r = caller();
             (0..n).for_each(|i| work(i, 0));
-            return;
+            return r;
         };
         if n == 0 {
-            return;
+            return caller();
         }
         let job = Job { work };
         let region = self.region.get() + 1;
@@ -193,11 +209,15 @@ impl Team<'_> {
             .store(&job as *const Job as *mut Job<'static>, Ordering::SeqCst);
         s.claim.store(pack(region, n, 0), Ordering::SeqCst);
         s.notify();
+        // Even if `caller` unwinds, `job` must stay alive until every claimed item is done.
+        let r = catch_unwind(AssertUnwindSafe(caller));
         s.work_on(0);
         s.wait_until(|| s.done.load(Ordering::SeqCst) == n);
+        let r = r.unwrap_or_else(|p| resume_unwind(p));
         if let Some(p) = s.panic.lock().unwrap_or_else(|e| e.into_inner()).take() {
             resume_unwind(p);
         }
+        r
     }
 }
 
@@ -329,6 +349,40 @@ mod tests {
         });
         let msg = r.unwrap_err();
         assert_eq!(msg.downcast_ref::<&str>(), Some(&"item 7"));
+    }
+
+    #[test]
+    fn the_caller_runs_its_own_closure_beside_the_helpers() {
+        for threads in [1, 2, 4] {
+            pool(threads).install(|| {
+                with_team(|team| {
+                    let caller = std::thread::current().id();
+                    let hits: Vec<AtomicU32> = (0..3).map(|_| AtomicU32::new(0)).collect();
+                    // Not `Sync`: only the calling thread may touch it.
+                    let local = std::cell::Cell::new(0);
+                    let r = team.run_beside(
+                        3,
+                        &|i, m| {
+                            assert!(m < threads);
+                            hits[i].fetch_add(1, Ordering::Relaxed);
+                        },
+                        || {
+                            assert_eq!(std::thread::current().id(), caller);
+                            local.set(local.get() + 1);
+                            7
+                        },
+                    );
+                    assert_eq!(r, 7);
+                    assert_eq!(local.get(), 1);
+                    assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 1));
+                })
+            });
+        }
+        let r = std::panic::catch_unwind(|| {
+            pool(2)
+                .install(|| with_team(|team| team.run_beside(2, &|_, _| {}, || panic!("caller"))))
+        });
+        assert_eq!(r.unwrap_err().downcast_ref::<&str>(), Some(&"caller"));
     }
 
     #[test]
