@@ -31,10 +31,12 @@ impl<G: Clone> Clone for Individual<G> {
 }
 
 /// Inserts `ind` into the population sorted best first, before any individual with an equal
-/// objective (so that on ties the newest survives and the oldest is removed).
-fn insert_sorted<G>(pop: &mut Vec<Individual<G>>, ind: Individual<G>) {
+/// objective (so that on ties the newest survives and the oldest is removed); returns its
+/// position.
+fn insert_sorted<G>(pop: &mut Vec<Individual<G>>, ind: Individual<G>) -> usize {
     let pos = pop.partition_point(|x| x.objective < ind.objective);
     pop.insert(pos, ind);
+    pos
 }
 
 /// A recycled genome buffer (arbitrary content), or a clone of `template` if none is left.
@@ -67,6 +69,8 @@ pub struct SteadyState<G> {
     selector: Selector,
     evaluations: u64,
     generation: u64,
+    /// Insertions at the front (the best was replaced): see [`SteadyState::best_changes`].
+    best_changes: u64,
 }
 
 impl<G: Clone> Default for SteadyState<G> {
@@ -87,6 +91,7 @@ impl<G: Clone> SteadyState<G> {
             selector: Selector::new(&params),
             evaluations: 0,
             generation: 0,
+            best_changes: 0,
         }
     }
 
@@ -113,6 +118,19 @@ impl<G: Clone> SteadyState<G> {
     /// Generations since the last initialisation.
     pub fn generation(&self) -> u64 {
         self.generation
+    }
+
+    /// A counter that changes whenever the best individual may have been replaced (never
+    /// reset), so that a copy of the best is only refreshed when it changes.
+    pub(crate) fn best_changes(&self) -> u64 {
+        self.best_changes
+    }
+
+    /// Inserts `ind` in order and counts an insertion at the front.
+    fn insert(&mut self, ind: Individual<G>) {
+        if insert_sorted(&mut self.pop, ind) == 0 {
+            self.best_changes += 1;
+        }
     }
 
     fn is_duplicate<P: Problem<Genome = G>>(&self, problem: &P, g: &G) -> bool {
@@ -166,13 +184,10 @@ impl<G: Clone> SteadyState<G> {
                 continue;
             }
             let objective = self.evaluate(problem, ws, &g);
-            insert_sorted(
-                &mut self.pop,
-                Individual {
-                    genome: g,
-                    objective,
-                },
-            );
+            self.insert(Individual {
+                genome: g,
+                objective,
+            });
         }
         let created = self.pop.len();
         if created == 0 {
@@ -188,7 +203,7 @@ impl<G: Clone> SteadyState<G> {
                 genome: take_copy(&mut self.spare, &self.pop[i % created].genome),
                 objective: self.pop[i % created].objective,
             };
-            insert_sorted(&mut self.pop, copy);
+            self.insert(copy);
             i += 1;
         }
         Ok(())
@@ -278,7 +293,9 @@ impl<G: Clone> SteadyState<G> {
             }
         }
         for kid in self.kids.drain(..) {
-            insert_sorted(&mut self.pop, kid);
+            if insert_sorted(&mut self.pop, kid) == 0 {
+                self.best_changes += 1;
+            }
         }
         while self.pop.len() > n {
             if let Some(w) = self.pop.pop() {
@@ -332,13 +349,10 @@ impl<G: Clone> SteadyState<G> {
                 continue;
             }
             let genome = take_copy(&mut self.spare, &m.genome);
-            insert_sorted(
-                &mut self.pop,
-                Individual {
-                    genome,
-                    objective: m.objective,
-                },
-            );
+            self.insert(Individual {
+                genome,
+                objective: m.objective,
+            });
             inserted += 1;
         }
         debug_assert_eq!(self.pop.len(), n);
