@@ -2,6 +2,7 @@
 //! run driver (termination, cancellation, progress).
 
 use super::params::GaParams;
+use super::pipeline;
 use super::profile;
 use super::steady::{Individual, SteadyState};
 use super::team::{with_team, Team};
@@ -13,15 +14,44 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-struct Island<P: Problem> {
-    ga: SteadyState<P::Genome>,
-    ws: P::Workspace,
-    rng: GaRng,
+pub(super) struct Island<P: Problem> {
+    pub(super) ga: SteadyState<P::Genome>,
+    pub(super) ws: P::Workspace,
+    pub(super) rng: GaRng,
     /// Best objective after initialisation (entry 0) and after each generation.
-    history: Vec<f64>,
+    pub(super) history: Vec<f64>,
     /// Wall time of this island's last parallel task, seconds: the next region hands out
     /// the islands longest first (which thread runs an island does not change its result).
     last_wall: f64,
+}
+
+impl<P: Problem> Island<P> {
+    /// Island `i` of a run with `seed`: its workspace and its random stream
+    /// `ChaCha8Rng::seed_from_u64(seed)` with `set_stream(i)`.
+    pub(super) fn new(problem: &P, params: &GaParams, seed: u64, i: usize) -> Self {
+        let mut rng = GaRng::seed_from_u64(seed);
+        rng.set_stream(i as u64);
+        Island {
+            ga: SteadyState::new(),
+            ws: problem.workspace(),
+            rng,
+            history: Vec::with_capacity(params.max_generations.min(1 << 16) as usize + 1),
+            last_wall: 0.0,
+        }
+    }
+}
+
+/// Copies the best `n` of `pop` into `out`, reusing its individuals' storage.
+pub(super) fn fill_outbox<G: Clone>(out: &mut Vec<Individual<G>>, pop: &[Individual<G>], n: usize) {
+    let n = n.min(pop.len());
+    out.truncate(n);
+    for (j, m) in pop[..n].iter().enumerate() {
+        if j < out.len() {
+            out[j].clone_from(m);
+        } else {
+            out.push(m.clone());
+        }
+    }
 }
 
 /// Several steady-state populations ("islands", GAlib demes) of one problem. Each island has
@@ -50,17 +80,7 @@ impl<'p, P: Problem> IslandModel<'p, P> {
     fn new_on(team: &Team, problem: &'p P, params: &GaParams, seed: u64) -> Result<Self> {
         params.validate()?;
         let mut islands: Vec<Island<P>> = (0..params.islands)
-            .map(|i| {
-                let mut rng = GaRng::seed_from_u64(seed);
-                rng.set_stream(i as u64);
-                Island {
-                    ga: SteadyState::new(),
-                    ws: problem.workspace(),
-                    rng,
-                    history: Vec::with_capacity(params.max_generations.min(1 << 16) as usize + 1),
-                    last_wall: 0.0,
-                }
-            })
+            .map(|i| Island::new(problem, params, seed, i))
             .collect();
         let outcomes = run_islands(team, "ga: initial populations", &mut islands, |isl| {
             isl.ga
@@ -190,16 +210,7 @@ impl<'p, P: Problem> IslandModel<'p, P> {
             return;
         }
         for (isl, out) in self.islands.iter().zip(self.outbox.iter_mut()) {
-            let pop = isl.ga.population();
-            let n = n.min(pop.len());
-            out.truncate(n);
-            for (j, m) in pop[..n].iter().enumerate() {
-                if j < out.len() {
-                    out[j].clone_from(m);
-                } else {
-                    out.push(m.clone());
-                }
-            }
+            fill_outbox(out, isl.ga.population(), n);
         }
         for i in 0..k {
             let from = (i + k - 1) % k;
@@ -321,9 +332,12 @@ pub fn run<P: Problem>(problem: &P, params: &GaParams, seed: u64) -> Result<GaRe
 
 type ProgressFn<'a> = Box<dyn FnMut(&Progress) + 'a>;
 
-/// Driver of an island-model run: epochs of `migration_interval` generations run in
-/// parallel, then migration, then the termination tests (in this order: cancellation,
-/// `max_generations`, stall, time budget) and the progress callback, on the calling thread.
+/// Driver of an island-model run (§3.2): epochs of `migration_interval` generations, then
+/// migration, then the termination tests (in this order: cancellation, `max_generations`,
+/// stall, time budget) and the progress callback, on the calling thread. The result is that
+/// of this epoch loop on an [`IslandModel`], but the islands run pipelined, without a barrier
+/// per epoch: each steps as soon as its migrants have arrived, at most one epoch ahead of the
+/// last decided test (see `pipeline.rs`).
 pub struct IslandGa<'a, P: Problem> {
     problem: &'a P,
     params: GaParams,
@@ -400,12 +414,12 @@ impl<'a, P: Problem> IslandGa<'a, P> {
     }
 
     /// A wall-clock deadline: no generation starts after it and the run ends with
-    /// [`Termination::TimeBudget`] at the next epoch boundary (with `params.time_budget`, the
-    /// earlier of the two counts). With `creation = true` the initial population's creations
-    /// also stop at the deadline (a run that then has no individual fails with
-    /// [`Error::NoConvergence`], as when no individual can be created); with `false` the
-    /// initial population is always completed (cheap problems whose initial best is a
-    /// usable answer).
+    /// [`Termination::TimeBudget`] at the last epoch boundary that every island completed
+    /// (with `params.time_budget`, the earlier of the two counts). With `creation = true` the
+    /// initial population's creations also stop at the deadline (a run that then has no
+    /// individual fails with [`Error::NoConvergence`], as when no individual can be created);
+    /// with `false` the initial population is always completed (cheap problems whose initial
+    /// best is a usable answer).
     pub fn deadline(mut self, at: Instant, creation: bool) -> Self {
         self.deadline = Some(at);
         self.creation_deadline = creation;
@@ -418,8 +432,9 @@ impl<'a, P: Problem> IslandGa<'a, P> {
         self
     }
 
-    /// A flag that stops the run when set (checked before every generation of every island
-    /// and after every epoch).
+    /// A flag that stops the run when set (checked before every generation of every island,
+    /// at every epoch boundary and after every progress report). The run then ends at the last
+    /// epoch boundary every island completed, or at the boundary just reported.
     pub fn cancel_flag(mut self, flag: Arc<AtomicBool>) -> Self {
         self.cancel = Some(flag);
         self
@@ -456,15 +471,13 @@ impl<'a, P: Problem> IslandGa<'a, P> {
     }
 
     fn run_inner(&mut self) -> Result<GaResult<P::Genome>> {
-        // One team for the whole run: its helpers stay between the epochs.
+        // One team region for the whole run.
         with_team(|team| self.run_on(team))
     }
 
     fn run_on(&mut self, team: &Team) -> Result<GaResult<P::Genome>> {
         let start = Instant::now();
         let prm = self.params;
-        let mut model = IslandModel::new_on(team, self.problem, &prm, self.seed)?;
-        let k = model.num_islands();
         // A budget too large for a `Duration` is no budget; the deadline, if earlier, counts.
         let budget_end = prm
             .time_budget
@@ -474,78 +487,19 @@ impl<'a, P: Problem> IslandGa<'a, P> {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         };
-        let cancel = self.cancel.clone();
-        let cancelled = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
-        let mut island_best = vec![f64::INFINITY; k];
-        let mut best_so_far = model.best().1.objective;
-        let mut last_improvement = 0u64;
-        let mut report = |model: &IslandModel<P>, island_best: &mut Vec<f64>| {
-            if let Some(f) = self.progress.as_mut() {
-                for (i, b) in island_best.iter_mut().enumerate() {
-                    *b = model.island(i).population()[0].objective;
-                }
-                f(&Progress {
-                    generation: model.generation(),
-                    island_best,
-                    best: model.best().1.objective,
-                    elapsed: start.elapsed(),
-                    evaluations: model.evaluations(),
-                });
-            }
-        };
-        report(&model, &mut island_best);
-        let termination = loop {
-            let g = model.generation();
-            if cancelled() {
-                break Termination::Cancelled;
-            }
-            if g >= prm.max_generations {
-                break Termination::MaxGenerations;
-            }
-            if prm
-                .stall_generations
-                .is_some_and(|s| g - last_improvement >= s)
-            {
-                break Termination::Stalled;
-            }
-            if deadline.is_some_and(|d| Instant::now() >= d) {
-                break Termination::TimeBudget;
-            }
-            let epoch = prm.migration_interval.min(prm.max_generations - g);
-            model.evolve_on(team, epoch, cancel.as_deref(), deadline);
-            if !cancelled() {
-                let _s = profile::span("ga: migration");
-                model.migrate();
-            }
-            for gen in g + 1..=model.generation() {
-                let b = (0..k)
-                    .map(|i| model.island_history(i)[gen as usize])
-                    .fold(f64::INFINITY, f64::min);
-                if b < best_so_far - prm.stall_tolerance {
-                    best_so_far = b;
-                    last_improvement = gen;
-                }
-            }
-            report(&model, &mut island_best);
-        };
-        let generations = model.generation();
-        let history = (0..=generations as usize)
-            .map(|g| (0..k).map(|i| model.island_history(i)[g]).collect())
-            .collect();
-        let island_best: Vec<_> = (0..k)
-            .map(|i| model.island(i).population()[0].clone())
-            .collect();
-        let (best_island, best) = model.best();
-        Ok(GaResult {
-            best: best.genome.clone(),
-            best_objective: best.objective,
-            best_island,
-            island_best,
-            history,
-            generations,
-            termination,
-            evaluations: model.evaluations(),
-            elapsed: start.elapsed(),
-        })
+        let progress = self
+            .progress
+            .as_mut()
+            .map(|f| &mut **f as &mut dyn FnMut(&Progress));
+        pipeline::run(
+            team,
+            self.problem,
+            &prm,
+            self.seed,
+            self.cancel.as_deref(),
+            deadline,
+            progress,
+            start,
+        )
     }
 }

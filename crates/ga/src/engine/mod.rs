@@ -14,11 +14,13 @@
 //!
 //! Objectives are MINIMISED; `f64::INFINITY` marks an infeasible individual (NaN is treated
 //! as `+∞`). For a given seed the result is bit-identical whatever the number of rayon
-//! threads, as long as the run ends by generation count, stall or cancellation set between
-//! epochs (a time budget makes the result depend on the speed of the machine).
+//! threads, as long as the run ends by generation count, stall or cancellation set in the
+//! progress callback (a time budget, or a cancellation from another thread, makes the result
+//! depend on timing).
 
 mod island;
 mod params;
+mod pipeline;
 pub mod profile;
 mod select;
 mod steady;
