@@ -3,15 +3,16 @@
 use proptest::prelude::*;
 use pumaga_core::Error;
 use pumaga_ga::engine::{
-    run, GaParams, GaRng, IslandGa, IslandModel, Offspring, Problem, Scaling, Selection, Selector,
-    SteadyState, Termination,
+    run, GaParams, GaResult, GaRng, IslandGa, IslandModel, Offspring, Problem, Scaling, Selection,
+    Selector, SteadyState, Termination,
 };
 use rand::{Rng, SeedableRng};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::fmt::Debug;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 // ---------------------------------------------------------------- allocation counter
 struct Counting;
@@ -1026,6 +1027,539 @@ fn max_generations_with_uneven_epochs() {
     // not mutated are not re-evaluated).
     assert!(res.evaluations <= 4 * 30 + 10 * 4 * 6);
     assert!(res.evaluations > 4 * 30 + 10 * 4 * 3);
+}
+
+// ---------------------------------------------------------------- pipelined driver
+
+/// A progress report: (generation, island bests, best, evaluations).
+type Report = (u64, Vec<f64>, f64, u64);
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+}
+
+/// The driver's epoch loop written with the public `IslandModel` API (no cancellation, no
+/// deadline): what the pipelined `IslandGa::run` must reproduce bit for bit, with the
+/// progress reports it must make.
+fn reference<P: Problem>(
+    problem: &P,
+    params: &GaParams,
+    seed: u64,
+) -> (GaResult<P::Genome>, Vec<Report>) {
+    let mut model = IslandModel::new(problem, params, seed).unwrap();
+    let k = model.num_islands();
+    let report = |model: &IslandModel<P>, reports: &mut Vec<Report>| {
+        let islands = (0..k)
+            .map(|i| model.island(i).population()[0].objective)
+            .collect();
+        let best = model.best().1.objective;
+        reports.push((model.generation(), islands, best, model.evaluations()));
+    };
+    let mut reports = Vec::new();
+    report(&model, &mut reports);
+    let mut best_so_far = model.best().1.objective;
+    let mut last_improvement = 0;
+    let termination = loop {
+        let g = model.generation();
+        if g >= params.max_generations {
+            break Termination::MaxGenerations;
+        }
+        if params
+            .stall_generations
+            .is_some_and(|s| g - last_improvement >= s)
+        {
+            break Termination::Stalled;
+        }
+        let epoch = params.migration_interval.min(params.max_generations - g);
+        assert_eq!(model.evolve(epoch, None), epoch);
+        model.migrate();
+        for gen in g + 1..=model.generation() {
+            let b = (0..k)
+                .map(|i| model.island_history(i)[gen as usize])
+                .fold(f64::INFINITY, f64::min);
+            if b < best_so_far - params.stall_tolerance {
+                best_so_far = b;
+                last_improvement = gen;
+            }
+        }
+        report(&model, &mut reports);
+    };
+    let generations = model.generation();
+    let history = (0..=generations as usize)
+        .map(|g| (0..k).map(|i| model.island_history(i)[g]).collect())
+        .collect();
+    let island_best = (0..k)
+        .map(|i| model.island(i).population()[0].clone())
+        .collect();
+    let (best_island, best) = model.best();
+    let res = GaResult {
+        best: best.genome.clone(),
+        best_objective: best.objective,
+        best_island,
+        island_best,
+        history,
+        generations,
+        termination,
+        evaluations: model.evaluations(),
+        elapsed: Duration::ZERO,
+    };
+    (res, reports)
+}
+
+/// Every field but `elapsed` identical, floats bit for bit (`{:?}` prints the shortest
+/// representation that reads back to the same bits, and tells −0 from +0).
+fn assert_same_run<G: Debug>(a: &GaResult<G>, b: &GaResult<G>, what: &str) {
+    assert_eq!(a.termination, b.termination, "{what}");
+    assert_eq!(a.generations, b.generations, "{what}");
+    assert_eq!(a.evaluations, b.evaluations, "{what}");
+    let show = |r: &GaResult<G>| {
+        format!(
+            "{:?} {:?} {} {:?} {:?}",
+            r.best, r.best_objective, r.best_island, r.island_best, r.history
+        )
+    };
+    assert_eq!(show(a), show(b), "{what}");
+}
+
+fn assert_same_reports(a: &[Report], b: &[Report], what: &str) {
+    assert_eq!(format!("{a:?}"), format!("{b:?}"), "{what}");
+}
+
+/// Runs the pipelined driver on pools of 1, 2 and 4 threads and checks result and progress
+/// reports (made on the calling thread) against the reference loop.
+fn check_against_reference<P: Problem>(problem: &P, params: &GaParams, seeds: &[u64], what: &str)
+where
+    P::Genome: Debug,
+{
+    for &seed in seeds {
+        let (want, want_reports) = reference(problem, params, seed);
+        for threads in [1, 2, 4] {
+            let what = format!("{what}, seed {seed}, {threads} threads");
+            let (got, reports) = pool(threads).install(|| {
+                let caller = std::thread::current().id();
+                let mut reports = Vec::new();
+                let got = IslandGa::new(problem, *params)
+                    .seed(seed)
+                    .on_progress(|p| {
+                        assert_eq!(
+                            std::thread::current().id(),
+                            caller,
+                            "progress off the caller"
+                        );
+                        let b = (p.generation, p.island_best.to_vec(), p.best, p.evaluations);
+                        reports.push(b);
+                    })
+                    .run()
+                    .unwrap();
+                (got, reports)
+            });
+            assert_same_run(&got, &want, &what);
+            assert_same_reports(&reports, &want_reports, &what);
+            // Without a progress callback too.
+            let plain = pool(threads).install(|| run(problem, params, seed).unwrap());
+            assert_same_run(&plain, &want, &what);
+        }
+    }
+}
+
+#[test]
+fn pipelined_run_equals_the_epoch_loop() {
+    let sphere = Sphere { dim: 6 };
+    // 4 islands, migration after every generation, a stall long before max_generations.
+    let stalling = GaParams {
+        max_generations: 400,
+        stall_generations: Some(6),
+        stall_tolerance: 1e-2,
+        ..sphere_params()
+    };
+    for seed in 0..3 {
+        let (r, _) = reference(&sphere, &stalling, seed);
+        assert_eq!(r.termination, Termination::Stalled, "seed {seed}");
+        assert!(r.generations < 400);
+    }
+    check_against_reference(
+        &sphere,
+        &stalling,
+        &[0, 1, 2],
+        "4 islands, interval 1, stall",
+    );
+    // 3 islands, epochs of 3, max_generations not a multiple of 3.
+    let uneven = GaParams {
+        islands: 3,
+        migration_interval: 3,
+        max_generations: 50,
+        migration_count: 2,
+        ..sphere_params()
+    };
+    check_against_reference(&sphere, &uneven, &[0, 7], "3 islands, interval 3, max 50");
+    // Epochs of 3 with a stall of 7 generations (decided at an epoch boundary).
+    let uneven_stall = GaParams {
+        max_generations: 1000,
+        stall_generations: Some(7),
+        stall_tolerance: 1e-3,
+        ..uneven
+    };
+    for seed in [3, 4] {
+        let (r, _) = reference(&sphere, &uneven_stall, seed);
+        assert_eq!(r.termination, Termination::Stalled, "seed {seed}");
+    }
+    check_against_reference(
+        &sphere,
+        &uneven_stall,
+        &[3, 4],
+        "3 islands, interval 3, stall",
+    );
+    // One island: no migration.
+    let single = GaParams {
+        islands: 1,
+        migration_interval: 2,
+        max_generations: 25,
+        ..sphere_params()
+    };
+    check_against_reference(&sphere, &single, &[5], "1 island");
+    // Islands but no migrants.
+    let apart = GaParams {
+        migration_count: 0,
+        max_generations: 20,
+        ..sphere_params()
+    };
+    check_against_reference(&sphere, &apart, &[6], "no migrants");
+    // No generation at all.
+    let none = GaParams {
+        max_generations: 0,
+        ..sphere_params()
+    };
+    check_against_reference(&sphere, &none, &[8], "max_generations 0");
+    // Duplicate rejection (immigrants too), a stall reached fast.
+    let discrete = GaParams {
+        population_size: 12,
+        islands: 4,
+        replacement: 3,
+        migration_count: 3,
+        mutation_probability: 0.5,
+        reject_duplicates: true,
+        max_generations: 200,
+        stall_generations: Some(5),
+        ..GaParams::default()
+    };
+    check_against_reference(
+        &Discrete,
+        &discrete,
+        &[0, 1],
+        "discrete, duplicates rejected",
+    );
+    // Variable-length genomes, infeasible individuals, cancelled crossovers.
+    let grid = GaParams {
+        population_size: 20,
+        islands: 3,
+        replacement: 4,
+        crossover_probability: 0.8,
+        mutation_probability: 0.5,
+        migration_count: 3,
+        migration_interval: 2,
+        reject_duplicates: true,
+        max_generations: 31,
+        ..GaParams::default()
+    };
+    check_against_reference(&GridPath, &grid, &[2], "grid path");
+}
+
+/// The sphere whose last island evaluates slowly (its workspace knows its island: workspaces
+/// are created in island order), so that the other islands run ahead as far as allowed.
+struct SlowLast {
+    islands: usize,
+    next: AtomicUsize,
+}
+
+impl Problem for SlowLast {
+    type Genome = Vec<f64>;
+    type Workspace = usize;
+    fn workspace(&self) -> usize {
+        self.next.fetch_add(1, Ordering::SeqCst) % self.islands
+    }
+    fn create(&self, _: &mut usize, rng: &mut GaRng) -> Option<Vec<f64>> {
+        Sphere { dim: 6 }.create(&mut (), rng)
+    }
+    fn evaluate(&self, ws: &mut usize, g: &Vec<f64>) -> f64 {
+        if *ws == self.islands - 1 {
+            let t = Instant::now();
+            while t.elapsed() < Duration::from_micros(20) {
+                std::hint::spin_loop();
+            }
+        }
+        Sphere { dim: 6 }.evaluate(&mut (), g)
+    }
+    fn crossover(
+        &self,
+        _: &mut usize,
+        a: &Vec<f64>,
+        b: &Vec<f64>,
+        k1: &mut Vec<f64>,
+        k2: &mut Vec<f64>,
+        rng: &mut GaRng,
+    ) -> Offspring {
+        Sphere { dim: 6 }.crossover(&mut (), a, b, k1, k2, rng)
+    }
+    fn mutate(&self, _: &mut usize, g: &mut Vec<f64>, rng: &mut GaRng) -> bool {
+        Sphere { dim: 6 }.mutate(&mut (), g, rng)
+    }
+}
+
+#[test]
+fn speculative_epochs_past_a_stall_are_discarded() {
+    // Every island still improves, by less than the tolerance: the stall stops the run at
+    // generation 4 (interval 1) or 6 (interval 3), while the fast islands have stepped an
+    // epoch further, with better bests that must not leak into the result.
+    let problem = SlowLast {
+        islands: 4,
+        next: AtomicUsize::new(0),
+    };
+    for interval in [1, 3] {
+        let params = GaParams {
+            migration_interval: interval,
+            max_generations: 100,
+            stall_generations: Some(4),
+            stall_tolerance: 1e3,
+            ..sphere_params()
+        };
+        let (r, _) = reference(&problem, &params, 9);
+        assert_eq!(r.termination, Termination::Stalled);
+        check_against_reference(&problem, &params, &[9, 10], "slow last island");
+    }
+}
+
+#[test]
+fn pipelined_run_without_a_helper_equals_the_epoch_loop() {
+    // The pool's other thread sleeps while the run starts: the caller alone must get on
+    // (the helper joins late or never).
+    let params = GaParams {
+        max_generations: 40,
+        migration_interval: 3,
+        ..sphere_params()
+    };
+    let problem = Sphere { dim: 6 };
+    let (want, _) = reference(&problem, &params, 11);
+    let got = pool(2).install(|| {
+        rayon::join(
+            || std::thread::sleep(Duration::from_millis(100)),
+            || run(&problem, &params, 11).unwrap(),
+        )
+        .1
+    });
+    assert_same_run(&got, &want, "helper busy");
+}
+
+#[test]
+fn cancellation_in_the_progress_callback_ends_at_that_boundary_on_any_pool() {
+    let problem = Sphere { dim: 6 };
+    for (interval, at) in [(1, 5), (3, 6)] {
+        let params = GaParams {
+            migration_interval: interval,
+            max_generations: 1_000_000,
+            ..sphere_params()
+        };
+        // The run cancelled at `at` is the run stopped there by max_generations.
+        let (mut want, want_reports) = reference(
+            &problem,
+            &GaParams {
+                max_generations: at,
+                ..params
+            },
+            3,
+        );
+        want.termination = Termination::Cancelled;
+        for threads in [1, 2, 4] {
+            let flag = Arc::new(AtomicBool::new(false));
+            let mut reports = Vec::new();
+            let res = pool(threads).install(|| {
+                IslandGa::new(&problem, params)
+                    .seed(3)
+                    .cancel_flag(flag.clone())
+                    .on_progress(|p| {
+                        reports.push((p.generation, p.island_best.to_vec(), p.best, p.evaluations));
+                        if p.generation >= at {
+                            flag.store(true, Ordering::Relaxed);
+                        }
+                    })
+                    .run()
+                    .unwrap()
+            });
+            let what = format!("interval {interval}, {threads} threads");
+            assert_same_run(&res, &want, &what);
+            assert_same_reports(&reports, &want_reports, &what);
+        }
+    }
+}
+
+/// A consistent result of a run that ended early.
+fn assert_consistent(res: &GaResult<Vec<f64>>, islands: usize) {
+    assert_eq!(res.history.len() as u64, res.generations + 1);
+    assert!(res.history.iter().all(|h| h.len() == islands));
+    let last = res.history.last().unwrap();
+    for (ib, &b) in res.island_best.iter().zip(last) {
+        assert_eq!(ib.objective, b);
+    }
+    assert_eq!(
+        res.best_objective,
+        res.island_best[res.best_island].objective
+    );
+    assert_eq!(res.best, res.island_best[res.best_island].genome);
+    assert_eq!(
+        Sphere { dim: 6 }.evaluate(&mut (), &res.best),
+        res.best_objective
+    );
+}
+
+#[test]
+fn deadlines_and_cancellation_end_the_run_on_any_pool() {
+    let problem = Sphere { dim: 6 };
+    let params = GaParams {
+        max_generations: u64::MAX,
+        ..sphere_params()
+    };
+    for threads in [1, 2, 4] {
+        pool(threads).install(|| {
+            for interval in [1, 3] {
+                let params = GaParams {
+                    migration_interval: interval,
+                    ..params
+                };
+                // A deadline already passed: the initial populations only.
+                let res = IslandGa::new(&problem, params)
+                    .deadline(Instant::now(), false)
+                    .run()
+                    .unwrap();
+                assert_eq!(res.termination, Termination::TimeBudget);
+                assert_eq!(res.generations, 0);
+                assert_consistent(&res, 4);
+                // A tiny budget and a tiny deadline.
+                for res in [
+                    run(
+                        &problem,
+                        &GaParams {
+                            time_budget: Some(2e-3),
+                            ..params
+                        },
+                        1,
+                    )
+                    .unwrap(),
+                    IslandGa::new(&problem, params)
+                        .deadline(Instant::now() + Duration::from_millis(3), false)
+                        .run()
+                        .unwrap(),
+                ] {
+                    assert_eq!(res.termination, Termination::TimeBudget);
+                    assert_eq!(res.generations % interval, 0);
+                    assert_consistent(&res, 4);
+                }
+                // Cancelled from another thread.
+                let flag = Arc::new(AtomicBool::new(false));
+                let setter = {
+                    let flag = flag.clone();
+                    std::thread::spawn(move || {
+                        std::thread::sleep(Duration::from_millis(5));
+                        flag.store(true, Ordering::Relaxed);
+                    })
+                };
+                let res = IslandGa::new(&problem, params)
+                    .cancel_flag(flag)
+                    .run()
+                    .unwrap();
+                setter.join().unwrap();
+                assert_eq!(res.termination, Termination::Cancelled);
+                assert_consistent(&res, 4);
+            }
+        });
+    }
+}
+
+/// The sphere, with an evaluation that panics after `after` calls.
+struct Exploding {
+    after: usize,
+    calls: AtomicUsize,
+}
+
+impl Problem for Exploding {
+    type Genome = Vec<f64>;
+    type Workspace = ();
+    fn workspace(&self) {}
+    fn create(&self, ws: &mut (), rng: &mut GaRng) -> Option<Vec<f64>> {
+        Sphere { dim: 3 }.create(ws, rng)
+    }
+    fn evaluate(&self, ws: &mut (), g: &Vec<f64>) -> f64 {
+        if self.calls.fetch_add(1, Ordering::SeqCst) == self.after {
+            panic!("evaluation exploded");
+        }
+        Sphere { dim: 3 }.evaluate(ws, g)
+    }
+    fn crossover(
+        &self,
+        ws: &mut (),
+        a: &Vec<f64>,
+        b: &Vec<f64>,
+        k1: &mut Vec<f64>,
+        k2: &mut Vec<f64>,
+        rng: &mut GaRng,
+    ) -> Offspring {
+        Sphere { dim: 3 }.crossover(ws, a, b, k1, k2, rng)
+    }
+    fn mutate(&self, ws: &mut (), g: &mut Vec<f64>, rng: &mut GaRng) -> bool {
+        Sphere { dim: 3 }.mutate(ws, g, rng)
+    }
+}
+
+#[test]
+fn a_panic_in_an_island_reaches_the_caller_on_any_pool() {
+    for threads in [1, 2, 4] {
+        // In the initial populations, then in an epoch.
+        for after in [10, 4 * 30 + 100] {
+            let problem = Exploding {
+                after,
+                calls: AtomicUsize::new(0),
+            };
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                pool(threads).install(|| run(&problem, &sphere_params(), 0))
+            }));
+            let msg = r.expect_err("the panic must propagate");
+            assert_eq!(
+                msg.downcast_ref::<&str>(),
+                Some(&"evaluation exploded"),
+                "{threads} threads, after {after}"
+            );
+        }
+    }
+}
+
+#[test]
+fn pipelined_run_allocates_nothing_per_generation() {
+    // One thread: every allocation of the run is counted on this thread. The result's
+    // history allocates one row per generation; the rest must not grow with the run.
+    let params = GaParams {
+        max_generations: 500,
+        ..sphere_params()
+    };
+    let count = |generations: u64| {
+        pool(1).install(|| {
+            let params = GaParams {
+                max_generations: generations,
+                ..params
+            };
+            let before = allocations();
+            let res = run(&Sphere { dim: 6 }, &params, 4).unwrap();
+            let n = allocations() - before;
+            drop(res);
+            n
+        })
+    };
+    let short = count(500);
+    let long = count(1500);
+    assert!(
+        long - short <= 1000 + 16,
+        "{short} allocations for 500 generations, {long} for 1500"
+    );
 }
 
 // ---------------------------------------------------------------- parameters
