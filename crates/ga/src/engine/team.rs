@@ -10,7 +10,8 @@
 //!
 //! The thread that calls [`with_team`] is member 0: it runs the loop (migration, termination
 //! tests, progress callbacks stay on the calling thread) and claims items of every region like
-//! the helpers do. The team has `rayon::current_num_threads()` members in all, so the thread
+//! the helpers do. With [`Team::run_beside`] it runs its own closure during a region instead
+//! (the pipelined island run: one region for the whole run, the progress reports on member 0). The team has `rayon::current_num_threads()` members in all, so the thread
 //! count the user chose is kept. Items are claimed dynamically, so which member runs which
 //! item varies from run to run: work must not depend on it (each item its own state or a
 //! per-member workspace, results written per item).
