@@ -26,7 +26,7 @@ machine they also move with the host's load (repeat the table to see by how much
 `PUMAGA_PROFILE=1` (the planner then reports per phase the thread CPU time of its serial parts
 and of every parallel task, see crates/ga/src/engine/profile.rs) and the process CPU time is
 read from getrusage. With T1 = CPU time of the 1-thread process, P = the CPU time of its
-parallel regions (islands' initial populations and epochs, relaxation sweeps) and S = T1 - P
+parallel regions (the island GA, the relaxation sweeps) and S = T1 - P
 everything serial (process start, loading, migration, shortcuts, verification, output), the
 ideal 2-thread time is S + L, L = the regions' tasks scheduled longest-first on 2 threads
 (Amdahl with the real task sizes), and the observed one S + C, C = the CPU time of the busier
