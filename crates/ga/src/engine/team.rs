@@ -268,11 +268,12 @@ pub fn with_team<R>(body: impl FnOnce(&Team) -> R) -> R {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use std::sync::atomic::AtomicU32;
 
-    fn pool(n: usize) -> rayon::ThreadPool {
+    /// A rayon pool of `n` threads.
+    pub(crate) fn pool(n: usize) -> rayon::ThreadPool {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()

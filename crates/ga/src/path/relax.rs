@@ -484,31 +484,29 @@ pub(super) fn relax(
 mod tests {
     use super::*;
     use crate::adjacency::AdjacencyParams;
+    use crate::engine::team::tests::pool;
     use crate::path::initial_grid;
+    use crate::scenario::load_scenario;
     use crate::workspace::WorkspaceParams;
-    use crate::{Limits, PlanningProblem};
-    use pumaga_core::geometry::{Obstacle, Scene};
-    use pumaga_core::robots::puma560;
+    use crate::PlanningProblem;
 
     fn deg(v: [f64; 6]) -> Vec<f64> {
         v.iter().map(|x| x.to_radians()).collect()
     }
 
-    /// Example 1 (Table 3.1) with the first sphere of Table 3.2 when `sphere`.
+    /// Example 1 (Table 3.1) with the first sphere of Table 3.2 when `sphere`, from its
+    /// scenario file.
     fn example1(sphere: bool) -> PlanningProblem {
-        let obs = if sphere {
-            vec![Obstacle::sphere(Point3::new(-0.85, -0.40, 0.50), 0.15).unwrap()]
+        let name = if sphere {
+            "example1_sphere1"
         } else {
-            vec![]
+            "example1_none"
         };
-        PlanningProblem::new(
-            puma560(),
-            Scene::new(obs).unwrap(),
-            deg([59.09, -145.38, 13.03, 1.13, 31.68, 0.0]),
-            deg([-34.65, -169.14, 58.56, 0.0, 15.78, 0.0]),
-            Limits::default(),
-        )
-        .unwrap()
+        let file = format!(
+            "{}/../../scenarios/thesis/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        load_scenario(file).unwrap().problem
     }
 
     /// A collision-free path of Example 1 through a waypoint above the sphere.
@@ -548,13 +546,6 @@ mod tests {
             }
         }
         (cfg.into_iter().map(|c| c.q).collect(), run)
-    }
-
-    fn pool(n: usize) -> rayon::ThreadPool {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
     }
 
     #[test]
