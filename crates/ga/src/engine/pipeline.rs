@@ -30,7 +30,7 @@ use super::island::{fill_outbox, GaResult, Island, Progress, Termination};
 use super::params::GaParams;
 use super::profile;
 use super::steady::Individual;
-use super::team::Team;
+use super::team::{spin_until, OnUnwind, Team};
 use super::Problem;
 use pumaga_core::{Error, Result};
 use std::collections::VecDeque;
@@ -196,18 +196,6 @@ struct Pipeline<'r, P: Problem> {
     deadline: Option<Instant>,
     prof: bool,
     times: Mutex<Vec<profile::TaskTime>>,
-}
-
-/// Sets `abort` when a member unwinds, so that the others stop waiting for its island.
-struct AbortOnUnwind<'a>(&'a AtomicBool, &'a AtomicU64);
-
-impl Drop for AbortOnUnwind<'_> {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            self.0.store(true, Ordering::SeqCst);
-            self.1.fetch_add(1, Ordering::SeqCst);
-        }
-    }
 }
 
 /// Member 0's progress reports.
@@ -484,10 +472,13 @@ impl<P: Problem> Pipeline<'_, P> {
     /// A member's loop: claims and runs actions until the run is over; `idle` runs between
     /// actions and while waiting (member 0's reports).
     fn work(&self, member: usize, mut idle: impl FnMut(&Self)) {
-        let _guard = AbortOnUnwind(&self.abort, &self.version);
+        // A member that unwinds stops the others waiting for its island.
+        let _guard = OnUnwind(|| {
+            self.abort.store(true, Ordering::SeqCst);
+            self.version.fetch_add(1, Ordering::SeqCst);
+        });
         let mut times = Vec::new();
         let mut next = None;
-        let mut spins = 0u32;
         loop {
             idle(self);
             if self.abort.load(Ordering::SeqCst) {
@@ -515,19 +506,14 @@ impl<P: Problem> Pipeline<'_, P> {
                         times.push((member, profile::thread_cpu() - t));
                     }
                 }
-                Claim::Wait => {
-                    while self.version.load(Ordering::SeqCst) == seen
-                        && !self.abort.load(Ordering::Relaxed)
-                    {
+                Claim::Wait => spin_until(|| {
+                    let changed = self.version.load(Ordering::SeqCst) != seen
+                        || self.abort.load(Ordering::Relaxed);
+                    if !changed {
                         idle(self);
-                        spins = spins.wrapping_add(1);
-                        if spins.is_multiple_of(64) {
-                            std::thread::yield_now();
-                        } else {
-                            std::hint::spin_loop();
-                        }
                     }
-                }
+                    changed
+                }),
                 Claim::Finished => break,
             }
         }

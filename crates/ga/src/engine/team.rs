@@ -222,6 +222,32 @@ impl Team<'_> {
     }
 }
 
+/// Waits inside an item of a region until `ready()` (spinning, yielding every 64 tries): for
+/// items that wait for other items of the same region, which are running on other members.
+pub(crate) fn spin_until(mut ready: impl FnMut() -> bool) {
+    let mut spins = 0u32;
+    while !ready() {
+        spins = spins.wrapping_add(1);
+        if spins.is_multiple_of(64) {
+            std::thread::yield_now();
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
+
+/// Runs its closure when dropped during a panic: an item that unwinds tells the items waiting
+/// for it (with [`spin_until`]) to give up, and the panic is resumed by [`Team::run`].
+pub(crate) struct OnUnwind<F: Fn()>(pub F);
+
+impl<F: Fn()> Drop for OnUnwind<F> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            (self.0)();
+        }
+    }
+}
+
 /// Ends the helpers' loops when the caller's body returns or unwinds.
 struct Finish<'a>(&'a Shared);
 

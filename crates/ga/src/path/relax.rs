@@ -16,7 +16,7 @@
 
 use crate::adjacency::{AdjWorkspace, Adjacency};
 use crate::engine::profile;
-use crate::engine::team::{with_team, MAX_ITEMS};
+use crate::engine::team::{spin_until, with_team, OnUnwind, MAX_ITEMS};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
@@ -239,30 +239,6 @@ fn relax_move(
     gain
 }
 
-/// Waits (spinning, then yielding) until `ready()`.
-fn wait_until(ready: impl Fn() -> bool) {
-    let mut spins = 0u32;
-    while !ready() {
-        spins = spins.wrapping_add(1);
-        if spins.is_multiple_of(64) {
-            std::thread::yield_now();
-        } else {
-            std::hint::spin_loop();
-        }
-    }
-}
-
-/// Sets `flag` if dropped while panicking (so that moves waiting for this one give up).
-struct AbortOnPanic<'a>(&'a AtomicBool);
-
-impl Drop for AbortOnPanic<'_> {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            self.0.store(true, Ordering::SeqCst);
-        }
-    }
-}
-
 /// The sweep decisions, made in sweep order by whichever member completes a sweep.
 struct Decider {
     /// Next sweep to decide.
@@ -398,17 +374,17 @@ pub(super) fn relax(
         let tau = (2 * s + colour) as u32;
         let gone = |s: usize| aborted.load(Ordering::SeqCst) || s >= kept.load(Ordering::SeqCst);
         // At most one sweep ahead of the decisions; then the two neighbours' previous moves.
-        wait_until(|| gone(s) || s < 2 || decided.load(Ordering::SeqCst) + 1 >= s);
+        spin_until(|| gone(s) || s < 2 || decided.load(Ordering::SeqCst) + 1 >= s);
         // (k's own previous move is implied by its neighbours', except when both are the
         // fixed ends.)
         let ready = |j: usize, t: u32| j == 0 || j == kn - 1 || done[j].load(Ordering::SeqCst) >= t;
-        wait_until(|| {
+        spin_until(|| {
             gone(s) || (ready(k - 1, tau) && ready(k + 1, tau) && ready(k, tau.saturating_sub(1)))
         });
         if gone(s) {
             return;
         }
-        let _abort = AbortOnPanic(&aborted);
+        let _abort = OnUnwind(|| aborted.store(true, Ordering::SeqCst));
         let t = if prof { profile::thread_cpu() } else { 0.0 };
         let gain = {
             let a = cfg[k - 1].read().unwrap_or_else(|e| e.into_inner());
