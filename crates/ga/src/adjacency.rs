@@ -49,9 +49,10 @@ use pumaga_core::nalgebra::{Point3, Translation3, UnitQuaternion};
 use pumaga_core::{Error, Pose, Result};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use elsa::sync::FrozenMap;
 use std::hash::{Hash, Hasher};
-use std::sync::{Arc, OnceLock, RwLock};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
 
 use crate::engine::{GaParams, GaRng, Offspring, Problem, SteadyState};
 
@@ -163,9 +164,51 @@ pub struct AdjWorkspace {
     q: Vec<f64>,
 }
 
-type Key = (u32, u32, u64);
+/// Cache key of an adjacency: (predecessor grid point, grid point, hash of the predecessor
+/// configuration).
+pub(crate) type Key = (u32, u32, u64);
 
 const SHARDS: usize = 64;
+
+/// Thread-safe, append-only cache of solved adjacencies. Each node is stored once and lent
+/// out for the cache's lifetime, so path chromosomes hold plain references: no reference
+/// counts that the threads would write to. Sharded by key hash to keep lock contention
+/// between islands low; each entry is a once-cell, so a thread that asks for an adjacency
+/// another thread is solving waits for it instead of solving it twice.
+pub(crate) struct NodeCache {
+    shards: Vec<FrozenMap<Key, Box<OnceLock<Option<Node>>>>>,
+    solved: AtomicUsize,
+}
+
+impl NodeCache {
+    pub(crate) fn new() -> Self {
+        NodeCache {
+            shards: (0..SHARDS).map(|_| FrozenMap::new()).collect(),
+            solved: AtomicUsize::new(0),
+        }
+    }
+
+    /// The cached value of `key`, solved by `solve` on the first request.
+    pub(crate) fn get_or_solve(&self, key: Key, solve: impl FnOnce() -> Option<Node>) -> Option<&Node> {
+        let h = key.2 ^ (key.1 as u64).rotate_left(32) ^ key.0 as u64;
+        let shard = &self.shards[(h.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize % SHARDS];
+        let cell = match shard.get(&key) {
+            Some(c) => c,
+            None => shard.insert(key, Box::default()),
+        };
+        cell.get_or_init(|| {
+            let v = solve();
+            self.solved.fetch_add(1, Ordering::Relaxed);
+            v
+        })
+        .as_ref()
+    }
+
+    /// Number of solved adjacencies (adjacent or not).
+    pub(crate) fn len(&self) -> usize {
+        self.solved.load(Ordering::Relaxed)
+    }
+}
 
 /// Solver of adjacent configurations on a grid, with a thread-safe cache.
 pub struct Adjacency<'p> {
@@ -176,12 +219,9 @@ pub struct Adjacency<'p> {
     rot_start: UnitQuaternion<f64>,
     rot_goal: UnitQuaternion<f64>,
     max_point_step: f64,
-    start: Arc<Node>,
-    goal: Arc<Node>,
-    /// Sharded by key hash to keep lock contention between islands low. Each entry is a
-    /// once-cell: a thread that asks for an adjacency another thread is solving waits for it
-    /// instead of solving it twice.
-    cache: Vec<RwLock<HashMap<Key, Arc<OnceLock<Option<Arc<Node>>>>>>>,
+    start: Node,
+    goal: Node,
+    cache: NodeCache,
     opts: MotionOptions,
     /// Smallest radius of the capsules ending at the tool point: a grid point closer than
     /// this to an obstacle admits no configuration.
@@ -250,9 +290,9 @@ impl<'p> Adjacency<'p> {
             rot_start,
             rot_goal,
             max_point_step,
-            start: Arc::new(start),
-            goal: Arc::new(goal),
-            cache: (0..SHARDS).map(|_| RwLock::new(HashMap::new())).collect(),
+            start,
+            goal,
+            cache: NodeCache::new(),
             opts: MotionOptions {
                 self_collision: problem.self_collision,
                 ..MotionOptions::default()
@@ -271,12 +311,12 @@ impl<'p> Adjacency<'p> {
     }
 
     /// The node of C^i (at the start grid point).
-    pub fn start(&self) -> &Arc<Node> {
+    pub fn start(&self) -> &Node {
         &self.start
     }
 
     /// The node of C^f (at the goal grid point).
-    pub fn goal(&self) -> &Arc<Node> {
+    pub fn goal(&self) -> &Node {
         &self.goal
     }
 
@@ -293,14 +333,7 @@ impl<'p> Adjacency<'p> {
 
     /// Number of cached adjacencies.
     pub fn cache_len(&self) -> usize {
-        self.cache
-            .iter()
-            .map(|c| {
-                c.read()
-                    .map(|c| c.values().filter(|v| v.get().is_some()).count())
-                    .unwrap_or(0)
-            })
-            .sum()
+        self.cache.len()
     }
 
     /// A workspace for [`Adjacency::solve`].
@@ -333,26 +366,13 @@ impl<'p> Adjacency<'p> {
         prev_cell: u32,
         prev: &Node,
         cell: u32,
-    ) -> Option<Arc<Node>> {
+    ) -> Option<&Node> {
         let key = (prev_cell, cell, config_hash(&prev.q));
-        let shard = &self.cache[((key.2 ^ (key.1 as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)) >> 58)
-            as usize
-            % SHARDS];
-        let entry = shard.read().ok().and_then(|c| c.get(&key).cloned());
-        let entry = match entry {
-            Some(e) => e,
-            None => match shard.write() {
-                Ok(mut c) => c.entry(key).or_default().clone(),
-                Err(_) => Arc::new(OnceLock::new()),
-            },
-        };
-        entry
-            .get_or_init(|| {
-                let ga = self.params.ga_fallback
-                    && (!self.params.ga_goal_ward_only || self.grid.is_goal_ward(prev_cell, cell));
-                self.solve_uncached(ws, prev, cell, key, ga).map(Arc::new)
-            })
-            .clone()
+        self.cache.get_or_solve(key, || {
+            let ga = self.params.ga_fallback
+                && (!self.params.ga_goal_ward_only || self.grid.is_goal_ward(prev_cell, cell));
+            self.solve_uncached(ws, prev, cell, key, ga)
+        })
     }
 
     /// Conditions 2 (and limits) for the candidate `q` after `prev`: joint limits, joint step,

@@ -213,16 +213,30 @@ impl PathParams {
     }
 }
 
-/// A path chromosome: grid points and their configurations, C^i first, C^f last.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct PathGenome {
+/// A path chromosome: grid points and their configurations, C^i first, C^f last. The
+/// configurations are borrowed from the adjacency solver's cache (`'a`).
+#[derive(Debug, Clone, Default)]
+pub struct PathGenome<'a> {
     /// Grid point ids.
     pub cells: Vec<u32>,
     /// Configuration at each grid point.
-    pub nodes: Vec<Arc<Node>>,
+    pub nodes: Vec<&'a Node>,
 }
 
-impl PathGenome {
+/// Same grid points and equal configurations. Paths mostly share their nodes (the adjacency
+/// cache lends one node per solved adjacency), so a shared node is equal without reading it.
+impl PartialEq for PathGenome<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.cells == other.cells
+            && self
+                .nodes
+                .iter()
+                .zip(&other.nodes)
+                .all(|(&a, &b)| std::ptr::eq(a, b) || a == b)
+    }
+}
+
+impl<'a> PathGenome<'a> {
     /// Number of configurations.
     pub fn len(&self) -> usize {
         self.cells.len()
@@ -243,7 +257,7 @@ impl PathGenome {
         self.nodes.clear();
     }
 
-    fn push(&mut self, cell: u32, node: Arc<Node>) {
+    fn push(&mut self, cell: u32, node: &'a Node) {
         self.cells.push(cell);
         self.nodes.push(node);
     }
@@ -263,8 +277,9 @@ pub fn chord_length(g: &PathGenome) -> f64 {
         .sum()
 }
 
-/// Per-island scratch memory of the path GA (`W`: the adjacency solver's own workspace).
-pub struct PathWorkspace<W = AdjWorkspace> {
+/// Per-island scratch memory of the path GA (`W`: the adjacency solver's own workspace; `'a`:
+/// the solver whose nodes the scratch chromosome borrows).
+pub struct PathWorkspace<'a, W = AdjWorkspace> {
     adj: W,
     nbrs: Vec<(u32, bool)>,
     weights: Vec<f64>,
@@ -280,11 +295,11 @@ pub struct PathWorkspace<W = AdjWorkspace> {
     dead_count: Vec<u8>,
     stamp: u32,
     cands: Vec<(usize, usize)>,
-    tmp: PathGenome,
+    tmp: PathGenome<'a>,
     backtracks: u64,
 }
 
-impl<W> PathWorkspace<W> {
+impl<W> PathWorkspace<'_, W> {
     /// A workspace for a grid of `n` points around the solver workspace `adj`.
     pub(crate) fn new(n: usize, adj: W) -> Self {
         PathWorkspace {
@@ -342,7 +357,7 @@ pub(crate) trait StepSolver: Sync {
     /// The grid.
     fn grid(&self) -> &Grid;
     /// The node of C^i.
-    fn start_node(&self) -> &Arc<Node>;
+    fn start_node(&self) -> &Node;
     /// C^k adjacent to `prev` (at `prev_cell`) with its tool at `cell`, or `None`.
     fn solve_step(
         &self,
@@ -350,7 +365,7 @@ pub(crate) trait StepSolver: Sync {
         prev_cell: u32,
         prev: &Node,
         cell: u32,
-    ) -> Option<Arc<Node>>;
+    ) -> Option<&Node>;
     /// True when the existing configuration `q` is adjacent to `prev` (an intersection
     /// configuration joins two chromosomes).
     fn joins(&self, ws: &mut Self::Ws, prev: &Node, q: &[f64]) -> bool;
@@ -361,7 +376,7 @@ impl StepSolver for Adjacency<'_> {
     fn grid(&self) -> &Grid {
         Adjacency::grid(self)
     }
-    fn start_node(&self) -> &Arc<Node> {
+    fn start_node(&self) -> &Node {
         self.start()
     }
     fn solve_step(
@@ -370,7 +385,7 @@ impl StepSolver for Adjacency<'_> {
         prev_cell: u32,
         prev: &Node,
         cell: u32,
-    ) -> Option<Arc<Node>> {
+    ) -> Option<&Node> {
         self.solve(ws, prev_cell, prev, cell)
     }
     fn joins(&self, ws: &mut AdjWorkspace, prev: &Node, q: &[f64]) -> bool {
@@ -379,14 +394,14 @@ impl StepSolver for Adjacency<'_> {
 }
 
 /// The operators of the grid chromosome over any [`StepSolver`] (shared by the path GA and
-/// the trajectory GA of §4.2).
-pub(crate) struct GridOps<'a, S> {
+/// the trajectory GA of §4.2); the chromosomes borrow the solver's nodes (`'a`).
+pub(crate) struct GridOps<'a, 'o, S> {
     pub(crate) adj: &'a S,
-    pub(crate) params: &'a PathParams,
+    pub(crate) params: &'o PathParams,
 }
 
-impl<'p> PathProblem<'_, 'p> {
-    fn ops(&self) -> GridOps<'_, Adjacency<'p>> {
+impl<'a, 'p> PathProblem<'a, 'p> {
+    fn ops(&self) -> GridOps<'a, '_, Adjacency<'p>> {
         GridOps {
             adj: self.adj,
             params: &self.params,
@@ -394,7 +409,7 @@ impl<'p> PathProblem<'_, 'p> {
     }
 }
 
-impl<S: StepSolver> GridOps<'_, S> {
+impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     fn grid(&self) -> &Grid {
         self.adj.grid()
     }
@@ -406,9 +421,9 @@ impl<S: StepSolver> GridOps<'_, S> {
     /// the grid points already in `out`.
     fn resolve_tail(
         &self,
-        ws: &mut PathWorkspace<S::Ws>,
-        out: &mut PathGenome,
-        src: &PathGenome,
+        ws: &mut PathWorkspace<'a, S::Ws>,
+        out: &mut PathGenome<'a>,
+        src: &PathGenome<'a>,
         from: usize,
         stamp: u32,
     ) -> bool {
@@ -419,27 +434,27 @@ impl<S: StepSolver> GridOps<'_, S> {
                 return false;
             }
             if synced {
-                out.push(cell, src.nodes[k].clone());
+                out.push(cell, src.nodes[k]);
             } else {
                 let last_cell = *out.cells.last().expect("junction");
                 if !self.grid().adjacent(last_cell, cell) {
                     return false;
                 }
-                let prev = out.nodes.last().expect("junction").clone();
+                let prev = *out.nodes.last().expect("junction");
                 // Intersection configuration: src's own configuration, if adjacent to the
                 // new predecessor, joins the paths at once.
-                if self.adj.joins(&mut ws.adj, &prev, &src.nodes[k].q) {
+                if self.adj.joins(&mut ws.adj, prev, &src.nodes[k].q) {
                     synced = true;
-                    out.push(cell, src.nodes[k].clone());
+                    out.push(cell, src.nodes[k]);
                     ws.mark[cell as usize] = stamp;
                     continue;
                 }
-                let Some(node) = self.adj.solve_step(&mut ws.adj, last_cell, &prev, cell) else {
+                let Some(node) = self.adj.solve_step(&mut ws.adj, last_cell, prev, cell) else {
                     return false;
                 };
                 if node.q == src.nodes[k].q {
                     synced = true;
-                    out.push(cell, src.nodes[k].clone());
+                    out.push(cell, src.nodes[k]);
                 } else {
                     out.push(cell, node);
                 }
@@ -452,17 +467,17 @@ impl<S: StepSolver> GridOps<'_, S> {
     /// Child = `a[..=i]` + `b[j..]` re-solved; into `kid`.
     fn splice(
         &self,
-        ws: &mut PathWorkspace<S::Ws>,
-        a: &PathGenome,
+        ws: &mut PathWorkspace<'a, S::Ws>,
+        a: &PathGenome<'a>,
         i: usize,
-        b: &PathGenome,
+        b: &PathGenome<'a>,
         j: usize,
-        kid: &mut PathGenome,
+        kid: &mut PathGenome<'a>,
     ) -> bool {
         let stamp = ws.next_stamp();
         kid.clear();
         for k in 0..=i {
-            kid.push(a.cells[k], a.nodes[k].clone());
+            kid.push(a.cells[k], a.nodes[k]);
             ws.mark[a.cells[k] as usize] = stamp;
         }
         self.resolve_tail(ws, kid, b, j, stamp)
@@ -470,7 +485,7 @@ impl<S: StepSolver> GridOps<'_, S> {
 
     /// Intersections of `a` with `b` (eq. 3.9): (i, j) with b's grid point j equal to
     /// (junction continues at j + 1) or neighbouring (continues at j) a's grid point i.
-    fn intersections(&self, ws: &mut PathWorkspace<S::Ws>, a: &PathGenome, b: &PathGenome) {
+    fn intersections(&self, ws: &mut PathWorkspace<'a, S::Ws>, a: &PathGenome<'a>, b: &PathGenome<'a>) {
         ws.cands.clear();
         let stamp = ws.next_stamp();
         for (i, &c) in a.cells.iter().enumerate() {
@@ -504,10 +519,10 @@ impl<S: StepSolver> GridOps<'_, S> {
 
     fn cross_one(
         &self,
-        ws: &mut PathWorkspace<S::Ws>,
-        a: &PathGenome,
-        b: &PathGenome,
-        kid: &mut PathGenome,
+        ws: &mut PathWorkspace<'a, S::Ws>,
+        a: &PathGenome<'a>,
+        b: &PathGenome<'a>,
+        kid: &mut PathGenome<'a>,
         rng: &mut GaRng,
     ) -> bool {
         self.intersections(ws, a, b);
@@ -525,18 +540,18 @@ impl<S: StepSolver> GridOps<'_, S> {
     }
 }
 
-impl<S: StepSolver> GridOps<'_, S> {
+impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     /// Random ramification without repetition, biased toward the goal, with backtracking.
     pub(crate) fn create(
         &self,
-        ws: &mut PathWorkspace<S::Ws>,
+        ws: &mut PathWorkspace<'a, S::Ws>,
         rng: &mut GaRng,
-    ) -> Option<PathGenome> {
+    ) -> Option<PathGenome<'a>> {
         let grid = self.grid();
         let goal = grid.goal_id();
         let stamp = ws.next_stamp();
         let mut g = PathGenome::default();
-        g.push(grid.start_id(), self.adj.start_node().clone());
+        g.push(grid.start_id(), self.adj.start_node());
         ws.mark[grid.start_id() as usize] = stamp;
         let mut steps = 0;
         while *g.cells.last().unwrap() != goal {
@@ -574,8 +589,8 @@ impl<S: StepSolver> GridOps<'_, S> {
                 }
                 ws.weights[k] = 0.0;
                 let c = ws.nbrs[k].0;
-                let prev = g.nodes.last().unwrap().clone();
-                if let Some(node) = self.adj.solve_step(&mut ws.adj, last, &prev, c) {
+                let prev = *g.nodes.last().unwrap();
+                if let Some(node) = self.adj.solve_step(&mut ws.adj, last, prev, c) {
                     g.push(c, node);
                     ws.mark[c as usize] = stamp;
                     found = true;
@@ -602,11 +617,11 @@ impl<S: StepSolver> GridOps<'_, S> {
     /// Crossover at intersection configurations (eq. 3.7–3.12).
     pub(crate) fn crossover(
         &self,
-        ws: &mut PathWorkspace<S::Ws>,
-        mom: &PathGenome,
-        dad: &PathGenome,
-        kid1: &mut PathGenome,
-        kid2: &mut PathGenome,
+        ws: &mut PathWorkspace<'a, S::Ws>,
+        mom: &PathGenome<'a>,
+        dad: &PathGenome<'a>,
+        kid1: &mut PathGenome<'a>,
+        kid2: &mut PathGenome<'a>,
         rng: &mut GaRng,
     ) -> Offspring {
         // Offspring 1 (sis, eq. 3.11): Dad's head, Mom's tail; offspring 2 (bro, eq. 3.12).
@@ -632,8 +647,8 @@ impl<S: StepSolver> GridOps<'_, S> {
     /// §3.2.1 mutation (incremental and quantum), or deletion of an intermediate point.
     pub(crate) fn mutate(
         &self,
-        ws: &mut PathWorkspace<S::Ws>,
-        g: &mut PathGenome,
+        ws: &mut PathWorkspace<'a, S::Ws>,
+        g: &mut PathGenome<'a>,
         rng: &mut GaRng,
     ) -> bool {
         let n = g.len();
@@ -650,7 +665,7 @@ impl<S: StepSolver> GridOps<'_, S> {
             let stamp = ws.next_stamp();
             tmp.clear();
             for k in 0..i {
-                tmp.push(g.cells[k], g.nodes[k].clone());
+                tmp.push(g.cells[k], g.nodes[k]);
                 ws.mark[g.cells[k] as usize] = stamp;
             }
             ok = self.resolve_tail(ws, &mut tmp, g, i + 1, stamp);
@@ -694,7 +709,7 @@ impl<S: StepSolver> GridOps<'_, S> {
                 let stamp = ws.next_stamp();
                 tmp.clear();
                 for k in 0..i {
-                    tmp.push(g.cells[k], g.nodes[k].clone());
+                    tmp.push(g.cells[k], g.nodes[k]);
                     ws.mark[g.cells[k] as usize] = stamp;
                 }
                 tmp.push(id, node);
@@ -714,12 +729,12 @@ impl<S: StepSolver> GridOps<'_, S> {
     }
 }
 
-impl<S: StepSolver> GridOps<'_, S> {
+impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     fn finish_mutation(
         &self,
-        ws: &mut PathWorkspace<S::Ws>,
-        g: &mut PathGenome,
-        mut tmp: PathGenome,
+        ws: &mut PathWorkspace<'a, S::Ws>,
+        g: &mut PathGenome<'a>,
+        mut tmp: PathGenome<'a>,
         ok: bool,
     ) -> bool {
         if ok {
@@ -730,20 +745,20 @@ impl<S: StepSolver> GridOps<'_, S> {
     }
 }
 
-impl Problem for PathProblem<'_, '_> {
-    type Genome = PathGenome;
-    type Workspace = PathWorkspace;
+impl<'a> Problem for PathProblem<'a, '_> {
+    type Genome = PathGenome<'a>;
+    type Workspace = PathWorkspace<'a>;
 
-    fn workspace(&self) -> PathWorkspace {
+    fn workspace(&self) -> PathWorkspace<'a> {
         PathWorkspace::new(self.adj.grid().len(), self.adj.workspace())
     }
 
     /// Random ramification without repetition, biased toward the goal, with backtracking.
-    fn create(&self, ws: &mut PathWorkspace, rng: &mut GaRng) -> Option<PathGenome> {
+    fn create(&self, ws: &mut PathWorkspace<'a>, rng: &mut GaRng) -> Option<PathGenome<'a>> {
         self.ops().create(ws, rng)
     }
 
-    fn evaluate(&self, _ws: &mut PathWorkspace, g: &PathGenome) -> f64 {
+    fn evaluate(&self, _ws: &mut PathWorkspace<'a>, g: &PathGenome<'a>) -> f64 {
         if g.len() < 2 || g.cells.last() != Some(&self.adj.grid().goal_id()) {
             return f64::INFINITY;
         }
@@ -752,22 +767,22 @@ impl Problem for PathProblem<'_, '_> {
 
     fn crossover(
         &self,
-        ws: &mut PathWorkspace,
-        mom: &PathGenome,
-        dad: &PathGenome,
-        kid1: &mut PathGenome,
-        kid2: &mut PathGenome,
+        ws: &mut PathWorkspace<'a>,
+        mom: &PathGenome<'a>,
+        dad: &PathGenome<'a>,
+        kid1: &mut PathGenome<'a>,
+        kid2: &mut PathGenome<'a>,
         rng: &mut GaRng,
     ) -> Offspring {
         self.ops().crossover(ws, mom, dad, kid1, kid2, rng)
     }
 
     /// §3.2.1 mutation (incremental and quantum), or deletion of an intermediate point.
-    fn mutate(&self, ws: &mut PathWorkspace, g: &mut PathGenome, rng: &mut GaRng) -> bool {
+    fn mutate(&self, ws: &mut PathWorkspace<'a>, g: &mut PathGenome<'a>, rng: &mut GaRng) -> bool {
         self.ops().mutate(ws, g, rng)
     }
 
-    fn same(&self, a: &PathGenome, b: &PathGenome) -> bool {
+    fn same(&self, a: &PathGenome<'a>, b: &PathGenome<'a>) -> bool {
         a.cells == b.cells
     }
 }

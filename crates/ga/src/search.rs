@@ -57,7 +57,7 @@ use std::cmp::Ordering as CmpOrdering;
 use std::collections::{BinaryHeap, HashMap};
 use std::hash::{Hash, Hasher};
 use std::sync::atomic::Ordering;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// The order in which open states are expanded.
@@ -185,10 +185,10 @@ pub struct SearchStats {
     pub cost: f64,
 }
 
-/// One reached state of the lattice.
-struct State {
+/// One reached state of the lattice (its node borrowed from the adjacency cache).
+struct State<'a> {
     cell: u32,
-    node: Arc<Node>,
+    node: &'a Node,
     g: f64,
     h: f64,
     parent: u32,
@@ -246,7 +246,13 @@ impl Pool {
         }
     }
 
-    fn solve(&self, adj: &Adjacency, prev_cell: u32, prev: &Node, cell: u32) -> Option<Arc<Node>> {
+    fn solve<'a>(
+        &self,
+        adj: &'a Adjacency,
+        prev_cell: u32,
+        prev: &Node,
+        cell: u32,
+    ) -> Option<&'a Node> {
         let i = rayon::current_thread_index()
             .unwrap_or(self.ws.len() - 1)
             .min(self.ws.len() - 1);
@@ -278,8 +284,8 @@ fn search_grid(
     let mut index: HashMap<(u32, u64), u32> = HashMap::new();
     let mut open = BinaryHeap::new();
     let mut seq = 0u64;
-    let start = adj.start().clone();
-    let h0 = h_of(&start);
+    let start = adj.start();
+    let h0 = h_of(start);
     index.insert(params.key(grid.start_id(), &start.q), 0);
     states.push(State {
         cell: grid.start_id(),
@@ -330,12 +336,12 @@ fn search_grid(
         }
         states[s].closed = true;
         stats.expanded += 1;
-        let (cell, node, g) = (states[s].cell, states[s].node.clone(), states[s].g);
+        let (cell, node, g) = (states[s].cell, states[s].node, states[s].g);
         nbrs.clear();
         grid.neighbours(cell, &mut nbrs);
-        let succ: Vec<Option<Arc<Node>>> = nbrs
+        let succ: Vec<Option<&Node>> = nbrs
             .par_iter()
-            .map(|&(c, _)| pool.solve(adj, cell, &node, c))
+            .map(|&(c, _)| pool.solve(adj, cell, node, c))
             .collect();
         for (&(c, _), n) in nbrs.iter().zip(succ) {
             let Some(n) = n else { continue };

@@ -469,7 +469,7 @@ fn diagnose_scenario_adjacency() {
     }
     let adj = TrajectoryAdjacency::new(p, grid.clone(), Default::default()).unwrap();
     let mut ws = adj.workspace();
-    let start = adj.base().start().clone();
+    let start = adj.base().start();
     let mut nbrs = Vec::new();
     grid.neighbours(grid.start_id(), &mut nbrs);
     let mut n_ok = 0;

@@ -30,7 +30,7 @@ use super::cubic::{min_time, CubicWorkspace, MinTimeOptions};
 use super::sqp::{self, AdjacencySolver, SqpWorkspace};
 use crate::adjacency::{
     config_hash, genes_in_interval, mutate_gene, single_point_crossover, AdjWorkspace, Adjacency,
-    AdjacencyParams, Node,
+    AdjacencyParams, Key, Node, NodeCache,
 };
 use crate::engine::{GaParams, GaRng, Offspring, Problem, SteadyState};
 use crate::path::StepSolver;
@@ -45,7 +45,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
-use std::sync::{Arc, RwLock};
+use std::sync::RwLock;
 
 /// Parameters of the trajectory adjacency (§4.1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -173,7 +173,6 @@ pub struct StepGaWorkspace {
     cubic: CubicWorkspace,
 }
 
-type Key = (u32, u32, u64);
 const SHARDS: usize = 64;
 
 /// Solver of adjacent configurations for trajectory planning on a grid (§4.1), with
@@ -183,7 +182,7 @@ pub struct TrajectoryAdjacency<'p> {
     params: TrajectoryAdjacencyParams,
     opts: MinTimeOptions,
     puma: Option<PumaIk>,
-    cache: Vec<RwLock<HashMap<Key, Option<Arc<Node>>>>>,
+    cache: NodeCache,
     times: Vec<RwLock<HashMap<(u64, u64), f64>>>,
 }
 
@@ -208,7 +207,7 @@ impl<'p> TrajectoryAdjacency<'p> {
                 refine: false,
             },
             puma: PumaIk::new(&problem.model).ok(),
-            cache: (0..SHARDS).map(|_| RwLock::new(HashMap::new())).collect(),
+            cache: NodeCache::new(),
             times: (0..SHARDS).map(|_| RwLock::new(HashMap::new())).collect(),
         })
     }
@@ -230,10 +229,7 @@ impl<'p> TrajectoryAdjacency<'p> {
 
     /// Number of cached adjacencies.
     pub fn cache_len(&self) -> usize {
-        self.cache
-            .iter()
-            .map(|c| c.read().map(|c| c.len()).unwrap_or(0))
-            .sum()
+        self.cache.len()
     }
 
     /// A workspace for [`TrajectoryAdjacency::solve`].
@@ -301,24 +297,17 @@ impl<'p> TrajectoryAdjacency<'p> {
         prev_cell: u32,
         prev: &Node,
         cell: u32,
-    ) -> Option<Arc<Node>> {
+    ) -> Option<&Node> {
         let key = (prev_cell, cell, config_hash(&prev.q));
-        let sh = &self.cache[shard(key.2 ^ (key.1 as u64).rotate_left(32) ^ key.0 as u64)];
-        if let Some(v) = sh.read().ok().and_then(|c| c.get(&key).cloned()) {
-            return v;
-        }
-        let grid = self.base.grid();
-        let ga = self.params.ga_fallback
-            && (!self.params.ga_goal_ward_only || grid.is_goal_ward(prev_cell, cell));
-        let v = match self.params.solver {
-            AdjacencySolver::Sqp => sqp::solve_step(self, ws, prev, cell),
-            AdjacencySolver::Ga => self.solve_uncached(ws, prev, cell, key, ga),
-        }
-        .map(Arc::new);
-        if let Ok(mut c) = sh.write() {
-            c.entry(key).or_insert_with(|| v.clone());
-        }
-        v
+        self.cache.get_or_solve(key, || {
+            let grid = self.base.grid();
+            let ga = self.params.ga_fallback
+                && (!self.params.ga_goal_ward_only || grid.is_goal_ward(prev_cell, cell));
+            match self.params.solver {
+                AdjacencySolver::Sqp => sqp::solve_step(self, ws, prev, cell),
+                AdjacencySolver::Ga => self.solve_uncached(ws, prev, cell, key, ga),
+            }
+        })
     }
 
     fn consider(
@@ -469,7 +458,7 @@ impl StepSolver for TrajectoryAdjacency<'_> {
     fn grid(&self) -> &Grid {
         self.base.grid()
     }
-    fn start_node(&self) -> &Arc<Node> {
+    fn start_node(&self) -> &Node {
         self.base.start()
     }
     fn solve_step(
@@ -478,7 +467,7 @@ impl StepSolver for TrajectoryAdjacency<'_> {
         prev_cell: u32,
         prev: &Node,
         cell: u32,
-    ) -> Option<Arc<Node>> {
+    ) -> Option<&Node> {
         self.solve(ws, prev_cell, prev, cell)
     }
     fn joins(&self, ws: &mut TrajWorkspace, prev: &Node, q: &[f64]) -> bool {

@@ -31,8 +31,8 @@ pub struct TrajectoryProblem<'a, 'p> {
     pub params: PathParams,
 }
 
-impl<'p> TrajectoryProblem<'_, 'p> {
-    fn ops(&self) -> GridOps<'_, TrajectoryAdjacency<'p>> {
+impl<'a, 'p> TrajectoryProblem<'a, 'p> {
+    fn ops(&self) -> GridOps<'a, '_, TrajectoryAdjacency<'p>> {
         GridOps {
             adj: self.adj,
             params: &self.params,
@@ -40,7 +40,7 @@ impl<'p> TrajectoryProblem<'_, 'p> {
     }
 
     /// The step times t_pk of `g` (one per motion).
-    pub fn step_times(&self, ws: &mut PathWorkspace<TrajWorkspace>, g: &PathGenome) -> Vec<f64> {
+    pub fn step_times(&self, ws: &mut PathWorkspace<'a, TrajWorkspace>, g: &PathGenome<'a>) -> Vec<f64> {
         g.nodes
             .windows(2)
             .map(|w| self.adj.step_time(ws.solver(), &w[0].q, &w[1].q))
@@ -48,21 +48,21 @@ impl<'p> TrajectoryProblem<'_, 'p> {
     }
 }
 
-impl Problem for TrajectoryProblem<'_, '_> {
-    type Genome = PathGenome;
-    type Workspace = PathWorkspace<TrajWorkspace>;
+impl<'a> Problem for TrajectoryProblem<'a, '_> {
+    type Genome = PathGenome<'a>;
+    type Workspace = PathWorkspace<'a, TrajWorkspace>;
 
-    fn workspace(&self) -> PathWorkspace<TrajWorkspace> {
+    fn workspace(&self) -> PathWorkspace<'a, TrajWorkspace> {
         PathWorkspace::new(self.adj.grid().len(), self.adj.workspace())
     }
 
     /// Ramification without repetition with backtracking (§4.2.1.1).
-    fn create(&self, ws: &mut PathWorkspace<TrajWorkspace>, rng: &mut GaRng) -> Option<PathGenome> {
+    fn create(&self, ws: &mut PathWorkspace<'a, TrajWorkspace>, rng: &mut GaRng) -> Option<PathGenome<'a>> {
         self.ops().create(ws, rng)
     }
 
     /// Eq. 4.15: Σ t_pk; +∞ for a sequence that does not reach C^f.
-    fn evaluate(&self, ws: &mut PathWorkspace<TrajWorkspace>, g: &PathGenome) -> f64 {
+    fn evaluate(&self, ws: &mut PathWorkspace<'a, TrajWorkspace>, g: &PathGenome<'a>) -> f64 {
         if g.len() < 2 || g.cells.last() != Some(&self.adj.grid().goal_id()) {
             return f64::INFINITY;
         }
@@ -75,11 +75,11 @@ impl Problem for TrajectoryProblem<'_, '_> {
 
     fn crossover(
         &self,
-        ws: &mut PathWorkspace<TrajWorkspace>,
-        mom: &PathGenome,
-        dad: &PathGenome,
-        kid1: &mut PathGenome,
-        kid2: &mut PathGenome,
+        ws: &mut PathWorkspace<'a, TrajWorkspace>,
+        mom: &PathGenome<'a>,
+        dad: &PathGenome<'a>,
+        kid1: &mut PathGenome<'a>,
+        kid2: &mut PathGenome<'a>,
         rng: &mut GaRng,
     ) -> Offspring {
         self.ops().crossover(ws, mom, dad, kid1, kid2, rng)
@@ -87,14 +87,14 @@ impl Problem for TrajectoryProblem<'_, '_> {
 
     fn mutate(
         &self,
-        ws: &mut PathWorkspace<TrajWorkspace>,
-        g: &mut PathGenome,
+        ws: &mut PathWorkspace<'a, TrajWorkspace>,
+        g: &mut PathGenome<'a>,
         rng: &mut GaRng,
     ) -> bool {
         self.ops().mutate(ws, g, rng)
     }
 
-    fn same(&self, a: &PathGenome, b: &PathGenome) -> bool {
-        a.cells == b.cells && a.nodes.iter().zip(&b.nodes).all(|(x, y)| x.q == y.q)
+    fn same(&self, a: &PathGenome<'a>, b: &PathGenome<'a>) -> bool {
+        a.cells == b.cells && a.nodes.iter().zip(&b.nodes).all(|(&x, &y)| std::ptr::eq(x, y) || x.q == y.q)
     }
 }

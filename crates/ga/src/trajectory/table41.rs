@@ -36,7 +36,6 @@ use rand::{Rng, SeedableRng};
 use std::collections::HashSet;
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::Arc;
 use std::time::Instant;
 
 /// Figures of one solver on one environment.
@@ -165,8 +164,7 @@ pub fn table_4_1_on(
             let mut wg = ga_adj.workspace();
             let mut ws = sqp_adj.workspace();
             let mut rng = GaRng::seed_from_u64(seed ^ 0x0074_6162_6c65_3431);
-            let mut reached: Vec<(u32, Arc<Node>)> =
-                vec![(grid.start_id(), ga_adj.base().start().clone())];
+            let mut reached: Vec<(u32, &Node)> = vec![(grid.start_id(), ga_adj.base().start())];
             let mut drawn = HashSet::new();
             let mut nbrs = Vec::new();
             let mut count = 0;
