@@ -42,6 +42,7 @@
 
 use crate::problem::PlanningProblem;
 use crate::workspace::Grid;
+use elsa::sync::FrozenMap;
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::ik::{self, IkWorkspace, NumIkOptions, PumaIk};
 use pumaga_core::kinematics::{self, Data};
@@ -49,7 +50,6 @@ use pumaga_core::nalgebra::{Point3, Translation3, UnitQuaternion};
 use pumaga_core::{Error, Pose, Result};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
-use elsa::sync::FrozenMap;
 use std::hash::{Hash, Hasher};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
@@ -189,7 +189,11 @@ impl NodeCache {
     }
 
     /// The cached value of `key`, solved by `solve` on the first request.
-    pub(crate) fn get_or_solve(&self, key: Key, solve: impl FnOnce() -> Option<Node>) -> Option<&Node> {
+    pub(crate) fn get_or_solve(
+        &self,
+        key: Key,
+        solve: impl FnOnce() -> Option<Node>,
+    ) -> Option<&Node> {
         let h = key.2 ^ (key.1 as u64).rotate_left(32) ^ key.0 as u64;
         let shard = &self.shards[(h.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize % SHARDS];
         let cell = match shard.get(&key) {

@@ -485,7 +485,12 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
 
     /// Intersections of `a` with `b` (eq. 3.9): (i, j) with b's grid point j equal to
     /// (junction continues at j + 1) or neighbouring (continues at j) a's grid point i.
-    fn intersections(&self, ws: &mut PathWorkspace<'a, S::Ws>, a: &PathGenome<'a>, b: &PathGenome<'a>) {
+    fn intersections(
+        &self,
+        ws: &mut PathWorkspace<'a, S::Ws>,
+        a: &PathGenome<'a>,
+        b: &PathGenome<'a>,
+    ) {
         ws.cands.clear();
         let stamp = ws.next_stamp();
         for (i, &c) in a.cells.iter().enumerate() {

@@ -40,7 +40,11 @@ impl<'a, 'p> TrajectoryProblem<'a, 'p> {
     }
 
     /// The step times t_pk of `g` (one per motion).
-    pub fn step_times(&self, ws: &mut PathWorkspace<'a, TrajWorkspace>, g: &PathGenome<'a>) -> Vec<f64> {
+    pub fn step_times(
+        &self,
+        ws: &mut PathWorkspace<'a, TrajWorkspace>,
+        g: &PathGenome<'a>,
+    ) -> Vec<f64> {
         g.nodes
             .windows(2)
             .map(|w| self.adj.step_time(ws.solver(), &w[0].q, &w[1].q))
@@ -57,7 +61,11 @@ impl<'a> Problem for TrajectoryProblem<'a, '_> {
     }
 
     /// Ramification without repetition with backtracking (§4.2.1.1).
-    fn create(&self, ws: &mut PathWorkspace<'a, TrajWorkspace>, rng: &mut GaRng) -> Option<PathGenome<'a>> {
+    fn create(
+        &self,
+        ws: &mut PathWorkspace<'a, TrajWorkspace>,
+        rng: &mut GaRng,
+    ) -> Option<PathGenome<'a>> {
         self.ops().create(ws, rng)
     }
 
@@ -95,6 +103,10 @@ impl<'a> Problem for TrajectoryProblem<'a, '_> {
     }
 
     fn same(&self, a: &PathGenome<'a>, b: &PathGenome<'a>) -> bool {
-        a.cells == b.cells && a.nodes.iter().zip(&b.nodes).all(|(&x, &y)| std::ptr::eq(x, y) || x.q == y.q)
+        a.cells == b.cells
+            && a.nodes
+                .iter()
+                .zip(&b.nodes)
+                .all(|(&x, &y)| std::ptr::eq(x, y) || x.q == y.q)
     }
 }
