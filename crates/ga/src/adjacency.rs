@@ -168,7 +168,13 @@ pub struct AdjWorkspace {
 /// configuration).
 pub(crate) type Key = (u32, u32, u64);
 
-const SHARDS: usize = 64;
+/// Shards of the solvers' concurrent caches.
+pub(crate) const SHARDS: usize = 64;
+
+/// The shard of a cache entry whose key hashes to `h`.
+pub(crate) fn shard(h: u64) -> usize {
+    (h.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize % SHARDS
+}
 
 /// Thread-safe, append-only cache of solved adjacencies. Each node is stored once and lent
 /// out for the cache's lifetime, so path chromosomes hold plain references: no reference
@@ -195,7 +201,7 @@ impl NodeCache {
         solve: impl FnOnce() -> Option<Node>,
     ) -> Option<&Node> {
         let h = key.2 ^ (key.1 as u64).rotate_left(32) ^ key.0 as u64;
-        let shard = &self.shards[(h.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize % SHARDS];
+        let shard = &self.shards[shard(h)];
         let cell = match shard.get(&key) {
             Some(c) => c,
             None => shard.insert(key, Box::default()),

@@ -29,8 +29,8 @@
 use super::cubic::{min_time, CubicWorkspace, MinTimeOptions};
 use super::sqp::{self, AdjacencySolver, SqpWorkspace};
 use crate::adjacency::{
-    config_hash, genes_in_interval, mutate_gene, single_point_crossover, AdjWorkspace, Adjacency,
-    AdjacencyParams, Key, Node, NodeCache,
+    config_hash, genes_in_interval, mutate_gene, shard, single_point_crossover, AdjWorkspace,
+    Adjacency, AdjacencyParams, Key, Node, NodeCache, SHARDS,
 };
 use crate::engine::{GaParams, GaRng, Offspring, Problem, SteadyState};
 use crate::path::StepSolver;
@@ -173,8 +173,6 @@ pub struct StepGaWorkspace {
     cubic: CubicWorkspace,
 }
 
-const SHARDS: usize = 64;
-
 /// Solver of adjacent configurations for trajectory planning on a grid (§4.1), with
 /// thread-safe caches of the adjacencies and of the step times t_pk.
 pub struct TrajectoryAdjacency<'p> {
@@ -184,10 +182,6 @@ pub struct TrajectoryAdjacency<'p> {
     puma: Option<PumaIk>,
     cache: NodeCache,
     times: Vec<RwLock<HashMap<(u64, u64), f64>>>,
-}
-
-fn shard(h: u64) -> usize {
-    (h.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize % SHARDS
 }
 
 impl<'p> TrajectoryAdjacency<'p> {
