@@ -4,10 +4,14 @@
 //! neighbours, sweep after sweep, red–black: in sweep s first every odd configuration
 //! moves, then every even one. The move of k in half-sweep τ depends only on k − 1, k, k + 1
 //! as they are after half-sweep τ − 1, so the sweeps run as a dataflow on one team region:
-//! items (one move each) are claimed in sweep, colour and k order, and an item waits only
-//! for the two neighbour moves it reads, not for the whole half-sweep. The threads thus
-//! work on consecutive half-sweeps at the same time without a barrier between them, and the
-//! result is the one the barrier-separated sweeps give, for any number of threads.
+//! each member is a worker that runs the half-sweeps in order and claims, in each, blocks of
+//! [`BLOCK`] same-colour configurations, from the left end of the path or from the right
+//! end (two workers meet in the middle: a worker then mostly reads configurations it moved
+//! itself, and the threads share one claim word per block and the configurations where
+//! they meet). A move waits only for the two neighbour moves it reads, not for the whole
+//! half-sweep. The threads thus work on consecutive half-sweeps at the same time without a
+//! barrier between them, and the result is the one the barrier-separated sweeps give, for
+//! any number of threads.
 //!
 //! The sweeps stop after two quiet sweeps in a row (summed gain below 1e-6) or when the
 //! caller's stop test says so. That decision for sweep s is made once sweep s is complete;
@@ -16,7 +20,7 @@
 
 use crate::adjacency::{AdjWorkspace, Adjacency};
 use crate::engine::profile;
-use crate::engine::team::{spin_until, with_team, OnUnwind, MAX_ITEMS};
+use crate::engine::team::{spin_until, with_team, OnUnwind};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
@@ -247,6 +251,44 @@ struct Decider {
     quiet: u32,
 }
 
+/// Same-colour configurations a worker claims at a time: a claim is one shared atomic
+/// operation, so per block instead of per move.
+const BLOCK: usize = 4;
+
+/// The blocks `0..n` of one half-sweep still to claim, taken from both ends (a worker from
+/// the left end and one from the right end of the path meet in its middle): the next from
+/// the left in the low 32 bits, one past the next from the right in the high 32 bits.
+struct Claims(AtomicU64);
+
+impl Claims {
+    fn new(n: usize) -> Self {
+        Claims(AtomicU64::new((n as u64) << 32))
+    }
+
+    /// Claims the next block from the right end or the left end, if one is left.
+    fn claim(&self, from_right: bool) -> Option<usize> {
+        let mut w = self.0.load(Ordering::SeqCst);
+        loop {
+            let (lo, hi) = (w & 0xffff_ffff, w >> 32);
+            if lo >= hi {
+                return None;
+            }
+            let (next, b) = if from_right {
+                (lo | ((hi - 1) << 32), hi - 1)
+            } else {
+                (w + 1, lo)
+            };
+            match self
+                .0
+                .compare_exchange_weak(w, next, Ordering::SeqCst, Ordering::SeqCst)
+            {
+                Ok(_) => return Some(b as usize),
+                Err(seen) => w = seen,
+            }
+        }
+    }
+}
+
 /// The path with joint-linear interpolants inserted so that no significant point moves more
 /// than [`RELAX_STEP`] between consecutive configurations.
 fn densify(model: &pumaga_core::Model, configs: &[Vec<f64>]) -> Vec<Vec<f64>> {
@@ -329,9 +371,12 @@ pub(super) fn relax(
     drop(span);
     let prof = profile::enabled();
     let wall = Instant::now();
-    // Items of one sweep: the odd configurations 1, 3, … then the even ones 2, 4, …
+    // Configurations of colour 0 (odd k = 1, 3, …) and colour 1 (even k = 2, 4, …); the
+    // i-th of colour c is k = 2i + 1 + c.
     let per_sweep = kn - 2;
-    let n_odd = (kn - 1) / 2;
+    let n_colour = [(kn - 1) / 2, per_sweep - (kn - 1) / 2];
+    let n_blocks = n_colour.map(|n| n.div_ceil(BLOCK));
+    let blocks_per_sweep = n_blocks[0] + n_blocks[1];
     // `done[k]`: half-sweeps configuration k has completed (k moves in half-sweeps of its
     // colour's parity: odd k in 0, 2, 4, …, even k in 1, 3, …).
     let done: Vec<AtomicU32> = (0..kn).map(|_| AtomicU32::new(0)).collect();
@@ -339,7 +384,12 @@ pub(super) fn relax(
     let gains: Vec<[AtomicU64; 2]> = (0..kn)
         .map(|_| [AtomicU64::new(0), AtomicU64::new(0)])
         .collect();
+    // Blocks of sweep s completed, by the parity of s.
     let completed = [AtomicUsize::new(0), AtomicUsize::new(0)];
+    // The blocks of every half-sweep τ still to claim.
+    let claims: Vec<Claims> = (0..2 * sweeps)
+        .map(|tau| Claims::new(n_blocks[tau % 2]))
+        .collect();
     // Sweeps decided, and the number of sweeps kept once the sweeps stop.
     let decided = AtomicUsize::new(0);
     let kept = AtomicUsize::new(sweeps);
@@ -348,7 +398,7 @@ pub(super) fn relax(
     let decide = || {
         let mut st = decider.lock().unwrap_or_else(|e| e.into_inner());
         while st.next < kept.load(Ordering::SeqCst)
-            && completed[st.next % 2].load(Ordering::SeqCst) == per_sweep
+            && completed[st.next % 2].load(Ordering::SeqCst) == blocks_per_sweep
         {
             let s = st.next;
             // Summed in the order of the red–black sweep: odd k, then even k.
@@ -365,16 +415,11 @@ pub(super) fn relax(
             decided.store(s + 1, Ordering::SeqCst);
         }
     };
-    let item = |s: usize, r: usize, member: usize, rw: &mut RelaxWs| {
-        let (k, colour) = if r < n_odd {
-            (2 * r + 1, 0)
-        } else {
-            (2 * (r - n_odd) + 2, 1)
-        };
-        let tau = (2 * s + colour) as u32;
-        let gone = |s: usize| aborted.load(Ordering::SeqCst) || s >= kept.load(Ordering::SeqCst);
-        // At most one sweep ahead of the decisions; then the two neighbours' previous moves.
-        spin_until(|| gone(s) || s < 2 || decided.load(Ordering::SeqCst) + 1 >= s);
+    let gone = |s: usize| aborted.load(Ordering::SeqCst) || s >= kept.load(Ordering::SeqCst);
+    // The move of configuration k in half-sweep τ, once the moves it reads are done; false
+    // when the sweeps stopped before it.
+    let move_k = |k: usize, tau: u32, member: usize, rw: &mut RelaxWs| -> bool {
+        let s = tau as usize / 2;
         // (k's own previous move is implied by its neighbours', except when both are the
         // fixed ends.)
         let ready = |j: usize, t: u32| j == 0 || j == kn - 1 || done[j].load(Ordering::SeqCst) >= t;
@@ -382,7 +427,7 @@ pub(super) fn relax(
             gone(s) || (ready(k - 1, tau) && ready(k + 1, tau) && ready(k, tau.saturating_sub(1)))
         });
         if gone(s) {
-            return;
+            return false;
         }
         let _abort = OnUnwind(|| aborted.store(true, Ordering::SeqCst));
         let t = if prof { profile::thread_cpu() } else { 0.0 };
@@ -397,26 +442,46 @@ pub(super) fn relax(
         }
         gains[k][s % 2].store(gain.to_bits(), Ordering::SeqCst);
         done[k].store(tau + 1, Ordering::SeqCst);
-        if completed[s % 2].fetch_add(1, Ordering::SeqCst) + 1 == per_sweep {
-            decide();
+        true
+    };
+    // A worker runs the half-sweeps in order, each as the blocks it claims from its end of
+    // the path (one worker alone claims them all).
+    let worker = |from_right: bool, member: usize, rw: &mut RelaxWs| {
+        for (tau, claims) in claims.iter().enumerate() {
+            let (s, colour) = (tau / 2, tau % 2);
+            // At most one sweep ahead of the decisions.
+            spin_until(|| gone(s) || s < 2 || decided.load(Ordering::SeqCst) + 1 >= s);
+            if gone(s) {
+                return;
+            }
+            while let Some(b) = claims.claim(from_right) {
+                let block = BLOCK * b..(BLOCK * (b + 1)).min(n_colour[colour]);
+                let mut all = true;
+                let mut run = |i: usize| {
+                    all = all && move_k(2 * i + 1 + colour, tau as u32, member, rw);
+                };
+                if from_right {
+                    block.rev().for_each(&mut run);
+                } else {
+                    block.for_each(&mut run);
+                }
+                if !all {
+                    return;
+                }
+                if completed[s % 2].fetch_add(1, Ordering::SeqCst) + 1 == blocks_per_sweep {
+                    decide();
+                }
+            }
         }
     };
-    // Regions of whole sweeps (the team's item limit; sweeps that follow a stop are
-    // skipped at the next region's start).
-    let sweeps_per_region = (MAX_ITEMS / per_sweep).max(1);
     with_team(|team| {
         let workspaces: Vec<Mutex<RelaxWs>> = (0..team.members())
             .map(|_| Mutex::new(RelaxWs::new(adj)))
             .collect();
-        let mut first = 0;
-        while first < kept.load(Ordering::SeqCst) {
-            let last = (first + sweeps_per_region).min(kept.load(Ordering::SeqCst));
-            team.run((last - first) * per_sweep, &|i, member| {
-                let mut rw = workspaces[member].lock().unwrap_or_else(|e| e.into_inner());
-                item(first + i / per_sweep, i % per_sweep, member, &mut rw);
-            });
-            first = last;
-        }
+        team.run(team.members(), &|i, member| {
+            let mut rw = workspaces[member].lock().unwrap_or_else(|e| e.into_inner());
+            worker(i % 2 == 1, member, &mut rw);
+        });
         if prof {
             let times: Vec<profile::TaskTime> = workspaces
                 .into_iter()
