@@ -146,9 +146,37 @@ fn plot_error(what: &str, e: Box<dyn StdError>) -> Error {
     }
 }
 
-/// A white 8-bit RGB image of `(w, h)` pixels.
+/// A white 8-bit RGB image of `(w, h)` pixels. The buffer (megabytes) is fresh memory:
+/// where the kernel allows, it is backed by transparent huge pages before it is first
+/// written, so that it costs a few page faults instead of one per 4 KiB page (~2.7 µs each
+/// on this project's virtual machines: ~3.5 ms for the scene figure alone).
 fn white_rgb((w, h): (u32, u32)) -> Vec<u8> {
-    vec![255u8; w as usize * h as usize * 3]
+    let n = w as usize * h as usize * 3;
+    let mut rgb = Vec::with_capacity(n);
+    advise_huge_pages(rgb.as_mut_ptr(), n);
+    rgb.resize(n, 255u8);
+    rgb
+}
+
+/// Asks for transparent huge pages on the 2 MiB-aligned part of `len` bytes at `ptr`
+/// (`madvise(MADV_HUGEPAGE)`: a hint, ignored where huge pages are off or the part is
+/// empty).
+fn advise_huge_pages(ptr: *mut u8, len: usize) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let start = (ptr as usize).next_multiple_of(HUGE);
+        let end = (ptr as usize + len) / HUGE * HUGE;
+        if end > start {
+            // SAFETY: [start, end) lies inside the allocation of `len` bytes at `ptr`, which
+            // this process owns; MADV_HUGEPAGE changes how it is backed, not its contents.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (ptr, len);
 }
 
 /// Writes an 8-bit RGB image as PNG: fast deflate after the Paeth filter, which on plots
