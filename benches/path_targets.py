@@ -200,7 +200,7 @@ def main():
         solved = all(r["solved"] for r in two + one)
         print(f"| {name} | {med:.4f} ({max(ds):.4f}) | {bar} | {'yes' if med <= bar and solved else 'NO'} "
               f"| {statistics.median(w2):.3f} ({max(w2):.3f}) | {statistics.median(w1):.3f} "
-              f"| {sum(w2) / sum(w1):.2f} | {0.5 * sum(w11) / sum(w1):.2f} "
+              f"| {sum(w2) / sum(w1):.3f} | {0.5 * sum(w11) / sum(w1):.3f} "
               f"| {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
         sys.stdout.flush()
     if args.profile:
