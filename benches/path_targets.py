@@ -21,7 +21,10 @@ and half their wall time (until both end) over the 1-thread wall time is the rat
 split perfectly in two halves would reach. It is 0.5 on a machine whose two cores do not
 slow each other down; on this virtual machine it has read 0.50-0.62, moving with the host's
 load. Wall times are only meaningful on an otherwise idle machine; on a virtual
-machine they also move with the host's load (repeat the table to see by how much).
+machine they also move with the host's load (repeat the table to see by how much). The
+column `steal %` is the share of the machine's CPU time during the row that the host took
+from its vCPUs (/proc/stat): a stolen vCPU stalls a 2-thread plan at the other thread's next
+dependency, so the 2-thread ratio suffers more from it than the machine bound does.
 `--profile` adds a table that does not depend on the load: each plan runs again with
 `PUMAGA_PROFILE=1` (the planner then reports per phase the thread CPU time of its serial parts
 and of every parallel task, see crates/ga/src/engine/profile.rs) and the process CPU time is
@@ -98,6 +101,25 @@ def run(scenario, seed, threads, copies=1):
                 "q": r["q"],
             })
         return results[0]
+
+
+def cpu_ticks():
+    """(steal, all) jiffies of the machine's CPUs so far (/proc/stat; None elsewhere)."""
+    try:
+        with open("/proc/stat") as f:
+            v = [int(x) for x in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    # user nice system idle iowait irq softirq steal [guest guest_nice: within user]
+    return v[7], sum(v[:8])
+
+
+def steal_percent(t0, t1):
+    """Share of the CPU time between two `cpu_ticks` that the host took from this virtual
+    machine (its vCPUs were ready to run but not running), in per cent."""
+    if t0 is None or t1 is None or t1[1] == t0[1]:
+        return float("nan")
+    return 100.0 * (t1[0] - t0[0]) / (t1[1] - t0[1])
 
 
 def summary(runs):
@@ -178,19 +200,21 @@ def main():
     if args.profile_only:
         profile_table(cases, args.seeds)
         return
-    print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | machine bound | peak RSS MB | same result 1/2 thr |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | machine bound | steal % | peak RSS MB | same result 1/2 thr |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     # Untimed warm-up: the first processes after a build page the binary and the font in.
     for t in (2, 1):
         run(ROOT / "scenarios" / "thesis" / f"{cases[0][0]}.toml", 0, t)
     for name, bar in cases:
         scen = ROOT / "scenarios" / "thesis" / f"{name}.toml"
         two, one, both = [], [], []
+        ticks = cpu_ticks()
         for s in range(args.seeds):
             a, b, c = timed_pair(scen, s, args.repeat)
             two.append(a)
             one.append(b)
             both.append(c)
+        steal = steal_percent(ticks, cpu_ticks())
         ds = [r["d_s"] for r in two]
         med = statistics.median(ds)
         w2 = [r["wall"] for r in two]
@@ -200,7 +224,7 @@ def main():
         solved = all(r["solved"] for r in two + one)
         print(f"| {name} | {med:.4f} ({max(ds):.4f}) | {bar} | {'yes' if med <= bar and solved else 'NO'} "
               f"| {statistics.median(w2):.3f} ({max(w2):.3f}) | {statistics.median(w1):.3f} "
-              f"| {sum(w2) / sum(w1):.3f} | {0.5 * sum(w11) / sum(w1):.3f} "
+              f"| {sum(w2) / sum(w1):.3f} | {0.5 * sum(w11) / sum(w1):.3f} | {steal:.1f} "
               f"| {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
         sys.stdout.flush()
     if args.profile:
