@@ -267,25 +267,22 @@ impl Claims {
 
     /// Claims the next block from the right end or the left end, if one is left.
     fn claim(&self, from_right: bool) -> Option<usize> {
-        let mut w = self.0.load(Ordering::SeqCst);
-        loop {
-            let (lo, hi) = (w & 0xffff_ffff, w >> 32);
-            if lo >= hi {
-                return None;
-            }
-            let (next, b) = if from_right {
-                (lo | ((hi - 1) << 32), hi - 1)
-            } else {
-                (w + 1, lo)
-            };
-            match self
-                .0
-                .compare_exchange_weak(w, next, Ordering::SeqCst, Ordering::SeqCst)
-            {
-                Ok(_) => return Some(b as usize),
-                Err(seen) => w = seen,
-            }
-        }
+        let ends = |w: u64| (w & 0xffff_ffff, w >> 32);
+        let before = self
+            .0
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |w| {
+                let (lo, hi) = ends(w);
+                (lo < hi).then(|| {
+                    if from_right {
+                        lo | ((hi - 1) << 32)
+                    } else {
+                        w + 1
+                    }
+                })
+            })
+            .ok()?;
+        let (lo, hi) = ends(before);
+        Some(if from_right { hi - 1 } else { lo } as usize)
     }
 }
 
@@ -373,8 +370,7 @@ pub(super) fn relax(
     let wall = Instant::now();
     // Configurations of colour 0 (odd k = 1, 3, …) and colour 1 (even k = 2, 4, …); the
     // i-th of colour c is k = 2i + 1 + c.
-    let per_sweep = kn - 2;
-    let n_colour = [(kn - 1) / 2, per_sweep - (kn - 1) / 2];
+    let n_colour = [(kn - 1) / 2, (kn - 2) / 2];
     let n_blocks = n_colour.map(|n| n.div_ceil(BLOCK));
     let blocks_per_sweep = n_blocks[0] + n_blocks[1];
     // `done[k]`: half-sweeps configuration k has completed (k moves in half-sweeps of its
