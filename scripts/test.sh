@@ -1,9 +1,25 @@
 #!/usr/bin/env bash
-# pumaga's whole test suite, from a fresh clone: Rust tests of every crate, then the Python
-# wheel built by maturin, installed into a fresh virtual environment, and its pytest suite.
+# pumaga's whole test suite, from a fresh clone: formatting and clippy lints, Rust tests of
+# every crate, then the Python wheel built by maturin, installed into a fresh virtual
+# environment, and its pytest suite.
 # Usage: scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+# Lints first (they take a minute): formatting and clippy, warnings as errors, where the
+# toolchain has the components.
+if cargo fmt --version >/dev/null 2>&1; then
+    echo "== cargo fmt --check"
+    cargo fmt --all -- --check
+else
+    echo "== rustfmt is not installed here: formatting not checked"
+fi
+if cargo clippy --version >/dev/null 2>&1; then
+    echo "== cargo clippy (warnings are errors)"
+    cargo clippy --workspace --all-targets --locked -- -D warnings
+else
+    echo "== clippy is not installed here: lints not checked"
+fi
 
 echo "== cargo test --workspace"
 cargo test --workspace --locked

@@ -337,7 +337,8 @@ pub fn motion_is_free(
             }
         }
         min_c = min_c.min(c_all);
-        if !(c_all > opts.tolerance) {
+        // Not above the tolerance, NaN included.
+        if c_all.partial_cmp(&opts.tolerance) != Some(std::cmp::Ordering::Greater) {
             return Ok(MotionCheck {
                 free: false,
                 steps,

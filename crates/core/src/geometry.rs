@@ -271,7 +271,8 @@ impl Plate {
         let u = corners[1] - origin;
         let v = corners[3] - origin;
         let scale = u.norm().max(v.norm());
-        if !(scale > 0.0) {
+        // Zero or NaN.
+        if scale.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(Error::invalid(
                 fu,
                 fmt_p(&corners[1]),
@@ -434,7 +435,8 @@ impl ConvexHull {
             )
         })?;
         let aabb = shape.local_aabb();
-        if !(aabb.extents().min() > 0.0) {
+        // Zero or NaN.
+        if aabb.extents().min().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(Error::invalid(
                 "convex_hull.points",
                 format!("{} points", points.len()),
@@ -477,7 +479,10 @@ impl Mesh {
             let [a, b, c] = t.map(|ix| vertices[ix as usize]);
             let area2 = (b - a).cross(&(c - a)).norm();
             let scale = (b - a).norm_squared().max((c - a).norm_squared());
-            if !(area2 > 1e-12 * scale) || scale == 0.0 {
+            // Degenerate, NaN included.
+            if area2.partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater)
+                || scale == 0.0
+            {
                 return Err(Error::invalid(
                     format!("mesh.triangles[{i}]"),
                     format!("{t:?}"),
@@ -677,6 +682,7 @@ impl V {
         V([x; LANES])
     }
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // one loop over the lanes of three arrays
     fn map2(self, o: V, f: impl Fn(f64, f64) -> f64) -> V {
         let mut r = [0.0; LANES];
         for l in 0..LANES {
@@ -1240,6 +1246,7 @@ impl Scene {
     /// Same minimum as a brute-force loop over
     /// [`Obstacle::proximity`]. Allocation-free.
     #[inline]
+    #[allow(clippy::needless_range_loop)] // row indices are also stored as values
     pub fn closest_of_segments<F>(&self, n: usize, segment: F) -> Option<(usize, usize, Proximity)>
     where
         F: Fn(usize) -> (P3, P3, f64),

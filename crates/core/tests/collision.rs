@@ -1,5 +1,7 @@
 //! Clearance against a brute-force minimum, self-collision pairs of the built-in Puma, and the
 //! conservative motion check against dense sampling.
+// Index loops over joints and segment pairs, as the math writes them.
+#![allow(clippy::needless_range_loop)]
 
 use proptest::prelude::*;
 use pumaga_core::collision::*;

@@ -708,7 +708,7 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
                 if ws.mark[id as usize] == on_path {
                     continue;
                 }
-                let Some(node) = self.adj.solve_step(&mut ws.adj, a, &g.nodes[i - 1], id) else {
+                let Some(node) = self.adj.solve_step(&mut ws.adj, a, g.nodes[i - 1], id) else {
                     continue;
                 };
                 let stamp = ws.next_stamp();

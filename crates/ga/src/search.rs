@@ -359,14 +359,14 @@ fn search_grid(
                     st.g = g2;
                     st.parent = s as u32;
                     if st.node.q != n.q {
-                        st.h = h_of(&n);
+                        st.h = h_of(n);
                         st.node = n;
                     }
                     id
                 }
                 None => {
                     let id = states.len() as u32;
-                    let h = h_of(&n);
+                    let h = h_of(n);
                     states.push(State {
                         cell: c,
                         node: n,

@@ -295,7 +295,9 @@ pub fn subdivide_path(configs: &[Vec<f64>], spacing: f64) -> Result<Vec<Vec<f64>
 /// Dense verification samples per TOPP grid interval ([`verify_topp`]).
 pub const TOPP_VERIFY_PER_INTERVAL: usize = 4;
 
-/// A timed knot sequence before the collision check.
+/// A timed knot sequence before the collision check (one value per plan: its size does not
+/// matter).
+#[allow(clippy::large_enum_variant)]
 enum Timed {
     Spline(TimingResult),
     Topp {

@@ -1,4 +1,6 @@
 //! The generated Example 2 problems: deterministic, start and goal clear, straight line blocked.
+// Index loops over joints and segment pairs, as the math writes them.
+#![allow(clippy::needless_range_loop)]
 
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::kinematics::{self, Data};

@@ -188,7 +188,7 @@ fn adjacent_configurations_meet_the_conditions() {
         let mut found = 0;
         for &(c, _) in &nb {
             if let Some(n) = adj.solve(&mut ws, grid.start_id(), &start, c) {
-                check_node(&p, &adj, &start, &n, c);
+                check_node(&p, &adj, &start, n, c);
                 found += 1;
                 // Cached: the same key gives the same value; a fresh solver computes it again
                 // identically (a pure function of the key).
@@ -218,7 +218,7 @@ fn assert_valid_path(p: &PlanningProblem, pp: &PathProblem, g: &PathGenome) {
         assert!(seen.insert(*c), "grid point {c} repeated");
     }
     for (k, w) in g.nodes.windows(2).enumerate() {
-        check_node(p, pp.adj, &w[0], &w[1], g.cells[k + 1]);
+        check_node(p, pp.adj, w[0], w[1], g.cells[k + 1]);
     }
     let (v, _) = verify_path(p, &g.configs()).unwrap();
     assert!(v.passed());
@@ -428,7 +428,7 @@ fn urdf_robot_uses_the_numerical_ik() {
     let mut found = 0;
     for &(c, gw) in &nb {
         if let Some(n) = adj.solve(&mut ws, grid.start_id(), &start, c) {
-            check_node(&p, &adj, &start, &n, c);
+            check_node(&p, &adj, &start, n, c);
             found += gw as usize;
         }
     }

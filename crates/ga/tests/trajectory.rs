@@ -474,7 +474,7 @@ fn diagnose_scenario_adjacency() {
     grid.neighbours(grid.start_id(), &mut nbrs);
     let mut n_ok = 0;
     for &(c, gw) in &nbrs {
-        let r = adj.solve(&mut ws, grid.start_id(), &start, c);
+        let r = adj.solve(&mut ws, grid.start_id(), start, c);
         n_ok += r.is_some() as usize;
         if let Some(n) = r {
             println!("start → {c} (goal-ward {gw}): q {:?}", n.q);
@@ -499,7 +499,7 @@ fn diagnose_scenario_adjacency() {
         order.sort_by(|x, y| x.0.total_cmp(&y.0));
         let mut moved = false;
         for &(_, c) in &order[..6.min(order.len())] {
-            if let Some(n) = adj.solve(&mut ws, cell, &node, c) {
+            if let Some(n) = adj.solve(&mut ws, cell, node, c) {
                 cell = c;
                 node = n;
                 moved = true;

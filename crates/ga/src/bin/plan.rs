@@ -63,7 +63,7 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
 fn progress_reporter(
     quiet: bool,
     max_generations: u64,
-) -> Option<Arc<dyn Fn(&pumaga_ga::engine::Progress) + Send + Sync>> {
+) -> Option<pumaga_ga::path::ProgressCallback> {
     if quiet {
         return None;
     }

@@ -277,10 +277,10 @@ fn git_commit() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-fn load(
-    dir: &Path,
-    file: &str,
-) -> Result<(PlanningProblem, PlannerParams, Option<Vec<Vec<f64>>>), String> {
+/// A scenario's problem, planner parameters and its given path (if any).
+type Loaded = (PlanningProblem, PlannerParams, Option<Vec<Vec<f64>>>);
+
+fn load(dir: &Path, file: &str) -> Result<Loaded, String> {
     let path = dir.join(format!("{file}.toml"));
     let s = load_scenario(&path).map_err(|e| e.to_string())?;
     let p = s.planner_params().map_err(|e| e.to_string())?;

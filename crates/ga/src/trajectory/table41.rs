@@ -172,7 +172,7 @@ pub fn table_4_1_on(
             let mut current = 0usize;
             while count < per_seed && tries < 50 * per_seed {
                 tries += 1;
-                let (cell, prev) = reached[current].clone();
+                let (cell, prev) = reached[current];
                 nbrs.clear();
                 grid.neighbours(cell, &mut nbrs);
                 nbrs.retain(|&(c, gw)| gw && c != grid.goal_id());
@@ -187,10 +187,10 @@ pub fn table_4_1_on(
                 }
                 count += 1;
                 let t0 = Instant::now();
-                let a = ga_adj.solve(&mut wg, cell, &prev, next);
+                let a = ga_adj.solve(&mut wg, cell, prev, next);
                 tg += t0.elapsed().as_secs_f64();
                 let t0 = Instant::now();
-                let b = sqp_adj.solve(&mut ws, cell, &prev, next);
+                let b = sqp_adj.solve(&mut ws, cell, prev, next);
                 ts += t0.elapsed().as_secs_f64();
                 ga.attempts += 1;
                 sqp.attempts += 1;
@@ -204,8 +204,8 @@ pub fn table_4_1_on(
                 }
                 if let (Some(x), Some(y)) = (&a, &b) {
                     common += 1;
-                    fo_ga += objective_4_2(&ga_adj, &mut wg, &prev, &x.q);
-                    fo_sqp += objective_4_2(&sqp_adj, &mut ws, &prev, &y.q);
+                    fo_ga += objective_4_2(&ga_adj, &mut wg, prev, &x.q);
+                    fo_sqp += objective_4_2(&sqp_adj, &mut ws, prev, &y.q);
                 }
                 match a {
                     Some(n) => {
