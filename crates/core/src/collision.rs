@@ -337,8 +337,7 @@ pub fn motion_is_free(
             }
         }
         min_c = min_c.min(c_all);
-        // Not above the tolerance, NaN included.
-        if c_all.partial_cmp(&opts.tolerance) != Some(std::cmp::Ordering::Greater) {
+        if !(c_all > opts.tolerance) {
             return Ok(MotionCheck {
                 free: false,
                 steps,

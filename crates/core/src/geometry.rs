@@ -271,8 +271,7 @@ impl Plate {
         let u = corners[1] - origin;
         let v = corners[3] - origin;
         let scale = u.norm().max(v.norm());
-        // Zero or NaN.
-        if scale.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        if !(scale > 0.0) {
             return Err(Error::invalid(
                 fu,
                 fmt_p(&corners[1]),
@@ -435,8 +434,7 @@ impl ConvexHull {
             )
         })?;
         let aabb = shape.local_aabb();
-        // Zero or NaN.
-        if aabb.extents().min().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        if !(aabb.extents().min() > 0.0) {
             return Err(Error::invalid(
                 "convex_hull.points",
                 format!("{} points", points.len()),
@@ -479,10 +477,7 @@ impl Mesh {
             let [a, b, c] = t.map(|ix| vertices[ix as usize]);
             let area2 = (b - a).cross(&(c - a)).norm();
             let scale = (b - a).norm_squared().max((c - a).norm_squared());
-            // Degenerate, NaN included.
-            if area2.partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater)
-                || scale == 0.0
-            {
+            if !(area2 > 1e-12 * scale) || scale == 0.0 {
                 return Err(Error::invalid(
                     format!("mesh.triangles[{i}]"),
                     format!("{t:?}"),

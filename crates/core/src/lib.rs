@@ -5,6 +5,10 @@
 //! workspaces (`kinematics::Data`, `dynamics::Data`); algorithms are functions of
 //! (model, workspace, inputs) and allocate nothing.
 
+// Tests written `!(x > y)` are deliberate: they are also true for NaN, so a NaN input is
+// rejected (clippy would have `partial_cmp`, which says the same less plainly).
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod collision;
 pub mod dynamics;
 pub mod error;

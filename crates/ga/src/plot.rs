@@ -160,8 +160,6 @@ struct Pixels {
 
 // SAFETY: `Pixels` owns its allocation alone (as a `Vec<u8>` would).
 unsafe impl Send for Pixels {}
-// SAFETY: shared access only reads the bytes.
-unsafe impl Sync for Pixels {}
 
 const HUGE_PAGE: usize = 2 << 20;
 
