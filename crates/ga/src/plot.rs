@@ -167,7 +167,8 @@ impl Pixels {
     fn white((w, h): (u32, u32)) -> Pixels {
         use std::alloc::{alloc, handle_alloc_error, Layout};
         let len = w as usize * h as usize * 3;
-        let layout = if len >= HUGE_PAGE / 2 {
+        let huge = len >= HUGE_PAGE / 2;
+        let layout = if huge {
             Layout::from_size_align(len.next_multiple_of(HUGE_PAGE), HUGE_PAGE)
         } else {
             Layout::from_size_align(len.max(1), 1)
@@ -178,7 +179,9 @@ impl Pixels {
         let Some(ptr) = std::ptr::NonNull::new(ptr) else {
             handle_alloc_error(layout)
         };
-        advise_huge_pages(ptr.as_ptr(), layout.size());
+        if huge {
+            advise_huge_pages(ptr.as_ptr(), layout.size());
+        }
         // SAFETY: the allocation holds `layout.size() >= len` bytes.
         unsafe { ptr.as_ptr().write_bytes(255, len) };
         Pixels { ptr, len, layout }
@@ -207,21 +210,15 @@ impl Drop for Pixels {
     }
 }
 
-/// Asks for transparent huge pages on the 2 MiB-aligned part of `len` bytes at `ptr`
-/// (`madvise(MADV_HUGEPAGE)`: a hint, ignored where huge pages are off or the part is
-/// empty).
+/// Asks for transparent huge pages on the `len` bytes at `ptr`, both multiples of
+/// [`HUGE_PAGE`] (`madvise(MADV_HUGEPAGE)`: a hint, ignored where huge pages are off).
 fn advise_huge_pages(ptr: *mut u8, len: usize) {
+    debug_assert!((ptr as usize).is_multiple_of(HUGE_PAGE) && len.is_multiple_of(HUGE_PAGE));
     #[cfg(target_os = "linux")]
-    {
-        let start = (ptr as usize).next_multiple_of(HUGE_PAGE);
-        let end = (ptr as usize + len) / HUGE_PAGE * HUGE_PAGE;
-        if end > start {
-            // SAFETY: [start, end) lies inside the allocation of `len` bytes at `ptr`, which
-            // this process owns; MADV_HUGEPAGE changes how it is backed, not its contents.
-            unsafe {
-                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
-            }
-        }
+    // SAFETY: the `len` bytes at `ptr` are an allocation this process owns; MADV_HUGEPAGE
+    // changes how it is backed, not its contents.
+    unsafe {
+        libc::madvise(ptr as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
     }
     #[cfg(not(target_os = "linux"))]
     let _ = (ptr, len);
