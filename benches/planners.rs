@@ -9,10 +9,10 @@
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
-use pumaga_ga::adjacency::{Adjacency, AdjacencyParams};
+use pumaga_ga::grid::{increment_for, Grid};
+use pumaga_ga::grid::{Adjacency, AdjacencyParams};
 use pumaga_ga::planner::{plan, Method};
 use pumaga_ga::scenario::{load_scenario, Scenario};
-use pumaga_ga::workspace::{increment_for, Grid};
 use pumaga_ga::RunControl;
 use std::hint::black_box;
 use std::path::Path;

@@ -1,31 +1,34 @@
 //! pumaga-ga: the island-model genetic algorithm engine and the planners built on it
-//! (Abu-Dakka 2011, chapters 3 and 4).
+//! (Abu-Dakka 2011, chapters 3 and 4). One module per thesis section:
 //!
-//! - [`engine`]: the robot-agnostic GA (steady-state GA, island model).
-//! - [`problem`]: a planning problem (robot, scene, start, goal, limits).
-//! - [`result`]: the result type every planner returns, its metrics and verification.
-//! - [`scenario`]: scenario files (TOML): robot, obstacles, start, goal, limits, method.
-//! - [`timing`]: clamped cubic splines and time-optimal path parameterisation.
-//! - [`trajectory`]: the direct trajectory planner of chapter 4.
+//! - [`engine`]: the robot-agnostic GA (steady-state GA, island model; §3.1.3, §3.2).
+//! - [`grid`]: the workspace grid and the adjacent configurations (§2.4.1, §3.1).
+//! - [`path`]: the GA path planner (§3.2).
+//! - [`indirect`]: the indirect method, path then time optimizer (§3.3).
+//! - [`timing`]: clamped cubic splines, the GA time optimizer, TOPP-RA and the verification
+//!   of timed motions (§3.4).
+//! - [`trajectory`]: the direct trajectory planner (chapter 4).
+//! - [`search`]: A*, uniform-cost and greedy searches over adjacent configurations (the
+//!   comparison procedures of Rubio et al. in §3.5.1).
+//! - [`problem`], [`control`], [`planner`], [`result`], [`sampling`]: the planning problem,
+//!   the run control, the one entry point for every method, and the verified result.
+//! - [`scenario`]: scenario files (TOML).
 
-pub mod adjacency;
+pub mod control;
 pub mod engine;
-pub mod example2;
+pub mod grid;
+pub mod indirect;
 pub mod path;
 pub mod planner;
-#[cfg(feature = "plot")]
-pub mod plot;
 pub mod problem;
 pub mod result;
 pub mod sampling;
 pub mod scenario;
 pub mod search;
-pub mod timed;
 pub mod timing;
 pub mod trajectory;
-pub mod workspace;
 
-pub use path::RunControl;
+pub use control::RunControl;
 pub use planner::{plan, Method, PlannerParams};
 pub use problem::{Limits, PlanningProblem};
 pub use result::{Metrics, PlanResult, Verification};

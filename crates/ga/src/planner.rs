@@ -2,13 +2,15 @@
 //! the planner and its termination condition; every method returns the same [`PlanResult`]).
 //! The `plan` binary and the Python module both dispatch through [`plan`].
 
-use crate::path::{plan_path, RunControl};
+use crate::control::RunControl;
+use crate::indirect::plan_indirect;
+use crate::path::plan_path;
 use crate::problem::PlanningProblem;
 use crate::result::PlanResult;
 use crate::sampling::Samples;
 pub use crate::scenario::PlannerParams;
 use crate::search::{plan_search, SearchKind};
-use crate::timed::{plan_indirect, time_path};
+use crate::timing::time_path;
 use crate::timing::ClampedSpline;
 use crate::trajectory::{plan_trajectory, CubicSequence};
 use pumaga_core::{Error, Model, Result};

@@ -3,7 +3,7 @@
 //! thesis compares its GA against (§3.5.1.1, Table 3.3; §4.3.1, Table 4.2; §4.1: "by
 //! applying a search algorithm (such as A*) the pursued trajectory can be found").
 //!
-//! **The lattice.** A state is a grid point of the workspace ([`crate::workspace::Grid`],
+//! **The lattice.** A state is a grid point of the workspace ([`crate::grid::Grid`],
 //! §2.4.1) together with its solved configuration. Its successors are the neighbouring grid
 //! points (the 26-neighbourhood the path GA ramifies over, §3.2) at which an adjacent
 //! configuration exists from the state's configuration, solved by the same
@@ -44,11 +44,12 @@
 //! order); the successors of one expansion are solved in parallel with rayon, which changes
 //! nothing because every adjacency is a pure function of its key.
 
-use crate::adjacency::{AdjWorkspace, Adjacency, AdjacencyParams, Node};
-use crate::path::{initial_grid, refine_path, RunControl};
+use crate::control::RunControl;
+use crate::grid::WorkspaceParams;
+use crate::grid::{AdjWorkspace, Adjacency, AdjacencyParams, Node};
+use crate::path::{initial_grid, refine_path};
 use crate::problem::PlanningProblem;
 use crate::result::{verified_path_result, PlanResult};
-use crate::workspace::WorkspaceParams;
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::{Error, Result};
 use rayon::prelude::*;
@@ -150,7 +151,7 @@ impl SearchParams {
             return (cell, 0);
         }
         if self.merge_tolerance == 0.0 {
-            return (cell, crate::adjacency::config_hash(q));
+            return (cell, crate::grid::config_hash(q));
         }
         let mut h = std::collections::hash_map::DefaultHasher::new();
         for v in q {

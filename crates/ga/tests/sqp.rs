@@ -1,5 +1,4 @@
-//! Tests of the SQP solver of the §4.1 adjacency sub-problem (thesis §4.1.4, issue #5 item 2)
-//! and of the Table 4.1 comparison.
+//! Tests of the SQP solver of the §4.1 adjacency sub-problem (thesis §4.1.4).
 
 use proptest::prelude::*;
 use pumaga_core::collision;
@@ -8,7 +7,8 @@ use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::robots::puma560;
 use pumaga_core::Model;
-use pumaga_ga::adjacency::Node;
+use pumaga_ga::grid::Node;
+use pumaga_ga::grid::{increment_for, Grid};
 use pumaga_ga::planner::{plan, Method};
 use pumaga_ga::scenario::load_scenario;
 use pumaga_ga::trajectory::sqp::objective_4_2;
@@ -16,7 +16,6 @@ use pumaga_ga::trajectory::{
     sqp_adjacent, AdjacencySolver, SqpOptions, SqpStart, TrajectoryAdjacency,
     TrajectoryAdjacencyParams,
 };
-use pumaga_ga::workspace::{increment_for, Grid};
 use pumaga_ga::{Limits, PlanningProblem, RunControl};
 use std::path::PathBuf;
 
@@ -259,20 +258,6 @@ fn trajectory_method_with_sqp_on_example1_sphere1() {
     assert!(t.is_finite() && t > 0.0);
 }
 
-/// The full Table 4.1 of the report (seeds 0–4), printed: `cargo test -p pumaga-ga --test sqp
-/// -- --ignored --nocapture print_table_4_1`.
-#[test]
-#[ignore]
-fn print_table_4_1() {
-    let t0 = std::time::Instant::now();
-    let rows = pumaga_ga::trajectory::table41::table_4_1(&scenarios(), &[0, 1, 2, 3, 4]).unwrap();
-    println!(
-        "{}\nwhole table {:.1} s",
-        pumaga_ga::trajectory::table41::table_4_1_markdown(&rows),
-        t0.elapsed().as_secs_f64()
-    );
-}
-
 fn node_at(adj: &TrajectoryAdjacency, q: &[f64]) -> Option<Node> {
     let p = adj.problem();
     let m = &p.model;
@@ -323,29 +308,4 @@ proptest! {
             assert_feasible(&adj, &prev, &target, &n.q);
         }
     }
-}
-
-#[test]
-fn table_4_1_counts_are_consistent() {
-    let envs = pumaga_ga::trajectory::table41::environments(&scenarios()).unwrap();
-    assert_eq!(envs.len(), 6);
-    assert_eq!(envs[5].1.scene.len(), 2);
-    let rows = pumaga_ga::trajectory::table41::table_4_1_on(
-        &envs[..1],
-        &[0],
-        6,
-        &TrajectoryAdjacencyParams::default(),
-    )
-    .unwrap();
-    let r = &rows[0];
-    assert_eq!(r.problems, 6);
-    assert!(
-        r.ga.converged <= 6
-            && r.sqp.converged <= 6
-            && r.common <= r.ga.converged.min(r.sqp.converged)
-    );
-    assert!(r.ga.converged > 0, "the walk needs GA successes");
-    assert!(r.ga.mean_t_pk > 0.0 && r.ga.mean_time > 0.0);
-    let md = pumaga_ga::trajectory::table41::table_4_1_markdown(&rows);
-    assert!(md.contains("one sphere") && md.contains("1.4491"), "{md}");
 }

@@ -4,7 +4,7 @@
 use pumaga_core::geometry::{Obstacle, Scene};
 use pumaga_core::nalgebra::Point3;
 use pumaga_ga::scenario::load_scenario;
-use pumaga_ga::timed::{time_configurations, verify_spline_motion};
+use pumaga_ga::timing::{time_configurations, verify_spline_motion};
 use pumaga_ga::timing::{ClampedSpline, TimeOptimizerParams};
 use pumaga_ga::{Limits, PlanningProblem};
 
@@ -91,8 +91,9 @@ fn spline_check_sees_a_collision_that_the_knot_chords_miss() {
 
 // ------------------------- TOPP as a timing method -------------------------
 
+use pumaga_ga::indirect::decimate_path;
 use pumaga_ga::planner::{plan, sample_result, Method, PlannerParams};
-use pumaga_ga::timed::{decimate_path, time_path};
+use pumaga_ga::timing::time_path;
 use pumaga_ga::timing::Interpolation;
 use pumaga_ga::{PlanResult, RunControl};
 
@@ -184,7 +185,8 @@ fn topp_result_resamples_within_limits_and_matches_t_e() {
         .sum::<f64>()
         .sqrt();
     let line =
-        pumaga_ga::timed::subdivide_path(&[pb.start.clone(), pb.goal.clone()], len / 10.0).unwrap();
+        pumaga_ga::indirect::subdivide_path(&[pb.start.clone(), pb.goal.clone()], len / 10.0)
+            .unwrap();
     assert!(line.len() == 11 || line.len() == 12, "{}", line.len());
     let c = plan(
         pb,

@@ -9,7 +9,8 @@ use pumaga_core::nalgebra::Point3;
 use pumaga_core::robots::puma560;
 use pumaga_core::Model;
 use pumaga_ga::engine::{GaParams, GaRng, Problem};
-use pumaga_ga::path::{PathParams, RunControl};
+use pumaga_ga::grid::{increment_for, Grid, WorkspaceParams};
+use pumaga_ga::path::PathParams;
 use pumaga_ga::planner::{plan, sample_result, Method, PlannerParams};
 use pumaga_ga::timing::TimeOptimizerParams;
 use pumaga_ga::trajectory::{
@@ -17,7 +18,7 @@ use pumaga_ga::trajectory::{
     CubicSequence, CubicWorkspace, MinTimeOptions, TrajectoryAdjacency, TrajectoryParams,
     TrajectoryProblem,
 };
-use pumaga_ga::workspace::{increment_for, Grid, WorkspaceParams};
+use pumaga_ga::RunControl;
 use pumaga_ga::{Limits, PlanningProblem};
 use rand::SeedableRng;
 

@@ -18,9 +18,9 @@
 //! the moves of sweep s + 1 may already have run then (at most one sweep ahead: sweep
 //! s + 2 waits for it), and are undone if the sweeps stop at s.
 
-use crate::adjacency::{AdjWorkspace, Adjacency};
 use crate::engine::profile;
 use crate::engine::team::{spin_until, with_team, OnUnwind};
+use crate::grid::{AdjWorkspace, Adjacency};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
@@ -520,11 +520,11 @@ pub(super) fn relax(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::adjacency::AdjacencyParams;
     use crate::engine::team::tests::pool;
+    use crate::grid::AdjacencyParams;
+    use crate::grid::WorkspaceParams;
     use crate::path::initial_grid;
     use crate::scenario::load_scenario;
-    use crate::workspace::WorkspaceParams;
     use crate::PlanningProblem;
 
     fn deg(v: [f64; 6]) -> Vec<f64> {

@@ -1,15 +1,15 @@
-//! Timing kernels, robot-agnostic (thesis §3.4): the clamped cubic spline of the time
-//! optimizer (eq. 3.13–3.36) and a time-optimal path parameterization by reachability
-//! analysis (TOPP-RA, Pham & Pham 2018) used as a reference for what the actuators allow.
-//!
-//! Neither kernel knows about robots: TOPP takes the robot dynamics as a closure.
-//!
-//! On top of them:
+//! Timing of a path (thesis §3.4): the clamped cubic spline of the time optimizer
+//! (eq. 3.13–3.36) and a time-optimal path parameterization by reachability analysis
+//! (TOPP-RA, Pham & Pham 2018). The two kernels, [`spline`] and [`topp`], know nothing of
+//! robots (TOPP takes the dynamics as a closure). On top of them:
 //! * [`limits`]: exact kinematic and RNEA-sampled dynamic limit checks of a timed spline and
 //!   its minimal feasible uniform time scale;
 //! * [`optimizer`]: the GA time optimizer of §3.4.2 ([`optimize_timing`]);
 //! * [`robot`]: TOPP of a robot path under velocity, acceleration and torque limits
-//!   ([`topp_time`]), the `t_TOPP` bound of every timed result.
+//!   ([`topp_time`]), the `t_TOPP` bound of every timed result;
+//! * [`verification`]: the conservative collision check of a spline motion;
+//! * [`sequence`]: the timing of a problem's configuration sequence ([`time_path`]), with
+//!   knot insertion where the spline leaves free space, and its verified result.
 //!
 //! ```
 //! use pumaga_ga::timing::{ClampedSpline, PathGrid, Topp};
@@ -33,8 +33,10 @@
 pub mod limits;
 pub mod optimizer;
 pub mod robot;
+pub mod sequence;
 pub mod spline;
 pub mod topp;
+pub mod verification;
 
 pub use limits::{verify_timing, LimitCheck, LimitEvaluator, LimitWorkspace};
 pub use optimizer::{
@@ -44,5 +46,9 @@ pub use optimizer::{
 pub use robot::{
     topp_time, verify_topp, PathParameter, SplinePath, ToppOptions, ToppProfile, ToppTiming,
 };
+pub use sequence::{time_configurations, time_path, timed_result, TOPP_VERIFY_PER_INTERVAL};
 pub use spline::{ClampedSpline, SegmentMaxima, SplineEnds};
 pub use topp::{Discretization, Infeasible, Parameterization, PathGrid, Row, Topp};
+pub use verification::{
+    spline_collisions, verify_spline_motion, SplineMotionCheck, SPLINE_CHORD_DEVIATION,
+};

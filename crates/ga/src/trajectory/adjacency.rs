@@ -24,18 +24,18 @@
 //! Solved adjacencies are cached by (predecessor grid point, grid point, hash of C^p) with
 //! a value that is a pure function of the key (the GA is seeded by the key), and the step
 //! times t_pk by the pair of configuration hashes: results do not depend on which island
-//! asked first (see [`crate::adjacency`]).
+//! asked first (see [`crate::grid::adjacency`]).
 
 use super::cubic::{min_time, CubicWorkspace, MinTimeOptions};
 use super::sqp::{self, AdjacencySolver, SqpWorkspace};
-use crate::adjacency::{
+use crate::engine::{GaParams, GaRng, Offspring, Problem, SteadyState};
+use crate::grid::adjacency::{
     config_hash, genes_in_interval, mutate_gene, shard, single_point_crossover, AdjWorkspace,
     Adjacency, AdjacencyParams, Key, Node, NodeCache, SHARDS,
 };
-use crate::engine::{GaParams, GaRng, Offspring, Problem, SteadyState};
+use crate::grid::Grid;
 use crate::path::StepSolver;
 use crate::problem::PlanningProblem;
-use crate::workspace::Grid;
 use pumaga_core::collision;
 use pumaga_core::ik::{self, IkWorkspace, NumIkOptions, PumaIk};
 use pumaga_core::kinematics::{self, Data};

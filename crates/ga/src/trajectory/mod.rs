@@ -9,7 +9,7 @@
 //!
 //! **Second stage** (§4.2): the clamped cubic spline through the GA's best configuration
 //! sequence is timed by the GA time optimizer of §3.4 ([`crate::timing::optimize_timing`])
-//! under the same limits and verified ([`crate::timed::timed_result`]: conservative collision
+//! under the same limits and verified ([`crate::timing::timed_result`]: conservative collision
 //! check of the spline motion itself, joint limits, every limit on a dense grid).
 //!
 //! The first stage's own trajectory — the rest-to-rest cubics, re-timed with a finer torque
@@ -23,20 +23,20 @@ pub mod adjacency;
 pub mod cubic;
 pub mod ga;
 pub mod sqp;
-pub mod table41;
 
 pub use adjacency::{TrajWorkspace, TrajectoryAdjacency, TrajectoryAdjacencyParams};
 pub use cubic::{min_time, CubicSequence, CubicWorkspace, MinTimeOptions};
 pub use ga::TrajectoryProblem;
 pub use sqp::{sqp_adjacent, AdjacencySolver, SqpOptions, SqpOutcome, SqpStart, SqpStatus};
 
+use crate::control::RunControl;
 use crate::engine::{GaParams, Termination};
-use crate::path::{initial_grid, PathParams, RunControl};
+use crate::grid::WorkspaceParams;
+use crate::path::{initial_grid, PathParams};
 use crate::problem::PlanningProblem;
 use crate::result::{path_lengths, verify_path, Metrics, PlanResult, METRIC_RESOLUTION};
-use crate::timed::time_path;
+use crate::timing::time_path;
 use crate::timing::TimeOptimizerParams;
-use crate::workspace::WorkspaceParams;
 use pumaga_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;

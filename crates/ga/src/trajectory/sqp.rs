@@ -58,7 +58,7 @@
 
 use super::adjacency::{TrajWorkspace, TrajectoryAdjacency};
 use super::cubic::{min_time, CubicWorkspace, MinTimeOptions};
-use crate::adjacency::Node;
+use crate::grid::Node;
 use pumaga_core::geometry::{closest_segment_segment, distance_gradient};
 use pumaga_core::ik::{self, IkWorkspace, NumIkOptions};
 use pumaga_core::kinematics::{self, Data};

@@ -6,13 +6,13 @@
 //! cylispheres, plates) of which the first sits on the arm at the joint-space midpoint, and a
 //! joint-space straight line from start to goal that collides (so that planning is needed).
 
-use crate::problem::{Limits, PlanningProblem};
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::geometry::{Obstacle, Scene};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::{Point3, Vector3};
 use pumaga_core::robots::puma560;
 use pumaga_core::Result;
+use pumaga_ga::{Limits, PlanningProblem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

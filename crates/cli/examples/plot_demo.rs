@@ -5,7 +5,7 @@
 //!
 //! Run: `cargo run -p pumaga-ga --example plot_demo [scenario.toml]`
 
-use pumaga_ga::plot::{self, Samples};
+use pumaga_cli::plot::{self, Samples};
 use pumaga_ga::scenario::load_scenario;
 use pumaga_ga::timing::ClampedSpline;
 use std::path::PathBuf;

@@ -1,4 +1,4 @@
-//! Plots of planning results (issue #6), drawn with `plotters` into PNG files (or SVG when
+//! Plots of planning results, drawn with `plotters` into PNG files (or SVG when
 //! the path ends in `.svg`):
 //!
 //! - [`plot_joint_profiles`]: position, velocity, acceleration, torque and power of each joint
@@ -24,8 +24,8 @@ use plotters::style::FontStyle;
 use pumaga_core::geometry::{Obstacle, Scene};
 use pumaga_core::{kinematics, Error, Model, Result};
 
-use crate::problem::Limits;
-pub use crate::sampling::Samples;
+pub use pumaga_ga::sampling::Samples;
+use pumaga_ga::Limits;
 
 /// Image size (width, height) in pixels of [`plot_joint_profiles`].
 pub const JOINT_PROFILES_SIZE: (u32, u32) = (1100, 1500);
@@ -602,7 +602,7 @@ where
 // ---------------------------------------------------------------------------------------
 
 /// Draws the best objective per generation of each island (`history[generation][island]`,
-/// as in [`crate::PlanResult::history`]; thesis Graph 3.8), one colour per island, and the
+/// as in [`pumaga_ga::PlanResult::history`]; thesis Graph 3.8), one colour per island, and the
 /// best over all islands in black. Non-finite values (infeasible, `+∞`) are left out.
 /// `ylabel` names the objective (with its unit). Writes a PNG (SVG for `.svg`) of
 /// [`CONVERGENCE_SIZE`]. Errors on an empty history, rows of different lengths or no finite

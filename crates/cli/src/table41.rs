@@ -1,5 +1,5 @@
 //! The comparison of thesis Table 4.1 (§4.1.6): the adjacent-configuration sub-problem of
-//! §4.1 solved by the GA solver and by the SQP ([`super::sqp`]) on Example 1's environments.
+//! §4.1 solved by the GA solver and by the SQP ([`pumaga_ga::trajectory::sqp`]) on Example 1's environments.
 //!
 //! **Environments**: one sphere, one cylinder, one plate, two spheres, three spheres (the
 //! Example 1 scenario files `example1_sphere1`, `_cyl1`, `_plate1`, `_sphere2`, `_sphere3`),
@@ -22,16 +22,16 @@
 //! configurations, the average eq. 4.2 objective of the pairs both solved (a like-for-like
 //! comparison), and the average wall-clock time per sub-problem (all draws, single thread).
 
-use super::adjacency::{TrajectoryAdjacency, TrajectoryAdjacencyParams};
-use super::sqp::{objective_4_2, AdjacencySolver};
-use crate::adjacency::{config_hash, Node};
-use crate::engine::GaRng;
-use crate::path::initial_grid;
-use crate::problem::PlanningProblem;
-use crate::scenario::load_scenario;
-use crate::workspace::WorkspaceParams;
 use pumaga_core::geometry::Scene;
 use pumaga_core::Result;
+use pumaga_ga::engine::GaRng;
+use pumaga_ga::grid::WorkspaceParams;
+use pumaga_ga::grid::{config_hash, Node};
+use pumaga_ga::path::initial_grid;
+use pumaga_ga::scenario::load_scenario;
+use pumaga_ga::trajectory::sqp::{objective_4_2, AdjacencySolver};
+use pumaga_ga::trajectory::{TrajectoryAdjacency, TrajectoryAdjacencyParams};
+use pumaga_ga::PlanningProblem;
 use rand::{Rng, SeedableRng};
 use std::collections::HashSet;
 use std::fmt::Write as _;

@@ -7,8 +7,8 @@
 //! Exit codes: 0 solved, 2 bad input, 3 no solution, 130 interrupted.
 
 use clap::Parser;
+use pumaga_cli::plot;
 use pumaga_ga::planner::{plan, sample_result, Method};
-use pumaga_ga::plot;
 use pumaga_ga::sampling::Samples;
 use pumaga_ga::scenario::{load_scenario, Scenario};
 use pumaga_ga::{PlanResult, RunControl};
@@ -63,7 +63,7 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
 fn progress_reporter(
     quiet: bool,
     max_generations: u64,
-) -> Option<pumaga_ga::path::ProgressCallback> {
+) -> Option<pumaga_ga::control::ProgressCallback> {
     if quiet {
         return None;
     }

@@ -4,11 +4,11 @@
 //!
 //! Runs every thesis scenario (`scenarios/thesis/`) with every method that has a thesis
 //! table, seeds `0..N` (default 5), and a generated set of Example 2 problems
-//! ([`pumaga_ga::example2`]); writes medians and worst cases beside the thesis' figures,
+//! ([`pumaga_cli::example2`]); writes medians and worst cases beside the thesis' figures,
 //! compute times, the machine and the command. The file is never edited by hand.
 
 use clap::Parser;
-use pumaga_ga::example2::example2;
+use pumaga_cli::example2::example2;
 use pumaga_ga::planner::{plan, Method, PlannerParams};
 use pumaga_ga::scenario::load_scenario;
 use pumaga_ga::{PlanResult, PlanningProblem, RunControl};
@@ -501,10 +501,10 @@ fn main() -> ExitCode {
     );
     let seed_list: Vec<u64> = (0..seeds).collect();
     let t41 = Instant::now();
-    match pumaga_ga::trajectory::table41::table_4_1(&cli.scenarios, &seed_list) {
+    match pumaga_cli::table41::table_4_1(&cli.scenarios, &seed_list) {
         Ok(rows) => {
-            let _ = writeln!(md, "The §4.1 sub-problem (given C^p and a goal-ward neighbouring grid point, find C^k minimising eq. 4.2 with the tool within 0.02 m, collision-free, torque-feasible) drawn along a seeded walk of the GA solver over Example 1's initial grid from C^i, 20 per seed, seeds 0..{seeds}, and solved by both solvers (`pumaga_ga::trajectory::table41`). t_pk: average minimum rest-to-rest cubic time of the accepted configurations; t_calc: average wall-clock time per sub-problem (one thread; the thesis' in s, ours in ms); conv.: percentage of sub-problems with an accepted adjacent configuration. pumaga's GA solver tries the IK candidates first and runs the steady-state GA of §4.1.5 only when none is adjacent; its SQP starts from the point IK of the grid point and may leave the tool anywhere within the 0.02 m tolerance, which is why its t_pk is shorter (last column: its eq. 4.2 over the GA solver's, on the sub-problems both solved). The thesis' SQP t_pk of \"a sphere and a cylinder\" repeats its plate figure (1.3608 s) as printed. Whole table: {:.1} s.\n", t41.elapsed().as_secs_f64());
-            md.push_str(&pumaga_ga::trajectory::table41::table_4_1_markdown(&rows));
+            let _ = writeln!(md, "The §4.1 sub-problem (given C^p and a goal-ward neighbouring grid point, find C^k minimising eq. 4.2 with the tool within 0.02 m, collision-free, torque-feasible) drawn along a seeded walk of the GA solver over Example 1's initial grid from C^i, 20 per seed, seeds 0..{seeds}, and solved by both solvers (`pumaga_cli::table41`). t_pk: average minimum rest-to-rest cubic time of the accepted configurations; t_calc: average wall-clock time per sub-problem (one thread; the thesis' in s, ours in ms); conv.: percentage of sub-problems with an accepted adjacent configuration. pumaga's GA solver tries the IK candidates first and runs the steady-state GA of §4.1.5 only when none is adjacent; its SQP starts from the point IK of the grid point and may leave the tool anywhere within the 0.02 m tolerance, which is why its t_pk is shorter (last column: its eq. 4.2 over the GA solver's, on the sub-problems both solved). The thesis' SQP t_pk of \"a sphere and a cylinder\" repeats its plate figure (1.3608 s) as printed. Whole table: {:.1} s.\n", t41.elapsed().as_secs_f64());
+            md.push_str(&pumaga_cli::table41::table_4_1_markdown(&rows));
             let _ = writeln!(md);
         }
         Err(e) => {
@@ -645,7 +645,7 @@ fn main() -> ExitCode {
             "## Example 2 — {} generated problems (§3.5.1.2)\n",
             cli.problems
         );
-        let _ = writeln!(md, "The thesis' fifty problems of Rubio et al. are not listed, so pumaga generates its own from a fixed seed (`pumaga_ga::example2::example2(2011, {})`): Puma 560, one to three obstacles (spheres, cylispheres, plates), start and goal at least 5 cm clear, and a joint-space straight line between them that collides. One run per problem (seed 0), default parameters, a time budget of {} s per plan: one wall-clock deadline for the whole plan, honoured by every phase (path GA and its workspace extensions, refinement, time optimizer, the trajectory GA's second stage); the returned result's verification runs after it, so t_c may exceed the budget by that and by the last generation or creation in progress.\n", cli.problems, cli.example2_budget);
+        let _ = writeln!(md, "The thesis' fifty problems of Rubio et al. are not listed, so pumaga generates its own from a fixed seed (`pumaga_cli::example2::example2(2011, {})`): Puma 560, one to three obstacles (spheres, cylispheres, plates), start and goal at least 5 cm clear, and a joint-space straight line between them that collides. One run per problem (seed 0), default parameters, a time budget of {} s per plan: one wall-clock deadline for the whole plan, honoured by every phase (path GA and its workspace extensions, refinement, time optimizer, the trajectory GA's second stage); the returned result's verification runs after it, so t_c may exceed the budget by that and by the last generation or creation in progress.\n", cli.problems, cli.example2_budget);
         match example2(2011, cli.problems) {
             Ok(problems) => {
                 let params = PlannerParams::default();

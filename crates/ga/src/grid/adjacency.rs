@@ -40,8 +40,8 @@
 //! the 64-bit hash (probability ~2⁻⁶⁴ per pair) would share a cache entry; the final
 //! verification of the returned path would catch the consequence.
 
+use crate::grid::Grid;
 use crate::problem::PlanningProblem;
-use crate::workspace::Grid;
 use elsa::sync::FrozenMap;
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::ik::{self, IkWorkspace, NumIkOptions, PumaIk};
@@ -62,7 +62,7 @@ use crate::engine::{GaParams, GaRng, Offspring, Problem, SteadyState};
 pub struct AdjacencyParams {
     /// Largest displacement of any significant point between adjacent configurations
     /// (eq. 3.1), metres; `None`: 2·min obstacle radius (half the size of
-    /// [`crate::workspace::obstacle_size`]), but at least 3 D and at most 6 D.
+    /// [`crate::grid::obstacle_size`]), but at least 3 D and at most 6 D.
     pub max_point_step: Option<f64>,
     /// Largest change of any joint between adjacent configurations, rad (m).
     pub max_joint_step: f64,
@@ -275,7 +275,7 @@ impl<'p> Adjacency<'p> {
                 .scene
                 .obstacles()
                 .iter()
-                .map(|o| 0.5 * crate::workspace::obstacle_size(o))
+                .map(|o| 0.5 * crate::grid::obstacle_size(o))
                 .fold(f64::INFINITY, f64::min);
             (2.0 * r).clamp(3.0 * d_inc, 6.0 * d_inc)
         });

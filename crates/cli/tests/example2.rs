@@ -2,9 +2,9 @@
 // Index loops over joints and segment pairs, as the math writes them.
 #![allow(clippy::needless_range_loop)]
 
+use pumaga_cli::example2::{example2, MIN_END_CLEARANCE};
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::kinematics::{self, Data};
-use pumaga_ga::example2::{example2, MIN_END_CLEARANCE};
 
 #[test]
 fn generated_problems_are_deterministic_clear_at_the_ends_and_blocked_in_between() {

@@ -2,15 +2,14 @@
 //! pictures show what they should (colours of start, goal and tool path in both views, round
 //! spheres = equal axis scaling), SVG output, drawing without text, and bad input gives an
 //! error (never a panic) and writes no file.
-#![cfg(feature = "plot")]
 
 use std::path::{Path, PathBuf};
 
+use pumaga_cli::plot::{self, Samples};
 use pumaga_core::geometry::{Obstacle, Scene};
 use pumaga_core::nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use pumaga_core::robots::puma560;
 use pumaga_core::{Error, Pose};
-use pumaga_ga::plot::{self, Samples};
 use pumaga_ga::scenario::load_scenario;
 use pumaga_ga::timing::ClampedSpline;
 use pumaga_ga::Limits;

@@ -1,7 +1,7 @@
 //! One wall-clock deadline for the whole plan (`RunControl::time_budget`), and the end
 //! conditions a timed result carries for its re-sampling (`planner::sample_result`).
 
-use pumaga_ga::example2::example2;
+use pumaga_cli::example2::example2;
 use pumaga_ga::planner::{plan, sample_result, Method, PlannerParams};
 use pumaga_ga::scenario::load_scenario;
 use pumaga_ga::timing::{optimize_timing, ClampedSpline, EndConditions, SplineEnds};

@@ -1,0 +1,10 @@
+//! pumaga-cli: the `plan` and `report` command lines of pumaga, their plots, and the thesis
+//! experiments the report runs. Library users depend on pumaga-ga alone.
+//!
+//! - [`plot`]: PNG/SVG plots of results (joint profiles, convergence, the 3-D scene).
+//! - [`example2`]: generated problems in the manner of the thesis' Example 2 (§3.5.1.2).
+//! - [`table41`]: the SQP-against-GA comparison of thesis Table 4.1 (§4.1.6).
+
+pub mod example2;
+pub mod plot;
+pub mod table41;

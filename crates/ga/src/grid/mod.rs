@@ -1,0 +1,10 @@
+//! The thesis' discretised workspace and the adjacent configurations that move the tool
+//! through it (§2.4.1, §3.1): the Cartesian grid between the start and goal tool points
+//! ([`Grid`], eq. 2.39–2.41) and the solver of the adjacent configuration C^k of a
+//! configuration C^p at a neighbouring grid point ([`Adjacency`], eq. 3.1–3.5).
+
+pub mod adjacency;
+pub mod workspace;
+
+pub use adjacency::{config_hash, AdjWorkspace, Adjacency, AdjacencyParams, Node};
+pub use workspace::{increment_for, obstacle_size, Grid, WorkspaceParams};

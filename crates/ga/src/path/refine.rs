@@ -1,0 +1,76 @@
+//! Off-grid refinement of a verified path: shortcuts between its configurations, then the
+//! joint-space relaxation of [`super::relax`]; every change passes the conservative motion
+//! check and is kept only if the measured d_s (eq. 3.6) decreases.
+
+use super::relax;
+use crate::engine::profile;
+use crate::grid::Adjacency;
+use crate::result::{path_lengths, METRIC_RESOLUTION};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Off-grid refinement of a verified configuration sequence: shortcuts (replace a chain of up
+/// to 8 motions by the direct joint-linear motion when that is shorter, measured on the
+/// resampled path) and then a relaxation of the densified path (sweeps alternating
+/// finite-difference descent steps on eq. 3.6 and smoothing steps toward the joint-space
+/// midpoint of the neighbours). Every change is accepted only if the motions stay free
+/// (conservative check); the relaxed path is kept only if its measured d_s is smaller.
+pub fn refine_path(
+    adj: &Adjacency,
+    configs: &mut Vec<Vec<f64>>,
+    sweeps: usize,
+    cancel: Option<&AtomicBool>,
+) {
+    refine_path_until(adj, configs, sweeps, cancel, None);
+}
+
+/// [`refine_path`] that also stops (keeping what it has, every accepted change verified) at
+/// `deadline`: checked before every shortcut and after every relaxation sweep.
+pub fn refine_path_until(
+    adj: &Adjacency,
+    configs: &mut Vec<Vec<f64>>,
+    sweeps: usize,
+    cancel: Option<&AtomicBool>,
+    deadline: Option<Instant>,
+) {
+    let problem = adj.problem();
+    let model = &problem.model;
+    let mut ws = adj.workspace();
+    let len = |c: &[Vec<f64>]| path_lengths(model, c, METRIC_RESOLUTION).0;
+    let stop = || {
+        cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+            || deadline.is_some_and(|d| Instant::now() >= d)
+    };
+    // Shortcuts.
+    let span = profile::span("refine: shortcuts");
+    let mut i = 0;
+    while i + 2 < configs.len() && !stop() {
+        let mut best_j = None;
+        let max_j = (i + 8).min(configs.len() - 1);
+        for j in (i + 2..=max_j).rev() {
+            let chain = len(&configs[i..=j]);
+            let direct = len(&[configs[i].clone(), configs[j].clone()]);
+            if direct < chain - 1e-9 && adj.motion_free(&mut ws, &configs[i], &configs[j]) {
+                best_j = Some(j);
+                break;
+            }
+        }
+        if let Some(j) = best_j {
+            configs.drain(i + 1..j);
+        }
+        i += 1;
+    }
+    drop(span);
+    if stop() || sweeps == 0 {
+        return;
+    }
+    let span = profile::span("refine: lengths");
+    let before = len(configs);
+    drop(span);
+    let mut relaxed = configs.clone();
+    relax::relax(adj, &mut relaxed, sweeps, &stop);
+    let _span = profile::span("refine: lengths");
+    if len(&relaxed) < before {
+        *configs = relaxed;
+    }
+}
