@@ -2,8 +2,8 @@
 //! after Craig 2005 eq. 6.45–6.53), the joint-space mass matrix, joint power and the
 //! kinetic and potential energy of the arm.
 //!
-//! Every algorithm is a function of the immutable [`Model`], a reusable [`Data`] workspace
-//! created once per thread by [`Data::new`], and slices of inputs and outputs; none of them
+//! Every algorithm is a function of the immutable [`Model`], a reusable [`Data`] created
+//! once per thread by [`Data::new`], and slices of inputs and outputs; none of them
 //! allocates. Each one comes as a checked version returning [`Result`] (lengths and finite
 //! values are validated, errors name the argument) and an `_unchecked` hot version.
 //!
@@ -17,11 +17,11 @@ use crate::kinematics;
 use crate::model::{JointKind, Model};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
-/// Per-thread dynamics workspace. Sized for one model by [`Data::new`]; the algorithms of
+/// Per-thread dynamics data. Sized for one model by [`Data::new`]; the algorithms of
 /// this module fill it and allocate nothing. All vectors of link i are in frame i.
 #[derive(Debug, Clone)]
 pub struct Data {
-    /// Number of joints the workspace was sized for.
+    /// Number of joints the data was sized for.
     dof: usize,
     /// `rot[i]` = rotation of frame i+1 in frame i (the `ⁱR_{i+1}` of eq. 2.36–2.37).
     pub rot: Vec<Matrix3<f64>>,
@@ -43,12 +43,12 @@ pub struct Data {
     pub f: Vec<Vector3<f64>>,
     /// Moment n exerted on link i by link i-1 (eq. 2.37).
     pub n: Vec<Vector3<f64>>,
-    /// Kinematics workspace used for world centre-of-mass positions ([`potential_energy`]).
+    /// Kinematics data used for world centre-of-mass positions ([`potential_energy`]).
     pub kin: kinematics::Data,
 }
 
 impl Data {
-    /// Allocates a workspace sized for `model`.
+    /// Allocates data sized for `model`.
     pub fn new(model: &Model) -> Self {
         let n = model.dof();
         let z = vec![Vector3::zeros(); n];
@@ -68,7 +68,7 @@ impl Data {
         }
     }
 
-    /// Number of joints this workspace was sized for.
+    /// Number of joints this data was sized for.
     pub fn dof(&self) -> usize {
         self.dof
     }

@@ -602,7 +602,7 @@ impl Default for NumIkOptions {
     }
 }
 
-/// Reusable workspace of the numerical IK: kinematics data, Jacobian, trial vectors. Create
+/// Reusable per-thread data of the numerical IK: kinematics data, Jacobian, trial vectors. Create
 /// once per robot and thread; the solvers then allocate nothing.
 #[derive(Debug, Clone)]
 pub struct IkWorkspace {
@@ -617,7 +617,7 @@ pub struct IkWorkspace {
 }
 
 impl IkWorkspace {
-    /// A workspace sized for `model`.
+    /// Data sized for `model`.
     pub fn new(model: &Model) -> Self {
         let n = model.dof();
         IkWorkspace {

@@ -1,13 +1,13 @@
 //! Forward kinematics, named points and Jacobians (thesis §2.2.2, eq. 2.1–2.5).
 //!
-//! All functions take the immutable [`Model`] and a reusable [`Data`] workspace and
+//! All functions take the immutable [`Model`] and a reusable per-thread [`Data`] and
 //! allocate nothing.
 
 use crate::error::{check_vector, Result};
 use crate::model::{JointKind, Model, Pose};
 use nalgebra::{Matrix3, Point3, Vector3, Vector6};
 
-/// Per-thread kinematics workspace: the world frames of all links and the world
+/// Per-thread kinematics data: the world frames of all links and the world
 /// positions of all named points, filled by [`forward`].
 #[derive(Debug, Clone)]
 pub struct Data {
@@ -20,7 +20,7 @@ pub struct Data {
 }
 
 impl Data {
-    /// Allocates a workspace sized for `model`.
+    /// Allocates data sized for `model`.
     pub fn new(model: &Model) -> Self {
         Data {
             frames: vec![Pose::identity(); model.dof() + 1],

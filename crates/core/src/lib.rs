@@ -2,8 +2,8 @@
 //! for the GA planners of pumaga (Abu-Dakka 2011, chapter 2).
 //!
 //! The layout follows Pinocchio: an immutable [`model::Model`] and reusable per-thread
-//! workspaces (`kinematics::Data`, `dynamics::Data`); algorithms are functions of
-//! (model, workspace, inputs) and allocate nothing.
+//! data (`kinematics::Data`, `dynamics::Data`); algorithms are functions of
+//! (model, data, inputs) and allocate nothing.
 
 // Tests written `!(x > y)` are deliberate: they are also true for NaN, so a NaN input is
 // rejected (clippy would have `partial_cmp`, which says the same less plainly).
