@@ -25,10 +25,7 @@ fn tiny_budget_returns_quickly_verified_or_unsolved() {
     // extensions (tens of seconds) on them.
     for g in &problems[1..3] {
         for method in [Method::Path, Method::Indirect, Method::Trajectory] {
-            let control = RunControl {
-                time_budget: Some(budget),
-                ..RunControl::seed(0)
-            };
+            let control = RunControl::seed(0).with_time_budget(budget).unwrap();
             let t0 = Instant::now();
             let r = plan(
                 &g.problem,
@@ -74,10 +71,7 @@ fn generous_budget_changes_nothing() {
         &RunControl::seed(3),
     )
     .unwrap();
-    let control = RunControl {
-        time_budget: Some(1e4),
-        ..RunControl::seed(3)
-    };
+    let control = RunControl::seed(3).with_time_budget(1e4).unwrap();
     let b = plan(&s.problem, Method::Path, &params, None, &control).unwrap();
     assert!(a.solved);
     assert_eq!(a.q, b.q);
@@ -124,7 +118,14 @@ fn sample_result_follows_zero_velocity_acceleration_ends() {
     assert_eq!(r.ends, Some(EndConditions::ZeroVelocityAcceleration));
     // The planner's own spline: the time optimizer with the same knots, parameters and seed
     // (no knot insertion happens on this free motion: same knot count).
-    let tr = optimize_timing(&knots, Some(&pb.model), &pb.limits, &params.timing, 0, None).unwrap();
+    let tr = optimize_timing(
+        &knots,
+        Some(&pb.model),
+        &pb.limits,
+        &params.timing,
+        &RunControl::seed(0),
+    )
+    .unwrap();
     assert_eq!(tr.spline.ends(), SplineEnds::ZeroVelocityAcceleration);
     assert_eq!(r.q.len(), tr.spline.segments() + 1);
     let json = serde_json::to_string(&r).unwrap();
@@ -265,7 +266,14 @@ fn refined_intervals_stay_above_the_floor() {
     let knots = line_knots(&pb.start, &pb.goal, 4);
     let mut params = PlannerParams::default().timing;
     params.ends = EndConditions::ZeroVelocityAcceleration;
-    let tr = optimize_timing(&knots, Some(&pb.model), &pb.limits, &params, 0, None).unwrap();
+    let tr = optimize_timing(
+        &knots,
+        Some(&pb.model),
+        &pb.limits,
+        &params,
+        &RunControl::seed(0),
+    )
+    .unwrap();
     let mean = tr.total_time / tr.intervals.len() as f64;
     for (j, h) in tr.intervals.iter().enumerate() {
         assert!(

@@ -11,6 +11,7 @@
 
 use pumaga_ga::timing::{optimize_timing, topp_time, TimeOptimizerParams, ToppOptions};
 use pumaga_ga::Limits;
+use pumaga_ga::RunControl;
 use std::time::Instant;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -55,7 +56,7 @@ fn main() {
     println!("== Tse & Wang (Tables 3.7, 3.8), default params (Table 3.9 GA + refinement)");
     let mut times = Vec::new();
     for seed in 0..10 {
-        let r = optimize_timing(&knots, None, &limits, &params, seed, None).unwrap();
+        let r = optimize_timing(&knots, None, &limits, &params, &RunControl::seed(seed)).unwrap();
         let ok = r.verified();
         println!(
             "seed {seed}: t_e = {:.6} s (GA alone {:.4} s), t_e/t_TOPP(v,a) = {:.4}, t_c = {:.3} s, \
@@ -79,7 +80,7 @@ fn main() {
     let thesis = TimeOptimizerParams::thesis();
     let mut ga_only = Vec::new();
     for seed in 0..10 {
-        let r = optimize_timing(&knots, None, &limits, &thesis, seed, None).unwrap();
+        let r = optimize_timing(&knots, None, &limits, &thesis, &RunControl::seed(seed)).unwrap();
         assert!(r.verified());
         ga_only.push(r.total_time);
     }
@@ -130,7 +131,8 @@ fn main() {
                     .collect()
             })
             .collect();
-        let r = optimize_timing(&knots, Some(&model), &torque, &params, 0, None).unwrap();
+        let r =
+            optimize_timing(&knots, Some(&model), &torque, &params, &RunControl::seed(0)).unwrap();
         println!(
             "spline GA, {segments} segments along the line: t_e = {:.4} s, t_e/t_TOPP(line) = {:.4} \
              (own path TOPP {:.4}), t_c = {:.3} s, ok = {} (torque peak {:.6}, \

@@ -174,9 +174,9 @@ pub fn plan_indirect(
     )?;
     // One deadline for the plan: the timing gets what the path left (when nothing is left,
     // only its initial population, final scaling and verification run).
-    let mut r = time_path(problem, &knots, timing_params, &control.remaining(t0))?;
-    if !r.solved && !r.interrupted && knots.len() < path.q.len() && !control.expired(t0) {
-        let full = time_path(problem, &path.q, timing_params, &control.remaining(t0))?;
+    let mut r = time_path(problem, &knots, timing_params, control)?;
+    if !r.solved && !r.interrupted && knots.len() < path.q.len() && !control.expired() {
+        let full = time_path(problem, &path.q, timing_params, control)?;
         if full.solved {
             r = full;
         }

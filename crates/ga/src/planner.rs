@@ -102,9 +102,9 @@ impl FromStr for Method {
 }
 
 /// Plans `problem` with `method`. `knots` is the configuration sequence the `timing` method
-/// times (default: start and goal). `control.time_budget` is one wall-clock deadline for the
-/// whole plan, honoured by every phase ([`RunControl::time_budget`]); the verification of
-/// the returned result may run after it.
+/// times (default: start and goal). `control`'s deadline is one wall-clock deadline for the
+/// whole plan, honoured by every phase ([`RunControl::with_time_budget`]); the verification
+/// of the returned result may run after it.
 pub fn plan(
     problem: &PlanningProblem,
     method: Method,
@@ -112,15 +112,6 @@ pub fn plan(
     knots: Option<&[Vec<f64>]>,
     control: &RunControl,
 ) -> Result<PlanResult> {
-    if let Some(b) = control.time_budget {
-        if !(b.is_finite() && b > 0.0) {
-            return Err(Error::invalid(
-                "time_budget",
-                b,
-                "must be a positive number of seconds",
-            ));
-        }
-    }
     match method {
         Method::Path => plan_path(problem, &params.path, control),
         Method::Indirect => plan_indirect(problem, &params.path, &params.timing, control),

@@ -57,7 +57,6 @@ use serde::{Deserialize, Serialize};
 use std::cmp::Ordering as CmpOrdering;
 use std::collections::{BinaryHeap, HashMap};
 use std::hash::{Hash, Hasher};
-use std::sync::atomic::Ordering;
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -268,7 +267,6 @@ fn search_grid(
     kind: SearchKind,
     params: &SearchParams,
     control: &RunControl,
-    t0: Instant,
     stats: &mut SearchStats,
 ) -> Outcome {
     let grid = adj.grid();
@@ -320,13 +318,11 @@ fn search_grid(
             stats.states += states.len();
             return Outcome::Found(configs, states[s].g);
         }
-        if cancelled(control) {
+        if control.cancelled() {
             return Outcome::Stopped("cancelled".into());
         }
-        if let Some(b) = control.time_budget {
-            if t0.elapsed().as_secs_f64() > b {
-                return Outcome::Stopped(format!("time budget of {b} s exhausted"));
-            }
+        if control.expired() {
+            return Outcome::Stopped(control.budget_reason());
         }
         if stats.expanded >= params.max_nodes {
             stats.states += states.len();
@@ -395,13 +391,6 @@ fn search_grid(
     Outcome::Exhausted
 }
 
-fn cancelled(control: &RunControl) -> bool {
-    control
-        .cancel
-        .as_ref()
-        .is_some_and(|c| c.load(Ordering::Relaxed))
-}
-
 /// Plans a path with a graph search over the lattice of adjacent configurations (see the
 /// module doc) on the grid `workspace` and with the adjacency solver `adjacency` (those of
 /// the path GA). Returns the result (method = [`SearchKind::name`]) and the search
@@ -421,15 +410,6 @@ pub fn search_path(
     params.validate()?;
     workspace.validate()?;
     adjacency.validate()?;
-    if let Some(b) = control.time_budget {
-        if !(b.is_finite() && b > 0.0) {
-            return Err(Error::invalid(
-                "time_budget",
-                b,
-                "must be a positive number of seconds",
-            ));
-        }
-    }
     problem.check_configuration("start", &problem.start)?;
     problem.check_configuration("goal", &problem.goal)?;
     let mut result = PlanResult {
@@ -465,17 +445,12 @@ pub fn search_path(
             stats.extensions = ext;
         }
         let adj = Adjacency::new(problem, grid.clone(), *adjacency)?;
-        match search_grid(&adj, kind, params, control, t0, &mut stats) {
+        match search_grid(&adj, kind, params, control, &mut stats) {
             Outcome::Found(mut configs, cost) => {
                 stats.cost = cost;
                 let raw = configs.clone();
                 if params.refine {
-                    refine_path(
-                        &adj,
-                        &mut configs,
-                        params.refine_sweeps,
-                        control.cancel.as_deref(),
-                    );
+                    refine_path(&adj, &mut configs, params.refine_sweeps, control);
                     let out = finish(result.clone(), configs)?;
                     if out.solved {
                         return Ok((out, stats));
@@ -485,7 +460,7 @@ pub fn search_path(
                 return Ok((finish(result, raw)?, stats));
             }
             Outcome::Stopped(why) => {
-                result.interrupted = cancelled(control);
+                result.interrupted = control.cancelled();
                 result.reason = Some(format!(
                     "{why} before the goal was reached ({} states expanded)",
                     stats.expanded

@@ -330,14 +330,11 @@ fn cancelled_run_returns_best_so_far() {
     let flag = Arc::new(AtomicBool::new(true));
     let calls = Arc::new(AtomicUsize::new(0));
     let c2 = calls.clone();
-    let control = RunControl {
-        seed: 0,
-        cancel: Some(flag),
-        time_budget: None,
-        progress: Some(Arc::new(move |_| {
+    let control = RunControl::seed(0)
+        .with_cancel(flag)
+        .with_progress(Arc::new(move |_| {
             c2.fetch_add(1, Ordering::Relaxed);
-        })),
-    };
+        }));
     let r = plan_path(&p, &small_params(), &control).unwrap();
     assert!(r.interrupted);
     assert!(r.solved, "{:?}", r.reason);

@@ -230,10 +230,7 @@ fn blocked_budgets_and_cancellation_give_unsolved_results_with_reasons() {
     assert!(r.reason.unwrap().contains("node budget"));
     assert_eq!(s.expanded, 2);
     // Cancellation before the start.
-    let cancel = RunControl {
-        cancel: Some(Arc::new(AtomicBool::new(true))),
-        ..RunControl::seed(0)
-    };
+    let cancel = RunControl::seed(0).with_cancel(Arc::new(AtomicBool::new(true)));
     let (r, _) = run(&p, SearchKind::AStar, &SearchParams::default(), &cancel);
     assert!(!r.solved && r.interrupted);
     assert!(r.reason.unwrap().contains("cancelled"));

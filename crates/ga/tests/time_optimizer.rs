@@ -12,6 +12,7 @@ use pumaga_ga::timing::{
     TimeOptimizerParams, ToppOptions,
 };
 use pumaga_ga::Limits;
+use pumaga_ga::RunControl;
 
 // Counts heap allocations per thread (allocation-free hot path check).
 struct Counting;
@@ -124,7 +125,7 @@ fn known_answers_two_knot_cubic() {
         velocity: Some(vec![0.7]),
         ..Limits::default()
     };
-    let r = optimize_timing(&knots, None, &v, &quick(), 1, None).unwrap();
+    let r = optimize_timing(&knots, None, &v, &quick(), &RunControl::seed(1)).unwrap();
     assert!(
         (r.total_time - 1.5 * dq / 0.7).abs() < 1e-12,
         "{}",
@@ -134,7 +135,7 @@ fn known_answers_two_knot_cubic() {
         acceleration: Some(vec![2.5]),
         ..Limits::default()
     };
-    let r = optimize_timing(&knots, None, &a, &quick(), 1, None).unwrap();
+    let r = optimize_timing(&knots, None, &a, &quick(), &RunControl::seed(1)).unwrap();
     assert!((r.total_time - (6.0 * dq / 2.5f64).sqrt()).abs() < 1e-12);
     // Both: the larger of the two.
     let both = Limits {
@@ -142,7 +143,7 @@ fn known_answers_two_knot_cubic() {
         acceleration: Some(vec![2.5]),
         ..Limits::default()
     };
-    let r = optimize_timing(&knots, None, &both, &quick(), 1, None).unwrap();
+    let r = optimize_timing(&knots, None, &both, &quick(), &RunControl::seed(1)).unwrap();
     let expect = (1.5 * dq / 0.7f64).max((6.0 * dq / 2.5f64).sqrt());
     assert!((r.total_time - expect).abs() < 1e-12);
     assert!(r.verified());
@@ -259,7 +260,14 @@ fn power_and_energy_scaling() {
     let knots = line_knots(3);
     let e_unlimited = {
         let limits = torque_limits();
-        let r = optimize_timing(&knots, Some(&model), &limits, &quick(), 0, None).unwrap();
+        let r = optimize_timing(
+            &knots,
+            Some(&model),
+            &limits,
+            &quick(),
+            &RunControl::seed(0),
+        )
+        .unwrap();
         let with_energy = Limits {
             energy: Some(1e9),
             ..limits.clone()
@@ -272,7 +280,14 @@ fn power_and_energy_scaling() {
         energy: Some(0.9 * e_unlimited),
         ..torque_limits()
     };
-    let r = optimize_timing(&knots, Some(&model), &limits, &quick(), 0, None).unwrap();
+    let r = optimize_timing(
+        &knots,
+        Some(&model),
+        &limits,
+        &quick(),
+        &RunControl::seed(0),
+    )
+    .unwrap();
     assert!(r.verified(), "{:?}", r.limits);
     // Active at the final scaling's margin for what the grid misses between samples.
     assert!(
@@ -289,8 +304,7 @@ fn tse_wang_reaches_target_and_is_feasible() {
         None,
         &table_3_8(),
         &TimeOptimizerParams::default(),
-        3,
-        None,
+        &RunControl::seed(3),
     )
     .unwrap();
     assert!(r.verified(), "{:?}", r.limits);
@@ -309,8 +323,7 @@ fn tse_wang_reaches_target_and_is_feasible() {
         None,
         &table_3_8(),
         &TimeOptimizerParams::thesis(),
-        3,
-        None,
+        &RunControl::seed(3),
     )
     .unwrap();
     assert!(t.verified());
@@ -333,8 +346,7 @@ fn deterministic_on_one_and_two_threads() {
             None,
             &table_3_8(),
             &TimeOptimizerParams::default(),
-            7,
-            None,
+            &RunControl::seed(7),
         )
         .unwrap()
     };
@@ -349,8 +361,7 @@ fn deterministic_on_one_and_two_threads() {
             Some(&model),
             &torque_limits(),
             &quick(),
-            5,
-            None,
+            &RunControl::seed(5),
         )
         .unwrap()
         .intervals
@@ -368,7 +379,14 @@ fn torque_limited_timing_passes_dense_torque_checks() {
         vec![0.4, -1.4, 0.9, 0.2, -0.3, 0.1],
     ];
     let limits = torque_limits();
-    let r = optimize_timing(&knots, Some(&model), &limits, &quick(), 2, None).unwrap();
+    let r = optimize_timing(
+        &knots,
+        Some(&model),
+        &limits,
+        &quick(),
+        &RunControl::seed(2),
+    )
+    .unwrap();
     assert!(r.verified(), "{:?}", r.limits);
     let reported = r
         .limits
@@ -396,7 +414,14 @@ fn spline_time_is_not_below_topp_on_the_same_path() {
     let model = puma560();
     let knots = line_knots(4);
     let limits = torque_limits();
-    let r = optimize_timing(&knots, Some(&model), &limits, &quick(), 0, None).unwrap();
+    let r = optimize_timing(
+        &knots,
+        Some(&model),
+        &limits,
+        &quick(),
+        &RunControl::seed(0),
+    )
+    .unwrap();
     let topp = topp_time(
         &knots,
         &r.intervals,
@@ -461,7 +486,7 @@ fn topp_kinematic_bound_below_spline_optimum() {
     // Velocity + acceleration only (TOPP ignores jerk): t_TOPP ≤ t_e on the same path.
     let mut limits = table_3_8();
     limits.jerk = None;
-    let r = optimize_timing(&table_3_7(), None, &limits, &quick(), 0, None).unwrap();
+    let r = optimize_timing(&table_3_7(), None, &limits, &quick(), &RunControl::seed(0)).unwrap();
     let topp = topp_time(
         &table_3_7(),
         &r.intervals,
@@ -502,7 +527,13 @@ fn params_serde_and_errors() {
     };
     assert!(bad.resolved().is_err());
     // Torque limits without a model.
-    let e = optimize_timing(&line_knots(2), None, &torque_limits(), &quick(), 0, None);
+    let e = optimize_timing(
+        &line_knots(2),
+        None,
+        &torque_limits(),
+        &quick(),
+        &RunControl::seed(0),
+    );
     assert!(e.is_err());
     // Gravity alone exceeds a tiny torque limit: no timing exists.
     let model = puma560();
@@ -510,13 +541,33 @@ fn params_serde_and_errors() {
         torque: Some(vec![1.0; 6]),
         ..Limits::default()
     };
-    let e = optimize_timing(&line_knots(2), Some(&model), &tiny, &quick(), 0, None);
+    let e = optimize_timing(
+        &line_knots(2),
+        Some(&model),
+        &tiny,
+        &quick(),
+        &RunControl::seed(0),
+    );
     assert!(e.is_err());
     // No limit at all.
-    assert!(optimize_timing(&line_knots(2), None, &Limits::default(), &quick(), 0, None).is_err());
+    assert!(optimize_timing(
+        &line_knots(2),
+        None,
+        &Limits::default(),
+        &quick(),
+        &RunControl::seed(0)
+    )
+    .is_err());
     // Mismatched knot length.
     let bad_knots = vec![vec![0.0; 6], vec![0.0; 5]];
-    assert!(optimize_timing(&bad_knots, None, &table_3_8(), &quick(), 0, None).is_err());
+    assert!(optimize_timing(
+        &bad_knots,
+        None,
+        &table_3_8(),
+        &quick(),
+        &RunControl::seed(0)
+    )
+    .is_err());
 }
 
 proptest! {
@@ -533,7 +584,7 @@ proptest! {
             jerk: Some(vec![j; 3]),
             ..Limits::default()
         };
-        let r = optimize_timing(&rows, None, &limits, &quick(), seed, None);
+        let r = optimize_timing(&rows, None, &limits, &quick(), &RunControl::seed(seed));
         match r {
             Ok(r) => {
                 prop_assert!(r.verified(), "{:?}", r.limits);
@@ -557,8 +608,7 @@ fn cancelled_run_returns_a_feasible_timing() {
         None,
         &table_3_8(),
         &TimeOptimizerParams::default(),
-        0,
-        Some(flag),
+        &RunControl::seed(0).with_cancel(flag),
     )
     .unwrap();
     assert!(r.interrupted);

@@ -4,7 +4,7 @@
 use pumaga_core::geometry::{Obstacle, Scene};
 use pumaga_core::nalgebra::Point3;
 use pumaga_ga::scenario::load_scenario;
-use pumaga_ga::timing::{time_configurations, verify_spline_motion};
+use pumaga_ga::timing::{time_path, verify_spline_motion};
 use pumaga_ga::timing::{ClampedSpline, TimeOptimizerParams};
 use pumaga_ga::{Limits, PlanningProblem};
 
@@ -19,7 +19,7 @@ fn tse_wang_timing_is_verified_and_beats_the_thesis() {
     let s = load_scenario(repo("scenarios/thesis/tse_wang.toml")).unwrap();
     let params: TimeOptimizerParams = toml::Value::Table(s.planner.clone()).try_into().unwrap();
     let knots = s.knots.clone().unwrap();
-    let r = time_configurations(&s.problem, &knots, &params, 0, None).unwrap();
+    let r = time_path(&s.problem, &knots, &params, &RunControl::seed(0)).unwrap();
     assert!(r.solved, "{:?}", r.reason);
     assert!(r.verification.passed());
     let names: Vec<&str> = r
@@ -93,7 +93,6 @@ fn spline_check_sees_a_collision_that_the_knot_chords_miss() {
 
 use pumaga_ga::indirect::decimate_path;
 use pumaga_ga::planner::{plan, sample_result, Method, PlannerParams};
-use pumaga_ga::timing::time_path;
 use pumaga_ga::timing::Interpolation;
 use pumaga_ga::{PlanResult, RunControl};
 

@@ -11,11 +11,10 @@ use crate::scene::Scene;
 use crate::PlanningError;
 use pumaga_core::geometry::Scene as CoreScene;
 use pumaga_core::Error;
-use pumaga_ga::control::ProgressCallback;
-use pumaga_ga::engine::Progress;
+use pumaga_ga::control::{Progress, ProgressCallback};
 use pumaga_ga::planner::{self, Method, PlannerParams};
-use pumaga_ga::timing::{optimize_timing, SplineEnds};
-use pumaga_ga::{Limits, Metrics, PlanResult, PlanningProblem, RunControl, Verification};
+use pumaga_ga::timing::{time_kinematic, SplineEnds};
+use pumaga_ga::{Limits, PlanningProblem, RunControl};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -332,6 +331,24 @@ impl Run {
         cancel.store(true, Ordering::SeqCst);
     }
 
+    /// The run control of a plan: `seed`, this run's cancel flag, the progress sink of
+    /// `progress` and, when given, a deadline `time_budget` seconds from now.
+    fn control(
+        &self,
+        seed: u64,
+        time_budget: Option<f64>,
+        progress: ProgressArg,
+    ) -> PyResult<RunControl> {
+        let mut c = RunControl::seed(seed).with_cancel(self.cancel.clone());
+        if let Some(p) = self.callback(progress) {
+            c = c.with_progress(p);
+        }
+        if let Some(b) = time_budget {
+            c = c.with_time_budget(b).map_err(to_py_err)?;
+        }
+        Ok(c)
+    }
+
     fn take_error(&self) -> Option<PyErr> {
         self.error.lock().unwrap_or_else(|p| p.into_inner()).take()
     }
@@ -356,7 +373,8 @@ impl Run {
                     }
                     Python::attach(|py| {
                         let line = format!(
-                            "pumaga: generation {:>5}  best {:.6}  elapsed {:.1} s\n",
+                            "pumaga: {:<10} generation {:>5}  best {:.6}  elapsed {:.1} s\n",
+                            p.phase,
                             p.generation,
                             p.best,
                             p.elapsed.as_secs_f64()
@@ -666,12 +684,7 @@ pub fn plan(
         merge(&mut table, params_table(params)?);
         let pp = planner_params(table)?;
         let run = Run::new();
-        let control = RunControl {
-            seed,
-            cancel: Some(run.cancel.clone()),
-            time_budget,
-            progress: run.callback(progress),
-        };
+        let control = run.control(seed, time_budget, progress)?;
         let problem = &t.problem;
         let knots = t.knots.as_deref();
         let r = run.execute(py, threads, || {
@@ -832,12 +845,7 @@ pub fn time_optimal(
                         &format!("q_knots[{}]", knots.len() - 1),
                     ))
                 })?;
-                let control = RunControl {
-                    seed,
-                    cancel: Some(run.cancel.clone()),
-                    time_budget,
-                    progress: None,
-                };
+                let control = run.control(seed, time_budget, ProgressArg::None)?;
                 let k = &knots;
                 let r = run.execute(py, threads, || {
                     planner::plan(&problem, Method::Timing, &pp, Some(k), &control)
@@ -859,54 +867,14 @@ pub fn time_optimal(
                 ));
             }
             None => {
-                let mut tp = pp.timing.clone();
-                if let Some(b) = time_budget {
-                    tp.ga.time_budget = Some(b);
-                }
-                let cancel = run.cancel.clone();
+                let control = run.control(seed, time_budget, ProgressArg::None)?;
                 let k = &knots;
                 let l = &limits;
+                let tp = &pp.timing;
                 let r = run.execute(py, threads, move || {
-                    let threads = rayon::current_num_threads();
-                    let tr = optimize_timing(k, None, l, &tp, seed, Some(cancel)).map_err(|e| {
+                    time_kinematic(k, l, tp, &control).map_err(|e| {
                         let e = crate::convert::rename_field(e, "model", "robot");
                         crate::convert::rename_field(e, "knots", "q_knots")
-                    })?;
-                    let endpoints_match = true;
-                    let verification = Verification {
-                        collision_free: false,
-                        within_joint_limits: false,
-                        endpoints_match,
-                        motion_check_steps: 0,
-                        limits: tr.limits.iter().map(|c| (c.name.clone(), c.ok)).collect(),
-                    };
-                    let solved = tr.verified();
-                    Ok(PlanResult {
-                        method: "timing".into(),
-                        seed,
-                        threads,
-                        solved,
-                        interrupted: tr.interrupted,
-                        reason: (!solved)
-                            .then(|| format!("limits not met: {:?}", verification.limits)),
-                        metrics: Metrics {
-                            d_s: f64::NAN,
-                            d_e: f64::NAN,
-                            t_c: tr.t_c,
-                            t_e: Some(tr.total_time),
-                            min_clearance: f64::NAN,
-                            peak_torque_ratio: None,
-                            t_topp: tr.t_topp,
-                            te_over_ttopp: tr.te_over_ttopp,
-                            n_configs: k.len(),
-                        },
-                        q: k.to_vec(),
-                        t: Some(tr.knot_times.clone()),
-                        interpolation: Some("clamped_cubic".into()),
-                        verification,
-                        history: tr.history,
-                        topp: None,
-                        ends: Some(ends.into()),
                     })
                 })?;
                 PlanResultPy {

@@ -75,18 +75,19 @@ fn progress_reporter(
             )
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
-        Some(Arc::new(move |p: &pumaga_ga::engine::Progress| {
+        Some(Arc::new(move |p: &pumaga_ga::control::Progress| {
             bar.set_position(p.generation);
-            bar.set_message(format!("best {:.5}", p.best));
+            bar.set_message(format!("{}: best {:.5}", p.phase, p.best));
         }))
     } else {
         let last = Mutex::new(Instant::now() - std::time::Duration::from_secs(10));
-        Some(Arc::new(move |p: &pumaga_ga::engine::Progress| {
+        Some(Arc::new(move |p: &pumaga_ga::control::Progress| {
             let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
             if l.elapsed().as_secs_f64() >= 1.0 {
                 *l = Instant::now();
                 eprintln!(
-                    "generation {:>5}  best {:.6}  elapsed {:.1} s",
+                    "{:<10} generation {:>5}  best {:.6}  elapsed {:.1} s",
+                    p.phase,
                     p.generation,
                     p.best,
                     p.elapsed.as_secs_f64()
@@ -110,20 +111,18 @@ fn run(
     let method = Method::parse("--method", &method)
         .map_err(|e| (EXIT_BAD_INPUT, format!("{}: {e}", scenario.path.display())))?;
     let params = scenario.planner_params().map_err(bad)?;
+    let mut control = RunControl::seed(seed).with_cancel(cancel.clone());
+    if let Some(p) = progress_reporter(cli.quiet, params.path.ga.max_generations) {
+        control = control.with_progress(p);
+    }
     if let Some(b) = cli.time_budget {
-        if !(b.is_finite() && b > 0.0) {
-            return Err((
+        control = control.with_time_budget(b).map_err(|_| {
+            (
                 EXIT_BAD_INPUT,
                 format!("--time-budget: {b} (must be a positive number of seconds)"),
-            ));
-        }
+            )
+        })?;
     }
-    let control = RunControl {
-        seed,
-        cancel: Some(cancel.clone()),
-        time_budget: cli.time_budget,
-        progress: progress_reporter(cli.quiet, params.path.ga.max_generations),
-    };
     let problem = &scenario.problem;
     let result = plan(
         problem,

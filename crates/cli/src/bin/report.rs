@@ -89,8 +89,13 @@ fn run_problem(
     let mut runs = Vec::new();
     for seed in 0..seeds {
         let t0 = Instant::now();
-        let mut control = RunControl::seed(seed);
-        control.time_budget = budget;
+        let control = match budget {
+            Some(b) => match RunControl::seed(seed).with_time_budget(b) {
+                Ok(c) => c,
+                Err(e) => return Runs::Unavailable(format!("error: {e}")),
+            },
+            None => RunControl::seed(seed),
+        };
         match plan(problem, m, params, knots, &control) {
             Ok(r) => {
                 eprintln!(

@@ -39,7 +39,7 @@ mod relax;
 pub use genome::{chord_length, PathGenome, PathWorkspace};
 pub use operators::PathProblem;
 pub(crate) use operators::{GridOps, StepSolver};
-pub use refine::{refine_path, refine_path_until};
+pub use refine::refine_path;
 
 use crate::control::RunControl;
 use crate::engine::{profile, GaParams, Termination};
@@ -202,7 +202,7 @@ fn plan_path_inner(
     let mut last_reason = String::new();
     for ext in 0..=params.workspace.max_extensions {
         if ext > 0 {
-            if control.expired(t0) {
+            if control.expired() {
                 last_reason = control.budget_reason();
                 break;
             }
@@ -218,20 +218,14 @@ fn plan_path_inner(
             adj: &adj,
             params: *params,
         };
-        match control.island_ga(&pp, params.ga, t0).run() {
+        match control.island_ga(&pp, params.ga, "path", true).run() {
             Ok(r) if r.is_feasible() => {
                 result.history = r.history.clone();
                 result.interrupted = r.termination == Termination::Cancelled;
                 let mut configs = r.best.configs();
                 let before = configs.clone();
                 if params.refine && !result.interrupted {
-                    refine_path_until(
-                        &adj,
-                        &mut configs,
-                        params.refine_sweeps,
-                        control.cancel.as_deref(),
-                        control.deadline(t0),
-                    );
+                    refine_path(&adj, &mut configs, params.refine_sweeps, control);
                 }
                 let out = finish(result.clone(), configs)?;
                 if out.solved || !params.refine {
@@ -243,7 +237,7 @@ fn plan_path_inner(
             Ok(_) => {
                 last_reason = "the GA produced no feasible path".into();
             }
-            Err(Error::NoConvergence { .. }) if control.expired(t0) => {
+            Err(Error::NoConvergence { .. }) if control.expired() => {
                 last_reason = control.budget_reason();
                 break;
             }
@@ -261,7 +255,7 @@ fn plan_path_inner(
             break;
         }
     }
-    result.reason = Some(if control.expired(t0) {
+    result.reason = Some(if control.expired() {
         control.budget_reason()
     } else {
         format!(

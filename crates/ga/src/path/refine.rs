@@ -3,11 +3,10 @@
 //! check and is kept only if the measured d_s (eq. 3.6) decreases.
 
 use super::relax;
+use crate::control::RunControl;
 use crate::engine::profile;
 use crate::grid::Adjacency;
 use crate::result::{path_lengths, METRIC_RESOLUTION};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
 
 /// Off-grid refinement of a verified configuration sequence: shortcuts (replace a chain of up
 /// to 8 motions by the direct joint-linear motion when that is shorter, measured on the
@@ -15,32 +14,20 @@ use std::time::Instant;
 /// finite-difference descent steps on eq. 3.6 and smoothing steps toward the joint-space
 /// midpoint of the neighbours). Every change is accepted only if the motions stay free
 /// (conservative check); the relaxed path is kept only if its measured d_s is smaller.
+///
+/// `control`'s cancel flag and deadline stop the refinement (keeping what it has, every
+/// accepted change verified): checked before every shortcut and after every relaxation sweep.
 pub fn refine_path(
     adj: &Adjacency,
     configs: &mut Vec<Vec<f64>>,
     sweeps: usize,
-    cancel: Option<&AtomicBool>,
-) {
-    refine_path_until(adj, configs, sweeps, cancel, None);
-}
-
-/// [`refine_path`] that also stops (keeping what it has, every accepted change verified) at
-/// `deadline`: checked before every shortcut and after every relaxation sweep.
-pub fn refine_path_until(
-    adj: &Adjacency,
-    configs: &mut Vec<Vec<f64>>,
-    sweeps: usize,
-    cancel: Option<&AtomicBool>,
-    deadline: Option<Instant>,
+    control: &RunControl,
 ) {
     let problem = adj.problem();
     let model = &problem.model;
     let mut ws = adj.workspace();
     let len = |c: &[Vec<f64>]| path_lengths(model, c, METRIC_RESOLUTION).0;
-    let stop = || {
-        cancel.is_some_and(|c| c.load(Ordering::Relaxed))
-            || deadline.is_some_and(|d| Instant::now() >= d)
-    };
+    let stop = || control.should_stop();
     // Shortcuts.
     let span = profile::span("refine: shortcuts");
     let mut i = 0;

@@ -40,7 +40,8 @@
 //! Deterministic for a seed whatever the number of rayon threads (the engine is, and the
 //! refinement is sequential).
 
-use crate::engine::{GaParams, GaRng, IslandGa, Offspring, Problem};
+use crate::control::RunControl;
+use crate::engine::{GaParams, GaRng, Offspring, Problem};
 use crate::problem::Limits;
 use crate::timing::limits::{verify_timing, LimitCheck, LimitEvaluator, LimitWorkspace};
 use crate::timing::robot::{topp_time, ToppOptions};
@@ -48,8 +49,6 @@ use crate::timing::{ClampedSpline, SplineEnds};
 use pumaga_core::{Error, Model, Result};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 use std::time::Instant;
 
 /// End conditions of the spline (scenario-file form of [`SplineEnds`]).
@@ -527,9 +526,9 @@ impl<'m> TimeOptimizer<'m> {
         h0: &[f64],
         best: &mut Vec<f64>,
         evals: &mut u64,
-        deadline: Option<Instant>,
+        control: &RunControl,
     ) -> f64 {
-        let expired = || deadline.is_some_and(|d| Instant::now() >= d);
+        let expired = || control.should_stop();
         let n = self.segments;
         let mut y: Vec<f64> = h0.iter().map(|h| h.ln()).collect();
         best.clear();
@@ -740,43 +739,23 @@ impl Problem for TimeOptimizer<'_> {
 
 /// Minimum-time timing of the clamped spline through `knots` under `limits` by the island GA
 /// of §3.4.2 plus refinement (see the module docs). `model` is needed for torque, power and
-/// energy limits. `cancel` stops the GA between generations; the best timing so far is then
-/// refined, scaled and returned with `interrupted = true`.
+/// energy limits. `control` seeds the GA and reports its progress (phase "timing"); its
+/// cancel flag stops the GA between generations (the best timing so far is then scaled and
+/// returned with `interrupted = true`) and stops the refinement; at its deadline the GA,
+/// which always completes its initial population, starts no further generation and the
+/// refinement keeps its best exact point so far. The final feasibility scaling and the
+/// dense verification always run, so the returned timing is always verified.
 pub fn optimize_timing(
     knots: &[Vec<f64>],
     model: Option<&Model>,
     limits: &Limits,
     params: &TimeOptimizerParams,
-    seed: u64,
-    cancel: Option<Arc<AtomicBool>>,
-) -> Result<TimingResult> {
-    optimize_timing_until(knots, model, limits, params, seed, cancel, None)
-}
-
-/// [`optimize_timing`] with a wall-clock `deadline`: the GA completes its initial
-/// population, starts no generation after the deadline, and the refinement stops at it (its
-/// best exact point so far is kept). The final feasibility scaling and the dense
-/// verification run after the deadline, so the returned timing is always verified.
-pub fn optimize_timing_until(
-    knots: &[Vec<f64>],
-    model: Option<&Model>,
-    limits: &Limits,
-    params: &TimeOptimizerParams,
-    seed: u64,
-    cancel: Option<Arc<AtomicBool>>,
-    deadline: Option<Instant>,
+    control: &RunControl,
 ) -> Result<TimingResult> {
     let start = Instant::now();
     let problem = TimeOptimizer::new(knots, model, limits, params)?;
     let prm = &problem.params;
-    let mut ga = IslandGa::new(&problem, prm.ga).seed(seed);
-    if let Some(c) = cancel {
-        ga = ga.cancel_flag(c);
-    }
-    if let Some(d) = deadline {
-        ga = ga.deadline(d, false);
-    }
-    let res = ga.run()?;
+    let res = control.island_ga(&problem, prm.ga, "timing", false).run()?;
     let interrupted = res.termination == crate::engine::Termination::Cancelled;
     let mut ws = problem.workspace();
     let mut evaluations = res.evaluations;
@@ -791,10 +770,10 @@ pub fn optimize_timing_until(
         starts.dedup_by(|a, b| a.genome == b.genome);
         let mut cand = Vec::new();
         for s in starts.iter().take(prm.refine_starts.max(1)) {
-            if deadline.is_some_and(|d| Instant::now() >= d) {
+            if control.should_stop() {
                 break;
             }
-            let t = problem.refine_from(&mut ws, &s.genome, &mut cand, &mut evaluations, deadline);
+            let t = problem.refine_from(&mut ws, &s.genome, &mut cand, &mut evaluations, control);
             if t < best_t {
                 best_t = t;
                 best_h.clone_from(&cand);

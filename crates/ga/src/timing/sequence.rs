@@ -10,15 +10,12 @@ use crate::control::RunControl;
 use crate::problem::PlanningProblem;
 use crate::result::{path_lengths, PlanResult, Verification, METRIC_RESOLUTION};
 use crate::sampling::Samples;
-use crate::timing::optimizer::optimize_timing_until;
 use crate::timing::{
-    topp_time, verify_topp, ClampedSpline, Interpolation, LimitCheck, TimeOptimizerParams,
-    TimingResult, ToppOptions, ToppTiming,
+    optimize_timing, topp_time, verify_topp, ClampedSpline, Interpolation, LimitCheck,
+    TimeOptimizerParams, TimingResult, ToppOptions, ToppTiming,
 };
 use crate::Limits;
 use pumaga_core::{Error, Result};
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 use std::time::Instant;
 
 /// Dense verification samples per TOPP grid interval ([`verify_topp`]).
@@ -146,17 +143,14 @@ fn time_knots(
     knots: &[Vec<f64>],
     params: &TimeOptimizerParams,
     control: &RunControl,
-    deadline: Option<Instant>,
 ) -> Result<Timed> {
     match params.interpolation {
-        Interpolation::ClampedCubic => optimize_timing_until(
+        Interpolation::ClampedCubic => optimize_timing(
             knots,
             Some(&problem.model),
             &problem.limits,
             params,
-            control.seed,
-            control.cancel.clone(),
-            deadline,
+            control,
         )
         .map(Timed::Spline),
         Interpolation::Topp => topp_knots(problem, knots, params).map(|(t, checks)| Timed::Topp {
@@ -197,10 +191,10 @@ fn insert_midpoints(knots: &[Vec<f64>], segments: &[usize]) -> Vec<Vec<f64>> {
 ///   collision-free — true for a verified path and for [`decimate_path`]'s output — so the
 ///   spline converges to a free motion as knots are added). The returned `q` are the knots
 ///   actually timed.
-/// * `control.seed` seeds the GA; `control.cancel` stops it (the best timing so far is
-///   verified and returned with `interrupted`, no further rounds); `control.time_budget`
-///   (counted from this call) bounds the GA, its refinement and the knot-insertion rounds:
-///   when it is used up the current timing is verified and returned (unsolved, with reason
+/// * `control.seed` seeds the GA; its cancel flag stops it (the best timing so far is
+///   verified and returned with `interrupted`, no further rounds); its deadline bounds the
+///   GA, its refinement and the knot-insertion rounds: when it is reached the current
+///   timing is verified and returned (unsolved, with reason
 ///   "time budget of X s exhausted", if it fails the check). The GA's initial population,
 ///   the final feasibility scaling and the verification always run, after the deadline if
 ///   need be, so the result is never unverified.
@@ -224,13 +218,12 @@ pub fn time_path(
     }
     let mut knots = configs.to_vec();
     let mut round = 0;
-    let deadline = control.deadline(t0);
     loop {
-        let timed = time_knots(problem, &knots, &params, control, deadline)?;
+        let timed = time_knots(problem, &knots, &params, control)?;
         let (motion, colliding) = spline_collisions(problem, timed.spline())?;
         // Knot-count cap: the GA's cost grows with the square of the number of knots.
         let capped = knots.len() + colliding.len() > 4 * configs.len() + 16;
-        let expired = control.expired(t0);
+        let expired = control.expired();
         if colliding.is_empty()
             || round >= params.knot_insertion_rounds
             || capped
@@ -366,20 +359,51 @@ fn build_result(
     })
 }
 
-/// The `timing` method: times the configuration sequence `configs` (knots) under the
-/// problem's limits with [`time_path`] (GA time optimizer or TOPP, knot insertion when the
-/// spline motion collides) and returns the verified result.
-pub fn time_configurations(
-    problem: &PlanningProblem,
-    configs: &[Vec<f64>],
+/// The `timing` method without a robot: the GA time optimizer of §3.4 on the clamped spline
+/// through `knots` under kinematic `limits` only (velocity, acceleration, jerk; torque, power
+/// and energy need a robot). The result carries the knots, their times and the limit checks;
+/// d_s, d_e and the clearance are NaN (no geometry), collisions and joint ranges are not
+/// checked (`collision_free` and `within_joint_limits` are false), and it is solved when
+/// every limit holds on the dense check.
+pub fn time_kinematic(
+    knots: &[Vec<f64>],
+    limits: &Limits,
     params: &TimeOptimizerParams,
-    seed: u64,
-    cancel: Option<Arc<AtomicBool>>,
+    control: &RunControl,
 ) -> Result<PlanResult> {
-    let control = RunControl {
-        seed,
-        cancel,
-        ..RunControl::default()
+    let tr = optimize_timing(knots, None, limits, params, control)?;
+    let verification = Verification {
+        collision_free: false,
+        within_joint_limits: false,
+        endpoints_match: true,
+        motion_check_steps: 0,
+        limits: tr.limits.iter().map(|c| (c.name.clone(), c.ok)).collect(),
     };
-    time_path(problem, configs, params, &control)
+    let solved = tr.verified();
+    Ok(PlanResult {
+        method: "timing".into(),
+        seed: control.seed,
+        threads: rayon::current_num_threads(),
+        solved,
+        interrupted: tr.interrupted,
+        reason: (!solved).then(|| format!("limits not met: {:?}", verification.limits)),
+        metrics: crate::result::Metrics {
+            d_s: f64::NAN,
+            d_e: f64::NAN,
+            t_c: tr.t_c,
+            t_e: Some(tr.total_time),
+            min_clearance: f64::NAN,
+            peak_torque_ratio: None,
+            t_topp: tr.t_topp,
+            te_over_ttopp: tr.te_over_ttopp,
+            n_configs: knots.len(),
+        },
+        q: knots.to_vec(),
+        t: Some(tr.knot_times.clone()),
+        interpolation: Some("clamped_cubic".into()),
+        verification,
+        history: tr.history,
+        topp: None,
+        ends: Some(params.ends.into()),
+    })
 }

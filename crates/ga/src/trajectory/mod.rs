@@ -222,7 +222,7 @@ pub fn plan_trajectory_detailed(
     } else {
         for ext in 0..=params.workspace.max_extensions {
             if ext > 0 {
-                if control.expired(t0) {
+                if control.expired() {
                     last_reason = control.budget_reason();
                     break;
                 }
@@ -236,7 +236,7 @@ pub fn plan_trajectory_detailed(
                 adj: &adj,
                 params: pp,
             };
-            match control.island_ga(&tp, params.ga, t0).run() {
+            match control.island_ga(&tp, params.ga, "trajectory", true).run() {
                 Ok(r) if r.is_feasible() => {
                     report.ga_time = r.best_objective;
                     report.extensions = ext;
@@ -250,7 +250,7 @@ pub fn plan_trajectory_detailed(
                     break;
                 }
                 Ok(_) => last_reason = "the GA produced no feasible trajectory".into(),
-                Err(Error::NoConvergence { .. }) if control.expired(t0) => {
+                Err(Error::NoConvergence { .. }) if control.expired() => {
                     last_reason = control.budget_reason();
                     break;
                 }
@@ -271,7 +271,7 @@ pub fn plan_trajectory_detailed(
     let Some((configs, history, interrupted)) = found else {
         let mut r = base;
         r.interrupted = control.cancelled();
-        r.reason = Some(if control.expired(t0) {
+        r.reason = Some(if control.expired() {
             control.budget_reason()
         } else {
             format!(
@@ -295,8 +295,8 @@ pub fn plan_trajectory_detailed(
     report.ga_sequence = configs.clone();
     let adj = TrajectoryAdjacency::new(problem, grid.clone(), params.adjacency)?;
     let mut cubic = cubic_result(problem, &configs, params.verify_samples, control.seed)?;
-    let short = if params.shortcut && !control.cancelled() && !control.expired(t0) {
-        shortcut_until(&adj, &configs, control.deadline(t0))
+    let short = if params.shortcut && !control.should_stop() {
+        shortcut(&adj, &configs, control)
     } else {
         configs.clone()
     };
@@ -320,12 +320,12 @@ pub fn plan_trajectory_detailed(
         for (k, seq) in tries.into_iter().enumerate() {
             // The budget: the first spline is always timed (initial population, scaling and
             // verification at least); a second try only while time is left.
-            if control.cancelled() || (k > 0 && control.expired(t0)) {
+            if control.cancelled() || (k > 0 && control.expired()) {
                 break;
             }
             let knots = densify(&seq, params.knot_spacing);
             // Timed with knot insertion where the spline leaves free space (`time_path`).
-            match time_path(problem, &knots, &timing, &control.remaining(t0)) {
+            match time_path(problem, &knots, &timing, control) {
                 Ok(mut r) => {
                     r.method = "trajectory".into();
                     r.history = history.clone();
@@ -363,17 +363,12 @@ pub fn plan_trajectory_detailed(
 
 /// Off-grid shortcuts under eq. 4.15: from each configuration, the farthest later one whose
 /// direct rest-to-rest step is collision-free (conservative motion check) and faster than
-/// the chain of steps it replaces.
-pub fn shortcut(adj: &TrajectoryAdjacency, configs: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    shortcut_until(adj, configs, None)
-}
-
-/// [`shortcut`] that stops at `deadline` (checked before each configuration): the rest of
-/// the sequence is then kept as it is.
-pub fn shortcut_until(
+/// the chain of steps it replaces. Stops when `control` says so (checked before each
+/// configuration): the rest of the sequence is then kept as it is.
+pub fn shortcut(
     adj: &TrajectoryAdjacency,
     configs: &[Vec<f64>],
-    deadline: Option<Instant>,
+    control: &RunControl,
 ) -> Vec<Vec<f64>> {
     let mut ws = adj.workspace();
     let mut mws = adj.base().workspace();
@@ -385,7 +380,7 @@ pub fn shortcut_until(
     let mut out = vec![configs[0].clone()];
     let mut i = 0;
     while i + 1 < n {
-        if deadline.is_some_and(|d| Instant::now() >= d) {
+        if control.should_stop() {
             out.extend_from_slice(&configs[i + 1..]);
             break;
         }
