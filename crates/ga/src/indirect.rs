@@ -3,6 +3,7 @@
 //! under the robot's limits by the time optimizer of §3.4 ([`crate::timing::time_path`]).
 
 use crate::control::RunControl;
+use crate::method::Method;
 
 use crate::problem::PlanningProblem;
 use crate::result::PlanResult;
@@ -164,7 +165,7 @@ pub fn plan_indirect(
     let path = crate::path::plan_path(problem, path_params, control)?;
     if !path.solved {
         return Ok(PlanResult {
-            method: "indirect".into(),
+            method: Method::Indirect,
             ..path
         });
     }
@@ -181,7 +182,7 @@ pub fn plan_indirect(
             r = full;
         }
     }
-    r.method = "indirect".into();
+    r.method = Method::Indirect;
     r.interrupted |= path.interrupted;
     // The convergence history of the path GA (the time optimizer's is in its own run).
     r.history = path.history;

@@ -10,14 +10,16 @@
 //! - [`trajectory`]: the direct trajectory planner (chapter 4).
 //! - [`search`]: A*, uniform-cost and greedy searches over adjacent configurations (the
 //!   comparison procedures of Rubio et al. in §3.5.1).
-//! - [`problem`], [`control`], [`planner`], [`result`], [`sampling`]: the planning problem,
-//!   the run control, the one entry point for every method, and the verified result.
+//! - [`problem`], [`control`], [`method`], [`planner`], [`result`], [`sampling`]: the
+//!   planning problem, the run control, the method names, the one entry point for every
+//!   method, and the verified result.
 //! - [`scenario`]: scenario files (TOML).
 
 pub mod control;
 pub mod engine;
 pub mod grid;
 pub mod indirect;
+pub mod method;
 pub mod path;
 pub mod planner;
 pub mod problem;

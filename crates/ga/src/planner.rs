@@ -8,97 +8,28 @@ use crate::path::plan_path;
 use crate::problem::PlanningProblem;
 use crate::result::PlanResult;
 use crate::sampling::Samples;
-pub use crate::scenario::PlannerParams;
 use crate::search::{plan_search, SearchKind};
 use crate::timing::time_path;
 use crate::timing::ClampedSpline;
 use crate::trajectory::{plan_trajectory, CubicSequence};
-use pumaga_core::{Error, Model, Result};
-use std::fmt;
-use std::str::FromStr;
+use pumaga_core::{Model, Result};
 
-/// A planning method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Method {
-    /// Shortest collision-free path by the path GA (§3.2); untimed.
-    Path,
-    /// Path GA, then the spline GA time optimizer over its configurations (§3.3).
-    Indirect,
-    /// Times a given configuration sequence (the problem's knots) with the time optimizer (§3.4).
-    Timing,
-    /// The direct method of chapter 4: the trajectory GA over rest-to-rest cubics between
-    /// adjacent configurations (§4.1–4.2), then the spline time optimizer over its
-    /// configurations.
-    Trajectory,
-    /// A* over the lattice of adjacent configurations (Rubio et al.; [`crate::search`]).
-    AStar,
-    /// Uniform cost search over the same lattice.
-    UniformCost,
-    /// Greedy best-first search over the same lattice.
-    Greedy,
-}
+pub use crate::method::Method;
 
-impl Method {
-    /// Every method this build offers, in the order the CLI lists them.
-    pub const ALL: &'static [Method] = &[
-        Method::Path,
-        Method::Indirect,
-        Method::Timing,
-        Method::Trajectory,
-        Method::AStar,
-        Method::UniformCost,
-        Method::Greedy,
-    ];
-
-    /// The name used in scenarios, on the command line and in `result.json`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Path => "path",
-            Method::Indirect => "indirect",
-            Method::Timing => "timing",
-            Method::Trajectory => "trajectory",
-            Method::AStar => "astar",
-            Method::UniformCost => "uniform_cost",
-            Method::Greedy => "greedy",
-        }
-    }
-
-    /// The names of [`Method::ALL`], comma separated (for error messages).
-    pub fn available() -> String {
-        Method::ALL
-            .iter()
-            .map(|m| m.name())
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
-
-    /// Parses a method name; the error names `field` and the value.
-    pub fn parse(field: &str, name: &str) -> Result<Method> {
-        Method::ALL
-            .iter()
-            .copied()
-            .find(|m| m.name() == name)
-            .ok_or_else(|| {
-                Error::invalid(
-                    field,
-                    name,
-                    format!("unknown method (available: {})", Method::available()),
-                )
-            })
-    }
-}
-
-impl fmt::Display for Method {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Method {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Method> {
-        Method::parse("method", s)
-    }
+/// Parameters of every planning method, from a scenario's `[planner]` table: `[planner.path]`
+/// ([`crate::path::PathParams`]), `[planner.timing]`
+/// ([`crate::timing::TimeOptimizerParams`]), `[planner.trajectory]`
+/// ([`crate::trajectory::TrajectoryParams`]) and `[planner.search]`
+/// ([`crate::search::SearchParams`]; the graph searches also use `[planner.path]`'s
+/// `workspace` and `adjacency`); each method reads the sections it uses, the rest keep their
+/// defaults.
+#[derive(Debug, Clone, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerParams {
+    pub path: crate::path::PathParams,
+    pub timing: crate::timing::TimeOptimizerParams,
+    pub trajectory: crate::trajectory::TrajectoryParams,
+    pub search: crate::search::SearchParams,
 }
 
 /// Plans `problem` with `method`. `knots` is the configuration sequence the `timing` method
@@ -148,7 +79,7 @@ pub fn sample_result(model: &Model, result: &PlanResult, n: usize) -> Result<Opt
     if !(result.solved || result.interrupted) || result.q.len() != t.len() || t.len() < 2 {
         return Ok(None);
     }
-    if result.interpolation.as_deref() == Some("rest_to_rest_cubic") {
+    if result.interpolation == Some(crate::result::Interpolation::RestToRestCubic) {
         let seq = CubicSequence::from_knot_times(&result.q, t)?;
         return seq.samples_uniform(model, n).map(Some);
     }

@@ -1,6 +1,7 @@
 //! The one result type every planner returns, its metrics (thesis §3.5.1, §4.3) and the
 //! verification every returned path passes first.
 
+use crate::method::Method;
 use crate::problem::PlanningProblem;
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::kinematics::{self, Data};
@@ -62,11 +63,43 @@ impl Verification {
     }
 }
 
+/// How the trajectory of a timed result passes through its knots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// The clamped cubic spline of §3.4 (knot times `t`, end conditions `ends`).
+    ClampedCubic,
+    /// TOPP-RA along the spline path through the knots (the profile `topp`).
+    Topp,
+    /// Rest-to-rest cubics between consecutive configurations (§4.1.1).
+    RestToRestCubic,
+}
+
+impl Interpolation {
+    /// The name in `result.json`: "clamped_cubic", "topp" or "rest_to_rest_cubic".
+    pub fn name(self) -> &'static str {
+        match self {
+            Interpolation::ClampedCubic => "clamped_cubic",
+            Interpolation::Topp => "topp",
+            Interpolation::RestToRestCubic => "rest_to_rest_cubic",
+        }
+    }
+}
+
+impl From<crate::timing::Interpolation> for Interpolation {
+    fn from(i: crate::timing::Interpolation) -> Self {
+        match i {
+            crate::timing::Interpolation::ClampedCubic => Interpolation::ClampedCubic,
+            crate::timing::Interpolation::Topp => Interpolation::Topp,
+        }
+    }
+}
+
 /// The result of any pumaga planner.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlanResult {
-    /// "path", "indirect", "trajectory", "timing", ...
-    pub method: String,
+    /// The method that produced the result.
+    pub method: Method,
     pub seed: u64,
     /// Rayon threads used.
     pub threads: usize,
@@ -81,8 +114,8 @@ pub struct PlanResult {
     pub q: Vec<Vec<f64>>,
     /// Knot times of a timed result, seconds.
     pub t: Option<Vec<f64>>,
-    /// "clamped_cubic" or "topp" for timed results.
-    pub interpolation: Option<String>,
+    /// How a timed result is interpolated between its knots (`None` for a path).
+    pub interpolation: Option<Interpolation>,
     pub verification: Verification,
     /// GA convergence: per generation, the best objective of each island (Graph 3.8).
     pub history: Vec<Vec<f64>>,

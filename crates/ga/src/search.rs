@@ -47,6 +47,7 @@
 use crate::control::RunControl;
 use crate::grid::WorkspaceParams;
 use crate::grid::{AdjWorkspace, Adjacency, AdjacencyParams, Node};
+use crate::method::Method;
 use crate::path::{initial_grid, refine_path};
 use crate::problem::PlanningProblem;
 use crate::result::{verified_path_result, PlanResult};
@@ -73,6 +74,15 @@ pub enum SearchKind {
 
 impl SearchKind {
     /// The method name ("astar", "uniform_cost", "greedy").
+    /// The planning method that runs this search.
+    pub fn method(self) -> Method {
+        match self {
+            SearchKind::AStar => Method::AStar,
+            SearchKind::UniformCost => Method::UniformCost,
+            SearchKind::Greedy => Method::Greedy,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             SearchKind::AStar => "astar",
@@ -413,7 +423,7 @@ pub fn search_path(
     problem.check_configuration("start", &problem.start)?;
     problem.check_configuration("goal", &problem.goal)?;
     let mut result = PlanResult {
-        method: kind.name().into(),
+        method: kind.method(),
         seed: control.seed,
         threads: rayon::current_num_threads(),
         ..PlanResult::default()

@@ -283,7 +283,7 @@ fn plans_example1_with_one_sphere() {
     let p = example1(true);
     let r = plan_path(&p, &small_params(), &RunControl::seed(1)).unwrap();
     assert!(r.solved, "{:?}", r.reason);
-    assert_eq!(r.method, "path");
+    assert_eq!(r.method, pumaga_ga::Method::Path);
     assert!(r.verification.passed());
     assert!(r.verification.collision_free && r.verification.endpoints_match);
     assert_eq!(r.q.first().unwrap(), &p.start);

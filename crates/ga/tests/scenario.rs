@@ -101,7 +101,7 @@ fn example1_files_match_tables_3_1_and_3_2() {
                 format!("example1_{kind}{k}.toml")
             };
             let s = thesis(&name);
-            assert_eq!(s.method, "path");
+            assert_eq!(s.method, pumaga_ga::Method::Path);
             for i in 0..6 {
                 assert!(
                     (s.problem.start[i] - start[i] * DEG).abs() < 1e-12,
@@ -253,7 +253,7 @@ fn example4_plates_bound_the_box_and_the_chosen_goal_matches_table_4_7() {
     assert_eq!(lo, [0.45, -0.04, 0.89]);
     assert_eq!(hi, [0.67, 0.34, 1.38]);
     assert_eq!(faces, vec![(2, 0.89), (2, 1.38), (1, -0.04), (1, 0.34)]);
-    assert_eq!(s.method, "trajectory");
+    assert_eq!(s.method, pumaga_ga::Method::Trajectory);
     let free = thesis("example4_free.toml");
     assert!(free.problem.scene.is_empty());
     assert_eq!(free.problem.start, s.problem.start);
@@ -272,7 +272,7 @@ fn example4_plates_bound_the_box_and_the_chosen_goal_matches_table_4_7() {
 #[test]
 fn tse_wang_has_ten_knots_and_table_3_8_limits() {
     let s = thesis("tse_wang.toml");
-    assert_eq!(s.method, "timing");
+    assert_eq!(s.method, pumaga_ga::Method::Timing);
     let k = s.knots.as_ref().unwrap();
     assert_eq!(k.len(), 10);
     assert!(s.intervals.is_none());

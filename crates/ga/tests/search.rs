@@ -104,9 +104,9 @@ fn astar_and_uniform_cost_agree_on_the_exact_lattice() {
     let (ra, sa) = run(&p, SearchKind::AStar, &exact(), &c);
     let (ru, su) = run(&p, SearchKind::UniformCost, &exact(), &c);
     let (rg, sg) = run(&p, SearchKind::Greedy, &exact(), &c);
-    assert_eq!(ra.method, "astar");
-    assert_eq!(ru.method, "uniform_cost");
-    assert_eq!(rg.method, "greedy");
+    assert_eq!(ra.method, pumaga_ga::Method::AStar);
+    assert_eq!(ru.method, pumaga_ga::Method::UniformCost);
+    assert_eq!(rg.method, pumaga_ga::Method::Greedy);
     for (r, s) in [(&ra, &sa), (&ru, &su), (&rg, &sg)] {
         assert_verified(&p, r, s);
     }
@@ -250,7 +250,7 @@ fn dispatch_and_parameters() {
     let mut params = PlannerParams::default();
     params.search.max_nodes = 50_000;
     let r = plan(&p, Method::Greedy, &params, None, &RunControl::seed(0)).unwrap();
-    assert!(r.solved && r.method == "greedy");
+    assert!(r.solved && r.method == Method::Greedy);
     // Bad parameters name the field.
     let bad = SearchParams {
         weight: 0.5,

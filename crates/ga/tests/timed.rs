@@ -117,7 +117,7 @@ fn topp_result_resamples_within_limits_and_matches_t_e() {
     )
     .unwrap();
     assert!(r.solved, "{:?}", r.reason);
-    assert_eq!(r.interpolation.as_deref(), Some("topp"));
+    assert_eq!(r.interpolation.map(|i| i.name()), Some("topp"));
     let te = r.metrics.t_e.unwrap();
     assert!((te - 0.868).abs() < 0.02 * 0.868, "t_e {te}");
     assert_eq!(r.metrics.t_topp, Some(te));
@@ -196,7 +196,7 @@ fn topp_result_resamples_within_limits_and_matches_t_e() {
     )
     .unwrap();
     assert!(c.solved);
-    assert_eq!(c.interpolation.as_deref(), Some("clamped_cubic"));
+    assert_eq!(c.interpolation.map(|i| i.name()), Some("clamped_cubic"));
     assert!(c.topp.is_none());
     let tc = c.metrics.t_e.unwrap();
     assert!(tc > te && tc < 1.25 * te, "spline {tc} vs TOPP {te}");

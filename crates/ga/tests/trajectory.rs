@@ -335,7 +335,7 @@ fn end_to_end_small_plan_is_verified() {
         plan_trajectory_detailed(&p, &fast_params(), &fast_timing(), &RunControl::seed(0)).unwrap();
     let r = &rep.result;
     assert!(r.solved, "{:?}", r.reason);
-    assert_eq!(r.method, "trajectory");
+    assert_eq!(r.method, pumaga_ga::Method::Trajectory);
     assert_eq!(r.q.first(), Some(&p.start));
     assert_eq!(r.q.last(), Some(&p.goal));
     let te = r.metrics.t_e.unwrap();
@@ -390,7 +390,7 @@ fn planner_dispatch_knows_trajectory() {
     };
     let r = plan(&p, Method::Trajectory, &params, None, &RunControl::seed(1)).unwrap();
     assert!(r.solved, "{:?}", r.reason);
-    assert_eq!(r.method, "trajectory");
+    assert_eq!(r.method, pumaga_ga::Method::Trajectory);
 }
 
 #[test]

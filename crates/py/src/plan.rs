@@ -488,7 +488,7 @@ fn finish(
             .reason
             .clone()
             .unwrap_or_else(|| "no solution".into());
-        let e = PlanningError::new_err(format!("method {:?}: {reason}", result.r.method));
+        let e = PlanningError::new_err(format!("method {:?}: {reason}", result.r.method.name()));
         let _ = e.value(py).setattr("result", Py::new(py, result)?);
         return Err(e);
     }
@@ -503,7 +503,7 @@ fn finish(
 struct Target {
     problem: PlanningProblem,
     knots: Option<Vec<Vec<f64>>>,
-    method: String,
+    method: Method,
     seed: u64,
     planner: toml::Table,
     scenario: Option<serde_json::Value>,
@@ -600,7 +600,7 @@ pub fn plan(
             Target {
                 problem,
                 knots: None,
-                method: "path".into(),
+                method: Method::Path,
                 seed: 0,
                 planner: toml::Table::new(),
                 scenario: None,
@@ -619,7 +619,7 @@ pub fn plan(
                 Target {
                     problem: s.problem.clone(),
                     knots: s.knots.clone(),
-                    method: s.method.clone(),
+                    method: s.method,
                     seed: s.seed,
                     planner: s.planner.clone(),
                     scenario: Some(scenario_json(s)),
@@ -628,7 +628,7 @@ pub fn plan(
                 Target {
                     problem: p.get().problem.clone(),
                     knots: None,
-                    method: "path".into(),
+                    method: Method::Path,
                     seed: 0,
                     planner: toml::Table::new(),
                     scenario: None,
@@ -663,13 +663,15 @@ pub fn plan(
             )
             .map_err(to_py_err)?;
         }
-        let method_name = match method.filter(|m| !m.is_none()) {
-            Some(m) => m
-                .extract::<String>()
-                .map_err(|_| arg_err("method", format!("expected a method name, got {m}")))?,
-            None => t.method.clone(),
+        let method = match method.filter(|m| !m.is_none()) {
+            Some(m) => {
+                let name = m
+                    .extract::<String>()
+                    .map_err(|_| arg_err("method", format!("expected a method name, got {m}")))?;
+                Method::parse("method", &name).map_err(to_py_err)?
+            }
+            None => t.method,
         };
-        let method = Method::parse("method", &method_name).map_err(to_py_err)?;
         if let Some(k) = knots.filter(|k| !k.is_none()) {
             t.knots = Some(knots_arg(k, "knots", n)?);
         }

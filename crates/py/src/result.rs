@@ -129,8 +129,8 @@ impl PlanResultPy {
 
     /// The planning method ("path", "indirect", "timing", ...).
     #[getter]
-    fn method(&self) -> &str {
-        &self.r.method
+    fn method(&self) -> &'static str {
+        self.r.method.name()
     }
 
     /// The seed of every random stream.
@@ -147,8 +147,8 @@ impl PlanResultPy {
 
     /// "clamped_cubic" (or "topp") for a timed result, None for a path.
     #[getter]
-    fn interpolation(&self) -> Option<&str> {
-        self.r.interpolation.as_deref()
+    fn interpolation(&self) -> Option<&'static str> {
+        self.r.interpolation.map(|i| i.name())
     }
 
     /// Duration t_e of a timed result in seconds, None for a path.
@@ -253,7 +253,7 @@ impl PlanResultPy {
             let Some(te) = self.r.metrics.t_e.filter(|_| self.r.t.is_some()) else {
                 return Err(PyValueError::new_err(format!(
                     "sample(): the result of method {:?} is untimed (no trajectory to sample)",
-                    self.r.method
+                    self.r.method.name()
                 )));
             };
             let steps = (te / dt).ceil();

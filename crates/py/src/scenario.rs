@@ -111,8 +111,8 @@ impl Scenario {
     /// Planning method: "path", "indirect", "trajectory", "timing", "astar",
     /// "uniform_cost" or "greedy".
     #[getter]
-    fn method(&self) -> &str {
-        &self.inner.method
+    fn method(&self) -> &'static str {
+        self.inner.method.name()
     }
 
     /// Random seed of the planner.
@@ -186,7 +186,7 @@ impl Scenario {
         format!(
             "Scenario(name={:?}, method={:?}, robot={:?}, obstacles={})",
             self.inner.name,
-            self.inner.method,
+            self.inner.method.name(),
             self.inner.problem.model.name,
             self.inner.problem.scene.len()
         )

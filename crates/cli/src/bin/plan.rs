@@ -29,9 +29,9 @@ const EXIT_INTERRUPTED: u8 = 130;
 struct Cli {
     /// Scenario file (TOML, see scenarios/README.md).
     scenario: PathBuf,
-    /// Planning method: path, indirect, timing or trajectory (the direct method of
-    /// chapter 4); default: the scenario's `method`.
-    #[arg(long)]
+    /// Planning method; default: the scenario's `method`.
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(
+        Method::ALL.iter().map(|m| m.name())))]
     method: Option<String>,
     /// Seed of every random stream; default: the scenario's `seed`.
     #[arg(long)]
@@ -102,14 +102,13 @@ fn run(
     scenario: &Scenario,
     cancel: Arc<AtomicBool>,
 ) -> Result<(PlanResult, Option<Samples>), (u8, String)> {
-    let method = cli
-        .method
-        .clone()
-        .unwrap_or_else(|| scenario.method.clone());
     let seed = cli.seed.unwrap_or(scenario.seed);
     let bad = |e: pumaga_core::Error| (EXIT_BAD_INPUT, e.to_string());
-    let method = Method::parse("--method", &method)
-        .map_err(|e| (EXIT_BAD_INPUT, format!("{}: {e}", scenario.path.display())))?;
+    let method = match &cli.method {
+        Some(name) => Method::parse("--method", name)
+            .map_err(|e| (EXIT_BAD_INPUT, format!("{}: {e}", scenario.path.display())))?,
+        None => scenario.method,
+    };
     let params = scenario.planner_params().map_err(bad)?;
     let mut control = RunControl::seed(seed).with_cancel(cancel.clone());
     if let Some(p) = progress_reporter(cli.quiet, params.path.ga.max_generations) {
@@ -161,7 +160,7 @@ fn write_plots(
         if result.history.is_empty() {
             return None;
         }
-        let label = if result.method == "timing" || result.method == "trajectory" {
+        let label = if matches!(result.method, Method::Timing | Method::Trajectory) {
             "best total time [s]"
         } else {
             "best d_s [m]"

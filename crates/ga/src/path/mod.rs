@@ -44,6 +44,7 @@ pub use refine::refine_path;
 use crate::control::RunControl;
 use crate::engine::{profile, GaParams, Termination};
 use crate::grid::{increment_for, Adjacency, AdjacencyParams, Grid, WorkspaceParams};
+use crate::method::Method;
 use crate::problem::PlanningProblem;
 use crate::result::{verified_path_result, PlanResult};
 use pumaga_core::kinematics::{self, Data};
@@ -177,7 +178,7 @@ fn plan_path_inner(
     problem.check_configuration("start", &problem.start)?;
     problem.check_configuration("goal", &problem.goal)?;
     let mut result = PlanResult {
-        method: "path".into(),
+        method: Method::Path,
         seed: control.seed,
         threads: rayon::current_num_threads(),
         ..PlanResult::default()

@@ -7,6 +7,7 @@
 
 use super::verification::{spline_collisions, verify_spline_motion, SplineMotionCheck};
 use crate::control::RunControl;
+use crate::method::Method;
 use crate::problem::PlanningProblem;
 use crate::result::{path_lengths, PlanResult, Verification, METRIC_RESOLUTION};
 use crate::sampling::Samples;
@@ -230,7 +231,14 @@ pub fn time_path(
             || timed.interrupted()
             || expired
         {
-            let mut r = build_result(problem, "timing", &knots, &timed, motion, control.seed)?;
+            let mut r = build_result(
+                problem,
+                Method::Timing,
+                &knots,
+                &timed,
+                motion,
+                control.seed,
+            )?;
             if round > 0 {
                 r.reason = r
                     .reason
@@ -256,7 +264,7 @@ pub fn time_path(
 /// verification (collision of the spline motion, joint limits along it, every limit).
 pub fn timed_result(
     problem: &PlanningProblem,
-    method: &str,
+    method: Method,
     configs: &[Vec<f64>],
     timing: &TimingResult,
     seed: u64,
@@ -268,7 +276,7 @@ pub fn timed_result(
 
 fn build_result(
     problem: &PlanningProblem,
-    method: &str,
+    method: Method,
     configs: &[Vec<f64>],
     timed: &Timed,
     motion: SplineMotionCheck,
@@ -332,7 +340,7 @@ fn build_result(
         Timed::Topp { .. } => Interpolation::Topp,
     };
     Ok(PlanResult {
-        method: method.to_string(),
+        method,
         seed,
         threads: rayon::current_num_threads(),
         solved,
@@ -351,7 +359,7 @@ fn build_result(
         },
         q,
         t: Some(t),
-        interpolation: Some(interpolation.name().into()),
+        interpolation: Some(interpolation.into()),
         verification,
         history,
         topp,
@@ -381,7 +389,7 @@ pub fn time_kinematic(
     };
     let solved = tr.verified();
     Ok(PlanResult {
-        method: "timing".into(),
+        method: Method::Timing,
         seed: control.seed,
         threads: rayon::current_num_threads(),
         solved,
@@ -400,7 +408,7 @@ pub fn time_kinematic(
         },
         q: knots.to_vec(),
         t: Some(tr.knot_times.clone()),
-        interpolation: Some("clamped_cubic".into()),
+        interpolation: Some(crate::result::Interpolation::ClampedCubic),
         verification,
         history: tr.history,
         topp: None,

@@ -32,6 +32,7 @@ pub use sqp::{sqp_adjacent, AdjacencySolver, SqpOptions, SqpOutcome, SqpStart, S
 use crate::control::RunControl;
 use crate::engine::{GaParams, Termination};
 use crate::grid::WorkspaceParams;
+use crate::method::Method;
 use crate::path::{initial_grid, PathParams};
 use crate::problem::PlanningProblem;
 use crate::result::{path_lengths, verify_path, Metrics, PlanResult, METRIC_RESOLUTION};
@@ -187,7 +188,7 @@ pub fn plan_trajectory_detailed(
     problem.check_configuration("start", &problem.start)?;
     problem.check_configuration("goal", &problem.goal)?;
     let base = PlanResult {
-        method: "trajectory".into(),
+        method: Method::Trajectory,
         seed: control.seed,
         threads: rayon::current_num_threads(),
         ..PlanResult::default()
@@ -327,7 +328,7 @@ pub fn plan_trajectory_detailed(
             // Timed with knot insertion where the spline leaves free space (`time_path`).
             match time_path(problem, &knots, &timing, control) {
                 Ok(mut r) => {
-                    r.method = "trajectory".into();
+                    r.method = Method::Trajectory;
                     r.history = history.clone();
                     r.interrupted |= interrupted;
                     let done = r.solved;
@@ -469,11 +470,11 @@ pub fn cubic_result(
 fn untimed(problem: &PlanningProblem, configs: &[Vec<f64>], seed: u64) -> PlanResult {
     let (d_s, d_e) = path_lengths(&problem.model, configs, METRIC_RESOLUTION);
     PlanResult {
-        method: "trajectory".into(),
+        method: Method::Trajectory,
         seed,
         threads: rayon::current_num_threads(),
         q: configs.to_vec(),
-        interpolation: Some("rest_to_rest_cubic".into()),
+        interpolation: Some(crate::result::Interpolation::RestToRestCubic),
         metrics: Metrics {
             d_s,
             d_e,
