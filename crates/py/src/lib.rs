@@ -6,11 +6,14 @@
 //! `pumaga_ga::planner::plan`), `result` (`Result`). Planners raise [`PlanningError`] when
 //! no plan is found.
 
+mod args;
 mod convert;
+mod params;
 mod plan;
 mod problem;
 mod result;
 mod robot;
+mod run;
 mod scenario;
 mod scene;
 
