@@ -1,4 +1,4 @@
-//! Criterion benchmarks of the planners (issue #6 item 6): one adjacent-configuration solve
+//! Criterion benchmarks of the planners: one adjacent-configuration solve
 //! (path adjacency, §3.1), the path GA on thesis Example 1 with three cylispheres (§3.2,
 //! `scenarios/thesis/example1_cyl3.toml`), and the GA time optimizer on the Tse & Wang knots
 //! (§3.4, `scenarios/thesis/tse_wang.toml`), and the direct trajectory planner on Example 1

@@ -1,5 +1,5 @@
 //! Tests of the GA time optimizer (thesis §3.4.2), the limit evaluator / feasibility scaling
-//! and the robot TOPP bound (issue #4).
+//! and the robot TOPP bound.
 #![allow(clippy::needless_range_loop)]
 
 use proptest::prelude::*;

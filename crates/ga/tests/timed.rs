@@ -104,7 +104,7 @@ fn topp_params() -> PlannerParams {
 
 #[test]
 fn topp_result_resamples_within_limits_and_matches_t_e() {
-    // Example 1's joint-space straight line under the Puma's torque limits (issue #4: an
+    // Example 1's joint-space straight line under the Puma's torque limits (DESIGN.md: an
     // independent TOPP-RA implementation gives 0.868 s).
     let s = load_scenario(repo("scenarios/thesis/example1_none.toml")).unwrap();
     let pb = &s.problem;
@@ -178,7 +178,7 @@ fn topp_result_resamples_within_limits_and_matches_t_e() {
         }
     }
     // The same line timed by the spline GA (through 11 evenly spread knots on it, so that
-    // the spline can cruise) is slower, but within issue #4's 1.25 × t_TOPP.
+    // the spline can cruise) is slower, but within 1.25 × t_TOPP.
     let len = (0..6)
         .map(|i| (pb.goal[i] - pb.start[i]).powi(2))
         .sum::<f64>()

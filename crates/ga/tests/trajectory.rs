@@ -1,4 +1,4 @@
-//! Tests of the direct trajectory planner (thesis chapter 4, issue #5): the minimum time of
+//! Tests of the direct trajectory planner (thesis chapter 4): the minimum time of
 //! the rest-to-rest cubic, the §4.1 adjacency, backtracking and workspace extension, the
 //! verification of cubic sequences, an end-to-end plan and determinism across thread counts.
 

@@ -1,4 +1,4 @@
-//! Limit evaluation and feasibility scaling of a timed clamped spline (issue #4, items 2–3).
+//! Limit evaluation and feasibility scaling of a timed clamped spline.
 //!
 //! # Limits and how they are measured
 //! * Joint velocity, acceleration and jerk: **exact**, from the per-segment maxima of

@@ -1,6 +1,6 @@
 //! TOPP of a robot path: the time-optimal parameterisation (TOPP-RA, [`Topp`]) of the
 //! geometric path of a clamped spline under the joint velocity, acceleration and torque
-//! limits, with the torques from `pumaga_core::dynamics` (issue #4, item 4).
+//! limits, with the torques from `pumaga_core::dynamics`.
 //!
 //! The path is the spline through the given configurations with the given interval shape
 //! (the same geometric curve the time optimizer retimes), parameterised either by the

@@ -1,4 +1,4 @@
-//! The direct trajectory planner of thesis chapter 4 (issue #5).
+//! The direct trajectory planner of thesis chapter 4.
 //!
 //! **First stage** (§4.1–§4.2): a trajectory is a sequence of adjacent configurations on the
 //! discretised workspace, each reached from the previous one by a rest-to-rest cubic
