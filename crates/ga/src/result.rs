@@ -198,12 +198,8 @@ pub fn verified_path_result(
     if configs.len() == 1 {
         configs.push(configs[0].clone());
     }
-    let span = crate::engine::profile::span("verify: motion checks");
     let (v, min_c) = verify_path(problem, &configs)?;
-    drop(span);
-    let span = crate::engine::profile::span("verify: path lengths");
     let (ds, de) = path_lengths(&problem.model, &configs, METRIC_RESOLUTION);
-    drop(span);
     result.solved = v.passed();
     if !result.solved && result.reason.is_none() {
         result.reason = Some("the path failed verification".into());

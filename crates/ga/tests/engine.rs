@@ -1029,7 +1029,7 @@ fn max_generations_with_uneven_epochs() {
     assert!(res.evaluations > 4 * 30 + 10 * 4 * 3);
 }
 
-// ---------------------------------------------------------------- pipelined driver
+// ---------------------------------------------------------------- the run driver
 
 /// A progress report: (generation, island bests, best, evaluations).
 type Report = (u64, Vec<f64>, f64, u64);
@@ -1042,8 +1042,8 @@ fn pool(threads: usize) -> rayon::ThreadPool {
 }
 
 /// The driver's epoch loop written with the public `IslandModel` API (no cancellation, no
-/// deadline): what the pipelined `IslandGa::run` must reproduce bit for bit, with the
-/// progress reports it must make.
+/// deadline): what `IslandGa::run` must reproduce bit for bit, with the progress reports it
+/// must make.
 fn reference<P: Problem>(
     problem: &P,
     params: &GaParams,
@@ -1128,7 +1128,7 @@ fn assert_same_reports(a: &[Report], b: &[Report], what: &str) {
     assert_eq!(format!("{a:?}"), format!("{b:?}"), "{what}");
 }
 
-/// Runs the pipelined driver on pools of 1, 2 and 4 threads and checks result and progress
+/// Runs the driver on pools of 1, 2 and 4 threads and checks result and progress
 /// reports (made on the calling thread) against the reference loop.
 fn check_against_reference<P: Problem>(problem: &P, params: &GaParams, seeds: &[u64], what: &str)
 where
@@ -1166,7 +1166,7 @@ where
 }
 
 #[test]
-fn pipelined_run_equals_the_epoch_loop() {
+fn island_run_equals_the_reference_epoch_loop() {
     let sphere = Sphere { dim: 6 };
     // 4 islands, migration after every generation, a stall long before max_generations.
     let stalling = GaParams {
@@ -1268,7 +1268,7 @@ fn pipelined_run_equals_the_epoch_loop() {
 }
 
 /// The sphere whose last island evaluates slowly (its workspace knows its island: workspaces
-/// are created in island order), so that the other islands run ahead as far as allowed.
+/// are created in island order), so that the other islands finish their epochs first.
 struct SlowLast {
     islands: usize,
     next: AtomicUsize,
@@ -1309,10 +1309,9 @@ impl Problem for SlowLast {
 }
 
 #[test]
-fn speculative_epochs_past_a_stall_are_discarded() {
+fn a_slow_island_does_not_change_a_stalled_run() {
     // Every island still improves, by less than the tolerance: the stall stops the run at
-    // generation 4 (interval 1) or 6 (interval 3), while the fast islands have stepped an
-    // epoch further, with better bests that must not leak into the result.
+    // generation 4 (interval 1) or 6 (interval 3) whatever the islands' speeds.
     let problem = SlowLast {
         islands: 4,
         next: AtomicUsize::new(0),
@@ -1332,9 +1331,9 @@ fn speculative_epochs_past_a_stall_are_discarded() {
 }
 
 #[test]
-fn pipelined_run_without_a_helper_equals_the_epoch_loop() {
+fn island_run_with_a_busy_pool_thread_equals_the_epoch_loop() {
     // The pool's other thread sleeps while the run starts: the caller alone must get on
-    // (the helper joins late or never).
+    // (the other thread joins late or never).
     let params = GaParams {
         max_generations: 40,
         migration_interval: 3,
@@ -1534,7 +1533,7 @@ fn a_panic_in_an_island_reaches_the_caller_on_any_pool() {
 }
 
 #[test]
-fn pipelined_run_allocates_nothing_per_generation() {
+fn island_run_allocates_nothing_per_generation() {
     // One thread: every allocation of the run is counted on this thread. The result's
     // history allocates one row per generation; the rest must not grow with the run.
     let params = GaParams {

@@ -1,34 +1,30 @@
 //! Island model with stepping-stone migration (GAlib `GADemeGA`, thesis §3.2, §3.4.2) and the
-//! run driver (termination, cancellation, progress).
+//! run driver (termination, cancellation, progress): epochs in which all islands step in
+//! parallel (rayon), then migration and the termination tests on the calling thread.
 
 use super::params::GaParams;
-use super::pipeline;
-use super::profile;
 use super::steady::{Individual, SteadyState};
-use super::team::{with_team, Team};
 use super::{GaRng, Offspring, Problem};
 use pumaga_core::{Error, Result};
 use rand::SeedableRng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-pub(super) struct Island<P: Problem> {
-    pub(super) ga: SteadyState<P::Genome>,
-    pub(super) ws: P::Workspace,
-    pub(super) rng: GaRng,
+struct Island<P: Problem> {
+    ga: SteadyState<P::Genome>,
+    ws: P::Workspace,
+    rng: GaRng,
     /// Best objective after initialisation (entry 0) and after each generation.
-    pub(super) history: Vec<f64>,
-    /// Wall time of this island's last parallel task, seconds: the next region hands out
-    /// the islands longest first (which thread runs an island does not change its result).
-    last_wall: f64,
+    history: Vec<f64>,
 }
 
 impl<P: Problem> Island<P> {
     /// Island `i` of a run with `seed`: its workspace and its random stream
     /// `ChaCha8Rng::seed_from_u64(seed)` with `set_stream(i)`.
-    pub(super) fn new(problem: &P, params: &GaParams, seed: u64, i: usize) -> Self {
+    fn new(problem: &P, params: &GaParams, seed: u64, i: usize) -> Self {
         let mut rng = GaRng::seed_from_u64(seed);
         rng.set_stream(i as u64);
         Island {
@@ -36,13 +32,12 @@ impl<P: Problem> Island<P> {
             ws: problem.workspace(),
             rng,
             history: Vec::with_capacity(params.max_generations.min(1 << 16) as usize + 1),
-            last_wall: 0.0,
         }
     }
 }
 
 /// Copies the best `n` of `pop` into `out`, reusing its individuals' storage.
-pub(super) fn fill_outbox<G: Clone>(out: &mut Vec<Individual<G>>, pop: &[Individual<G>], n: usize) {
+fn fill_outbox<G: Clone>(out: &mut Vec<Individual<G>>, pop: &[Individual<G>], n: usize) {
     let n = n.min(pop.len());
     out.truncate(n);
     for (j, m) in pop[..n].iter().enumerate() {
@@ -56,9 +51,8 @@ pub(super) fn fill_outbox<G: Clone>(out: &mut Vec<Individual<G>>, pop: &[Individ
 
 /// Several steady-state populations ("islands", GAlib demes) of one problem. Each island has
 /// its own workspace and its own random stream `ChaCha8Rng::seed_from_u64(seed)` with
-/// `set_stream(island index)`, so islands evolve independently and in parallel (a
-/// [`Team`] of the rayon pool's threads, which claim islands one at a time) and the result
-/// does not depend on the thread count. [`IslandModel::migrate`] then copies each
+/// `set_stream(island index)`, so islands evolve independently and in parallel (rayon) and
+/// the result does not depend on the thread count. [`IslandModel::migrate`] then copies each
 /// island's best `migration_count` individuals over the worst of the next island in the ring
 /// (island i receives from island i − 1, island 0 from the last), in a fixed order.
 pub struct IslandModel<'p, P: Problem> {
@@ -73,19 +67,17 @@ impl<'p, P: Problem> IslandModel<'p, P> {
     /// Validates `params`, creates one workspace per island (in island order) and initialises
     /// the populations in parallel. Fails if an island cannot create any individual.
     pub fn new(problem: &'p P, params: &GaParams, seed: u64) -> Result<Self> {
-        with_team(|team| Self::new_on(team, problem, params, seed))
-    }
-
-    /// [`IslandModel::new`] on the members of `team`.
-    fn new_on(team: &Team, problem: &'p P, params: &GaParams, seed: u64) -> Result<Self> {
         params.validate()?;
         let mut islands: Vec<Island<P>> = (0..params.islands)
             .map(|i| Island::new(problem, params, seed, i))
             .collect();
-        let outcomes = run_islands(team, "ga: initial populations", &mut islands, |isl| {
-            isl.ga
-                .initialise(problem, &mut isl.ws, params, &mut isl.rng)
-        });
+        let outcomes: Vec<Result<()>> = islands
+            .par_iter_mut()
+            .map(|isl| {
+                isl.ga
+                    .initialise(problem, &mut isl.ws, params, &mut isl.rng)
+            })
+            .collect();
         for (i, outcome) in outcomes.into_iter().enumerate() {
             match outcome {
                 Ok(()) => {}
@@ -166,19 +158,8 @@ impl<'p, P: Problem> IslandModel<'p, P> {
         cancel: Option<&AtomicBool>,
         deadline: Option<Instant>,
     ) -> u64 {
-        with_team(|team| self.evolve_on(team, generations, cancel, deadline))
-    }
-
-    /// [`IslandModel::evolve_until`] on the members of `team`.
-    fn evolve_on(
-        &mut self,
-        team: &Team,
-        generations: u64,
-        cancel: Option<&AtomicBool>,
-        deadline: Option<Instant>,
-    ) -> u64 {
         let problem = self.problem;
-        run_islands(team, "ga: epochs", &mut self.islands, |isl| {
+        self.islands.par_iter_mut().for_each(|isl| {
             for _ in 0..generations {
                 if cancel.is_some_and(|c| c.load(Ordering::Relaxed))
                     || deadline.is_some_and(|d| Instant::now() >= d)
@@ -222,47 +203,6 @@ impl<'p, P: Problem> IslandModel<'p, P> {
             }
         }
     }
-}
-
-/// Runs `f` on every island on the members of `team` (one item per island) and returns the
-/// results in island order; with profiling on, the region is recorded as `phase`.
-fn run_islands<P: Problem, R: Send>(
-    team: &Team,
-    phase: &'static str,
-    islands: &mut [Island<P>],
-    f: impl Fn(&mut Island<P>) -> R + Sync,
-) -> Vec<R> {
-    let prof = profile::enabled();
-    let wall = Instant::now();
-    // Longest first (by the last region's wall times; ties in island order), so that the
-    // region does not end with one thread waiting for a long island.
-    let mut order: Vec<usize> = (0..islands.len()).collect();
-    order.sort_by(|&a, &b| islands[b].last_wall.total_cmp(&islands[a].last_wall));
-    type Slot<'i, P, R> = Mutex<(&'i mut Island<P>, Option<(R, profile::TaskTime)>)>;
-    let slots: Vec<Slot<P, R>> = islands.iter_mut().map(|i| Mutex::new((i, None))).collect();
-    team.run(slots.len(), &|j, member| {
-        let mut slot = slots[order[j]].lock().unwrap_or_else(|e| e.into_inner());
-        let t = if prof { profile::thread_cpu() } else { 0.0 };
-        let w = Instant::now();
-        let r = f(&mut *slot.0);
-        slot.0.last_wall = w.elapsed().as_secs_f64();
-        let dt = if prof { profile::thread_cpu() - t } else { 0.0 };
-        slot.1 = Some((r, (member, dt)));
-    });
-    let out: Vec<(R, profile::TaskTime)> = slots
-        .into_iter()
-        .map(|s| {
-            s.into_inner()
-                .unwrap_or_else(|e| e.into_inner())
-                .1
-                .expect("every island ran")
-        })
-        .collect();
-    if prof {
-        let times: Vec<profile::TaskTime> = out.iter().map(|o| o.1).collect();
-        profile::region(phase, wall.elapsed().as_secs_f64(), &times);
-    }
-    out.into_iter().map(|o| o.0).collect()
 }
 
 /// Why a run ended.
@@ -332,12 +272,11 @@ pub fn run<P: Problem>(problem: &P, params: &GaParams, seed: u64) -> Result<GaRe
 
 type ProgressFn<'a> = Box<dyn FnMut(&Progress) + 'a>;
 
-/// Driver of an island-model run (§3.2): epochs of `migration_interval` generations, then
-/// migration, then the termination tests (in this order: cancellation, `max_generations`,
-/// stall, time budget) and the progress callback, on the calling thread. The result is that
-/// of this epoch loop on an [`IslandModel`], but the islands run pipelined, without a barrier
-/// per epoch: each steps as soon as its migrants have arrived, at most one epoch ahead of the
-/// last decided test (see `pipeline.rs`).
+/// Driver of an island-model run (§3.2): epochs of `migration_interval` generations on an
+/// [`IslandModel`] (all islands in parallel), then migration, then the termination tests (in
+/// this order: cancellation, `max_generations`, stall, time budget) and the progress
+/// callback, on the calling thread. An epoch cut short by cancellation or the deadline is
+/// discarded: the run ends at the last epoch boundary every island completed.
 pub struct IslandGa<'a, P: Problem> {
     problem: &'a P,
     params: GaParams,
@@ -471,13 +410,10 @@ impl<'a, P: Problem> IslandGa<'a, P> {
     }
 
     fn run_inner(&mut self) -> Result<GaResult<P::Genome>> {
-        // One team region for the whole run.
-        with_team(|team| self.run_on(team))
-    }
-
-    fn run_on(&mut self, team: &Team) -> Result<GaResult<P::Genome>> {
         let start = Instant::now();
         let prm = self.params;
+        let mut model = IslandModel::new(self.problem, &prm, self.seed)?;
+        let k = model.num_islands();
         // A budget too large for a `Duration` is no budget; the deadline, if earlier, counts.
         let budget_end = prm
             .time_budget
@@ -487,19 +423,123 @@ impl<'a, P: Problem> IslandGa<'a, P> {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         };
-        let progress = self
-            .progress
-            .as_mut()
-            .map(|f| &mut **f as &mut dyn FnMut(&Progress));
-        pipeline::run(
-            team,
-            self.problem,
-            &prm,
-            self.seed,
-            self.cancel.as_deref(),
-            deadline,
-            progress,
-            start,
-        )
+        let cancel = self.cancel.clone();
+        let cancelled = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+        let mut boundary = Boundary::new(&model);
+        let mut island_best = vec![f64::INFINITY; k];
+        let mut best_so_far = model.best().1.objective;
+        let mut last_improvement = 0u64;
+        let mut report = |model: &IslandModel<P>, island_best: &mut Vec<f64>| {
+            if let Some(f) = self.progress.as_mut() {
+                for (i, b) in island_best.iter_mut().enumerate() {
+                    *b = model.island(i).population()[0].objective;
+                }
+                f(&Progress {
+                    generation: model.generation(),
+                    island_best,
+                    best: model.best().1.objective,
+                    elapsed: start.elapsed(),
+                    evaluations: model.evaluations(),
+                });
+            }
+        };
+        report(&model, &mut island_best);
+        let termination = loop {
+            let g = model.generation();
+            if cancelled() {
+                break Termination::Cancelled;
+            }
+            if g >= prm.max_generations {
+                break Termination::MaxGenerations;
+            }
+            if prm
+                .stall_generations
+                .is_some_and(|s| g - last_improvement >= s)
+            {
+                break Termination::Stalled;
+            }
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                break Termination::TimeBudget;
+            }
+            let epoch = prm.migration_interval.min(prm.max_generations - g);
+            if model.evolve_until(epoch, cancel.as_deref(), deadline) < epoch {
+                break if cancelled() {
+                    Termination::Cancelled
+                } else {
+                    Termination::TimeBudget
+                };
+            }
+            model.migrate();
+            boundary.record(&model);
+            for gen in g + 1..=model.generation() {
+                let b = (0..k)
+                    .map(|i| model.island_history(i)[gen as usize])
+                    .fold(f64::INFINITY, f64::min);
+                if b < best_so_far - prm.stall_tolerance {
+                    best_so_far = b;
+                    last_improvement = gen;
+                }
+            }
+            report(&model, &mut island_best);
+        };
+        let generations = boundary.generation;
+        let history = (0..=generations as usize)
+            .map(|g| (0..k).map(|i| model.island_history(i)[g]).collect())
+            .collect();
+        let island_best: Vec<Individual<P::Genome>> =
+            boundary.best.into_iter().map(|(_, b)| b).collect();
+        let mut best = 0;
+        for (i, b) in island_best.iter().enumerate() {
+            if b.objective < island_best[best].objective {
+                best = i;
+            }
+        }
+        Ok(GaResult {
+            best: island_best[best].genome.clone(),
+            best_objective: island_best[best].objective,
+            best_island: best,
+            island_best,
+            history,
+            generations,
+            termination,
+            evaluations: boundary.evaluations,
+            elapsed: start.elapsed(),
+        })
+    }
+}
+
+/// Each island's best individual and the evaluations at the last epoch boundary: the result
+/// of the run, also when the epoch after it is cut short.
+struct Boundary<G> {
+    generation: u64,
+    /// Per island, `best_changes` when its best was copied, and the copy.
+    best: Vec<(u64, Individual<G>)>,
+    evaluations: u64,
+}
+
+impl<G: Clone> Boundary<G> {
+    fn new<P: Problem<Genome = G>>(model: &IslandModel<P>) -> Self {
+        let best = model
+            .islands
+            .iter()
+            .map(|isl| (isl.ga.best_changes(), isl.ga.population()[0].clone()))
+            .collect();
+        Boundary {
+            generation: model.generation(),
+            best,
+            evaluations: model.evaluations(),
+        }
+    }
+
+    /// The model's state now (a best is copied only when it may have changed).
+    fn record<P: Problem<Genome = G>>(&mut self, model: &IslandModel<P>) {
+        for ((seen, best), isl) in self.best.iter_mut().zip(&model.islands) {
+            if isl.ga.best_changes() != *seen {
+                *seen = isl.ga.best_changes();
+                best.clone_from(&isl.ga.population()[0]);
+            }
+        }
+        self.generation = model.generation();
+        self.evaluations = model.evaluations();
     }
 }

@@ -20,11 +20,8 @@
 
 mod island;
 mod params;
-mod pipeline;
-pub mod profile;
 mod select;
 mod steady;
-pub mod team;
 
 pub use island::{run, GaResult, IslandGa, IslandModel, Progress, Termination};
 pub use params::{GaParams, Scaling, Selection};

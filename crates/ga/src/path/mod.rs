@@ -42,7 +42,7 @@ pub(crate) use operators::{GridOps, StepSolver};
 pub use refine::{refine_path, refine_path_until};
 
 use crate::control::RunControl;
-use crate::engine::{profile, GaParams, Termination};
+use crate::engine::{GaParams, Termination};
 use crate::grid::{increment_for, Adjacency, AdjacencyParams, Grid, WorkspaceParams};
 use crate::problem::PlanningProblem;
 use crate::result::{verified_path_result, PlanResult};
@@ -153,17 +153,10 @@ pub fn plan_path(
     control: &RunControl,
 ) -> Result<PlanResult> {
     let t0 = Instant::now();
-    let cpu0 = if profile::enabled() {
-        profile::process_cpu()
-    } else {
-        0.0
-    };
-    // The whole run on a worker of the current rayon pool: its parallel regions (islands,
+    // The whole run on a worker of the current rayon pool: its parallel loops (islands,
     // relaxation sweeps) are then forked from a worker, not handed over from the calling
     // thread and back each time (with one thread nothing is handed over at all).
-    let out = rayon::scope(|_| plan_path_inner(problem, params, control, t0));
-    profile::report("plan_path", cpu0);
-    out
+    rayon::scope(|_| plan_path_inner(problem, params, control, t0))
 }
 
 fn plan_path_inner(
@@ -172,7 +165,6 @@ fn plan_path_inner(
     control: &RunControl,
     t0: Instant,
 ) -> Result<PlanResult> {
-    let span = profile::span("setup: grid");
     params.validate()?;
     problem.check_configuration("start", &problem.start)?;
     problem.check_configuration("goal", &problem.goal)?;
@@ -183,7 +175,6 @@ fn plan_path_inner(
         ..PlanResult::default()
     };
     let mut grid = initial_grid(problem, &params.workspace)?;
-    drop(span);
     let finish = |result: PlanResult, configs: Vec<Vec<f64>>| {
         verified_path_result(problem, result, configs, t0)
     };
@@ -211,9 +202,7 @@ fn plan_path_inner(
                 params.workspace.max_points,
             )?;
         }
-        let span = profile::span("setup: adjacency");
         let adj = Adjacency::new(problem, grid.clone(), params.adjacency)?;
-        drop(span);
         let pp = PathProblem {
             adj: &adj,
             params: *params,

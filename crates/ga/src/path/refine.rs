@@ -3,7 +3,6 @@
 //! check and is kept only if the measured d_s (eq. 3.6) decreases.
 
 use super::relax;
-use crate::engine::profile;
 use crate::grid::Adjacency;
 use crate::result::{path_lengths, METRIC_RESOLUTION};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -42,7 +41,6 @@ pub fn refine_path_until(
             || deadline.is_some_and(|d| Instant::now() >= d)
     };
     // Shortcuts.
-    let span = profile::span("refine: shortcuts");
     let mut i = 0;
     while i + 2 < configs.len() && !stop() {
         let mut best_j = None;
@@ -60,16 +58,12 @@ pub fn refine_path_until(
         }
         i += 1;
     }
-    drop(span);
     if stop() || sweeps == 0 {
         return;
     }
-    let span = profile::span("refine: lengths");
     let before = len(configs);
-    drop(span);
     let mut relaxed = configs.clone();
     relax::relax(adj, &mut relaxed, sweeps, &stop);
-    let _span = profile::span("refine: lengths");
     if len(&relaxed) < before {
         *configs = relaxed;
     }
