@@ -116,7 +116,7 @@ macro_rules! render {
             } else {
                 // Drawn into a white buffer, then encoded by `write_png`.
                 let (w, h) = $size;
-                let mut rgb = Pixels::white($size);
+                let mut rgb = white_rgb($size);
                 {
                     let root = BitMapBackend::with_buffer(&mut rgb, $size).into_drawing_area();
                     $draw(&root)?;
@@ -146,82 +146,9 @@ fn plot_error(what: &str, e: Box<dyn StdError>) -> Error {
     }
 }
 
-/// A white 8-bit RGB image buffer of `(w, h)` pixels. The buffer (megabytes) is fresh
-/// memory, and a page fault costs ~2.7 µs on this project's virtual machines (a 4 KiB page
-/// each: ~1.3 ms for a 1100 × 600 figure). So a buffer of 1 MiB or more is allocated on a
-/// 2 MiB boundary and rounded up to whole 2 MiB pages, and advised for transparent huge
-/// pages before it is first written: where the kernel allows, it then costs a few page faults
-/// (without the alignment, a 2 MB buffer holds no aligned huge page at all).
-struct Pixels {
-    ptr: std::ptr::NonNull<u8>,
-    len: usize,
-    layout: std::alloc::Layout,
-}
-
-// SAFETY: `Pixels` owns its allocation alone (as a `Vec<u8>` would).
-unsafe impl Send for Pixels {}
-
-const HUGE_PAGE: usize = 2 << 20;
-
-impl Pixels {
-    fn white((w, h): (u32, u32)) -> Pixels {
-        use std::alloc::{alloc, handle_alloc_error, Layout};
-        let len = w as usize * h as usize * 3;
-        let huge = len >= HUGE_PAGE / 2;
-        let layout = if huge {
-            Layout::from_size_align(len.next_multiple_of(HUGE_PAGE), HUGE_PAGE)
-        } else {
-            Layout::from_size_align(len.max(1), 1)
-        }
-        .expect("plot sizes are far below isize::MAX");
-        // SAFETY: the layout has a non-zero size.
-        let ptr = unsafe { alloc(layout) };
-        let Some(ptr) = std::ptr::NonNull::new(ptr) else {
-            handle_alloc_error(layout)
-        };
-        if huge {
-            advise_huge_pages(ptr.as_ptr(), layout.size());
-        }
-        // SAFETY: the allocation holds `layout.size() >= len` bytes.
-        unsafe { ptr.as_ptr().write_bytes(255, len) };
-        Pixels { ptr, len, layout }
-    }
-}
-
-impl std::ops::Deref for Pixels {
-    type Target = [u8];
-    fn deref(&self) -> &[u8] {
-        // SAFETY: `len` bytes at `ptr` are allocated and were initialised in `white`.
-        unsafe { std::slice::from_raw_parts(self.ptr.as_ptr(), self.len) }
-    }
-}
-
-impl std::ops::DerefMut for Pixels {
-    fn deref_mut(&mut self) -> &mut [u8] {
-        // SAFETY: as in `deref`; `&mut self` makes the access unique.
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.as_ptr(), self.len) }
-    }
-}
-
-impl Drop for Pixels {
-    fn drop(&mut self) {
-        // SAFETY: allocated in `white` with this layout.
-        unsafe { std::alloc::dealloc(self.ptr.as_ptr(), self.layout) }
-    }
-}
-
-/// Asks for transparent huge pages on the `len` bytes at `ptr`, both multiples of
-/// [`HUGE_PAGE`] (`madvise(MADV_HUGEPAGE)`: a hint, ignored where huge pages are off).
-fn advise_huge_pages(ptr: *mut u8, len: usize) {
-    debug_assert!((ptr as usize).is_multiple_of(HUGE_PAGE) && len.is_multiple_of(HUGE_PAGE));
-    #[cfg(target_os = "linux")]
-    // SAFETY: the `len` bytes at `ptr` are an allocation this process owns; MADV_HUGEPAGE
-    // changes how it is backed, not its contents.
-    unsafe {
-        libc::madvise(ptr as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = (ptr, len);
+/// A white 8-bit RGB image of `(w, h)` pixels.
+fn white_rgb((w, h): (u32, u32)) -> Vec<u8> {
+    vec![255u8; w as usize * h as usize * 3]
 }
 
 /// Writes an 8-bit RGB image as PNG: fast deflate after the Paeth filter, which on plots
@@ -967,7 +894,7 @@ pub struct ScenePlot<'m> {
 
 /// The top view of a [`ScenePlot`], drawn (RGB, 8 bits, `w` × `h` pixels).
 pub struct ViewPixels {
-    rgb: Pixels,
+    rgb: Vec<u8>,
     w: u32,
     h: u32,
 }
@@ -1086,7 +1013,7 @@ impl<'m> ScenePlot<'m> {
     pub fn draw_top_view(&self) -> Result<ViewPixels> {
         let res: DrawOutcome<ViewPixels> = (|| {
             let (w, h) = self.top_view_size()?;
-            let mut rgb = Pixels::white((w, h));
+            let mut rgb = white_rgb((w, h));
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
                 draw_scene_view(&root, self.model, &self.robot, &self.cube, 1)?;
@@ -1103,7 +1030,7 @@ impl<'m> ScenePlot<'m> {
         let res: DrawResult = (|| {
             create_parent_dir(path)?;
             let (w, h) = SCENE_SIZE;
-            let mut rgb = Pixels::white(SCENE_SIZE);
+            let mut rgb = white_rgb(SCENE_SIZE);
             // Where the top view goes, and its size.
             let ((x, y), size) = {
                 let root = BitMapBackend::with_buffer(&mut rgb, SCENE_SIZE).into_drawing_area();
@@ -1343,26 +1270,4 @@ where
         ])?;
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn pixel_buffers_are_white_of_the_image_size_and_large_ones_on_huge_page_boundaries() {
-        for (w, h) in [(1, 1), (3, 5), (1100, 600), (1800, 950)] {
-            let mut px = Pixels::white((w, h));
-            let n = w as usize * h as usize * 3;
-            assert_eq!(px.len(), n);
-            assert!(px.iter().all(|&b| b == 255));
-            if n >= HUGE_PAGE / 2 {
-                assert_eq!(px.as_ptr() as usize % HUGE_PAGE, 0);
-                assert_eq!(px.layout.size() % HUGE_PAGE, 0);
-            }
-            // Writable to the last byte.
-            px[n - 1] = 7;
-            assert_eq!(px[n - 1], 7);
-        }
-    }
 }

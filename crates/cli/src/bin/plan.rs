@@ -232,23 +232,7 @@ fn write_plots(
     written
 }
 
-/// glibc's allocator: keep freed memory in the process (no trimming of the heap tops, large
-/// blocks from the heap instead of fresh mappings), so that memory freed by one phase is not
-/// unmapped and faulted in again by the next (a page fault costs ~2.7 µs on this virtual
-/// machine). example1_sphere1: 3200 → 2640 page faults on 1 thread, 3710 → 3200 on 2; wall
-/// time 0–7 % less in interleaved A/B runs, within the machine's noise.
-fn keep_freed_memory() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only sets allocator parameters; called before any thread starts.
-    unsafe {
-        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 30);
-        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
-        libc::mallopt(libc::M_TOP_PAD, 64 << 20);
-    }
-}
-
 fn main() -> ExitCode {
-    keep_freed_memory();
     let cli = Cli::parse();
     let scenario = match load_scenario(&cli.scenario) {
         Ok(s) => s,
