@@ -1,49 +1,36 @@
 #!/usr/bin/env python3
-"""Measures the GA path planner on the thesis scenarios (issue #3, item 8): for each
-environment and seeds 0-4, d_s, d_e, wall time and peak resident memory of one `plan` process
-with 1 and with 2 threads, and checks that both thread counts give the identical path.
+"""Wall time and path length of the GA path planner on the thesis path table: the Example 1
+environments and Example 3 (scenarios/thesis), seeds 0-4, 1 and 2 threads.
 
-Usage: cargo build --release --bin plan && python3 benches/path_targets.py [--seeds N] [--repeat R]
-       [--cases a,b] [--profile]
-Prints a Markdown table (median and worst over the seeds) for the README.
+Usage: cargo build --release --bin plan
+       python3 benches/path_targets.py [--plan BIN] [--seeds N] [--repeat R] [--cases a,b]
+       python3 benches/path_targets.py --ab OLD NEW [--seeds N] [--repeat R] [--cases a,b]
 
-How the 2-thread / 1-thread ratio is measured: the column `2thr/1thr` is the summed wall time
-of the five 2-thread processes over the summed wall time of the five 1-thread processes, each
-the whole `plan` process (start, scenario loading, planning, verification, result.json and
-the PNG plots the CLI draws), timed with perf_counter around the process. Each (seed, thread
-count) runs `--repeat` times (default 5; 2-thread and 1-thread runs interleaved, after an
-untimed warm-up pair) and the median of its wall times counts; all repeats must give the
-identical path.
+Every run is one whole `plan` process (start, scenario loading, planning, verification,
+result.json and the PNG plots), timed with perf_counter around it; each (environment, seed,
+thread count) runs `--repeat` times (default 5) and the median wall time counts. All runs of
+one seed must give the identical path. The table is printed as Markdown on stdout.
 
-The column `machine bound` is what the machine allows at the time: interleaved with the
-others, two 1-thread processes of the same plan run at once (nothing shared but the machine),
-and half their wall time (until both end) over the 1-thread wall time is the ratio a plan
-split perfectly in two halves would reach. It is 0.5 on a machine whose two cores do not
-slow each other down; on this virtual machine it has read 0.50-0.62, moving with the host's
-load. Wall times are only meaningful on an otherwise idle machine; on a virtual
-machine they also move with the host's load (repeat the table to see by how much). The
-column `steal %` is the share of the machine's CPU time during the row that the host took
-from its vCPUs (/proc/stat): a stolen vCPU stalls a 2-thread plan at the other thread's next
-dependency, so the 2-thread ratio suffers more from it than the machine bound does.
-`--profile` adds a table that does not depend on the load: each plan runs again with
-`PUMAGA_PROFILE=1` (the planner then reports per phase the thread CPU time of its serial parts
-and of every parallel task, see crates/ga/src/engine/profile.rs) and the process CPU time is
-read from getrusage. With T1 = CPU time of the 1-thread process, P = the CPU time of its
-parallel regions (the island GA, the relaxation sweeps) and S = T1 - P
-everything serial (process start, loading, migration, shortcuts, verification, output), the
-ideal 2-thread time is S + L, L = the regions' tasks scheduled longest-first on 2 threads
-(Amdahl with the real task sizes), and the observed one S + C, C = the CPU time of the busier
-of the 2 threads in each region of the 2-thread run (the regions' critical path: less than L
-when the second thread got little of the work, e.g. woken too late for regions of tens of
-microseconds on a loaded machine). The ratios (S + L) / T1 and (S + C) / T1 are printed.
+One binary (default target/release/plan): per environment d_s (median and worst over the
+seeds) against its bar (the lower of the thesis figure and OMPL BIT*), the 2- and 1-thread
+wall times and `2thr/1thr` (summed over the seeds). The 2-, 1- and 1+1-thread runs are
+interleaved. `machine bound`: two 1-thread processes of the same plan run at once, and half
+their wall time over the 1-thread time is the ratio a plan split perfectly in two would reach
+on the machine at that time (0.5 when the two cores do not slow each other down). `steal %`:
+the share of the machine's CPU time during the row that a virtual machine's host took from
+its vCPUs (/proc/stat).
+
+`--ab OLD NEW`: two binaries, interleaved run by run (OLD, NEW, OLD, NEW, ... for each
+environment, seed and thread count), so that a drift of the machine's speed touches both
+alike. Per environment: the median over the seeds of OLD's and NEW's wall times at 1 and at
+2 threads, and NEW/OLD (the seeds' wall times summed); the last row sums all environments.
+`same path`: both binaries gave the same path for every seed and thread count.
 """
 
 import argparse
 import json
 import os
 import pathlib
-import re
-import resource
 import statistics
 import subprocess
 import sys
@@ -52,7 +39,7 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLAN = ROOT / "target" / "release" / "plan"
-# (scenario, bar on d_s in m: the lower of the thesis figure and OMPL BIT* (issue #3))
+# (scenario, bar on d_s in m: the lower of the thesis figure and OMPL BIT*)
 CASES = [
     ("example1_none", 3.7358),
     ("example1_sphere1", 3.8029),
@@ -68,12 +55,16 @@ CASES = [
 ]
 
 
-def run(scenario, seed, threads, copies=1):
+def scenario(name):
+    return ROOT / "scenarios" / "thesis" / f"{name}.toml"
+
+
+def run(plan, scen, seed, threads, copies=1):
     """One `plan` process (or `copies` identical ones started together, each with its own
-    output folder): its wall time (perf_counter around the process; with copies, until the
-    last one ends) and peak RSS (its own rusage, from wait4)."""
+    output folder): its wall time (with copies, until the last one ends), peak RSS (from
+    wait4) and result."""
     with tempfile.TemporaryDirectory() as out:
-        cmd = [str(PLAN), str(scenario), "--method", "path", "--seed", str(seed),
+        cmd = [str(plan), str(scen), "--method", "path", "--seed", str(seed),
                "--threads", str(threads), "--quiet", "--json"]
         outs = [(tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+"))
                 for _ in range(copies)]
@@ -95,7 +86,6 @@ def run(scenario, seed, threads, copies=1):
             results.append({
                 "solved": r["solved"] and r["verification"]["collision_free"],
                 "d_s": r["metrics"]["d_s"],
-                "d_e": r["metrics"]["d_e"],
                 "wall": wall,
                 "rss_mb": usage.ru_maxrss / 1024.0,
                 "q": r["q"],
@@ -115,8 +105,7 @@ def cpu_ticks():
 
 
 def steal_percent(t0, t1):
-    """Share of the CPU time between two `cpu_ticks` that the host took from this virtual
-    machine (its vCPUs were ready to run but not running), in per cent."""
+    """Share of the CPU time between two `cpu_ticks` that the host took, in per cent."""
     if t0 is None or t1 is None or t1[1] == t0[1]:
         return float("nan")
     return 100.0 * (t1[0] - t0[0]) / (t1[1] - t0[1])
@@ -131,89 +120,32 @@ def summary(runs):
     return r
 
 
-def timed_pair(scenario, seed, repeat):
-    """`repeat` runs with 2 threads, `repeat` with 1 and `repeat` of two 1-thread processes
-    at once, interleaved (2, 1, 1+1, 2, 1, 1+1, ...) so that a drift of the machine's speed
-    touches all alike; their `summary`s."""
-    two, one, both = [], [], []
-    for _ in range(repeat):
-        two.append(run(scenario, seed, 2))
-        one.append(run(scenario, seed, 1))
-        both.append(run(scenario, seed, 1, copies=2))
-    return summary(two), summary(one), summary(both)
+def warm_up(plans, name):
+    """Untimed runs: the first processes after a build page the binary and the font in."""
+    for plan in plans:
+        for t in (2, 1):
+            run(plan, scenario(name), 0, t)
 
 
-WORK = re.compile(r"work: serial ([0-9.]+) ms \+ parallel ([0-9.]+) ms .*critical path ([0-9.]+) ms"
-                  r".*2 threads \(lpt\) ([0-9.]+) ms")
-
-
-def profiled(scenario, seed, threads):
-    """(process CPU s, in-planner serial s, parallel s, critical-path s, lpt2 s) of one run."""
-    with tempfile.TemporaryDirectory() as out:
-        cmd = [str(PLAN), str(scenario), "--method", "path", "--seed", str(seed),
-               "--threads", str(threads), "--out", out, "--quiet", "--json"]
-        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        p = subprocess.run(cmd, capture_output=True, text=True,
-                           env={**os.environ, "PUMAGA_PROFILE": "1"})
-        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        if p.returncode not in (0, 3):
-            sys.exit(f"{' '.join(cmd)} failed ({p.returncode}): {p.stderr}")
-        m = WORK.search(p.stderr)
-        serial, par, crit, lpt = (float(x) / 1e3 for x in m.groups())
-        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
-        # `critical path` and `lpt` include the planner's serial part.
-        return cpu, serial, par, crit - serial, lpt - serial
-
-
-def profile_table(cases, seeds):
-    print()
-    print("| environment | 1 thr CPU ms | parallel ms | serial ms (in planner) | ideal 2thr/1thr | observed critical path 2thr/1thr |")
-    print("|---|---|---|---|---|---|")
-    for name, _ in cases:
-        scen = ROOT / "scenarios" / "thesis" / f"{name}.toml"
-        t1 = s_in = p1 = l1 = c2 = 0.0
-        for s in range(seeds):
-            cpu, serial, par, _, lpt = profiled(scen, s, 1)
-            _, _, _, crit, _ = profiled(scen, s, 2)
-            t1 += cpu
-            s_in += serial
-            p1 += par
-            l1 += lpt
-            c2 += crit
-        n = seeds
-        print(f"| {name} | {1e3 * t1 / n:.1f} | {1e3 * p1 / n:.1f} | {1e3 * (t1 - p1) / n:.1f} ({1e3 * s_in / n:.1f}) "
-              f"| {(t1 - p1 + l1) / t1:.2f} | {(t1 - p1 + c2) / t1:.2f} |")
-        sys.stdout.flush()
-
-
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--profile", action="store_true",
-                    help="also the CPU-time (Amdahl) estimate of the 2-thread ratio")
-    ap.add_argument("--profile-only", action="store_true", help="only that table")
-    ap.add_argument("--repeat", type=int, default=5,
-                    help="runs per seed and thread count; their median wall time counts")
-    ap.add_argument("--cases", help="comma-separated environments (default: all)")
-    args = ap.parse_args()
-    cases = [c for c in CASES if not args.cases or c[0] in args.cases.split(",")]
-    if args.profile_only:
-        profile_table(cases, args.seeds)
-        return
-    print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | machine bound | steal % | peak RSS MB | same result 1/2 thr |")
+def one_binary(plan, cases, seeds, repeat):
+    print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s "
+          "| wall 1 thr median s | 2thr/1thr | machine bound | steal % | peak RSS MB "
+          "| same result 1/2 thr |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    # Untimed warm-up: the first processes after a build page the binary and the font in.
-    for t in (2, 1):
-        run(ROOT / "scenarios" / "thesis" / f"{cases[0][0]}.toml", 0, t)
+    warm_up([plan], cases[0][0])
     for name, bar in cases:
-        scen = ROOT / "scenarios" / "thesis" / f"{name}.toml"
+        scen = scenario(name)
         two, one, both = [], [], []
         ticks = cpu_ticks()
-        for s in range(args.seeds):
-            a, b, c = timed_pair(scen, s, args.repeat)
-            two.append(a)
-            one.append(b)
-            both.append(c)
+        for s in range(seeds):
+            runs = ([], [], [])
+            for _ in range(repeat):
+                runs[0].append(run(plan, scen, s, 2))
+                runs[1].append(run(plan, scen, s, 1))
+                runs[2].append(run(plan, scen, s, 1, copies=2))
+            two.append(summary(runs[0]))
+            one.append(summary(runs[1]))
+            both.append(summary(runs[2]))
         steal = steal_percent(ticks, cpu_ticks())
         ds = [r["d_s"] for r in two]
         med = statistics.median(ds)
@@ -227,8 +159,69 @@ def main():
               f"| {sum(w2) / sum(w1):.3f} | {0.5 * sum(w11) / sum(w1):.3f} | {steal:.1f} "
               f"| {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
         sys.stdout.flush()
-    if args.profile:
-        profile_table(cases, args.seeds)
+
+
+def ab(old, new, cases, seeds, repeat):
+    print(f"A/B: old = `{old}`, new = `{new}`; seeds 0-{seeds - 1}, {repeat} runs each, "
+          "interleaved; wall times in s (median over the seeds), new/old from the summed "
+          "per-seed medians.")
+    print()
+    print("| environment | old 1 thr | new 1 thr | new/old 1 thr | old 2 thr | new 2 thr "
+          "| new/old 2 thr | steal % | same path |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    warm_up([old, new], cases[0][0])
+    total = {(b, t): 0.0 for b in (old, new) for t in (1, 2)}
+    all_same = True
+    for name, _ in cases:
+        scen = scenario(name)
+        # Per (binary, threads): the per-seed median wall times.
+        walls = {(b, t): [] for b in (old, new) for t in (1, 2)}
+        same = True
+        ticks = cpu_ticks()
+        for s in range(seeds):
+            for t in (1, 2):
+                runs = {old: [], new: []}
+                for _ in range(repeat):
+                    for b in (old, new):
+                        runs[b].append(run(b, scen, s, t))
+                for b in (old, new):
+                    walls[(b, t)].append(summary(runs[b])["wall"])
+                same = same and runs[old][0]["q"] == runs[new][0]["q"]
+        steal = steal_percent(ticks, cpu_ticks())
+        all_same = all_same and same
+        cells = []
+        for t in (1, 2):
+            o, n = walls[(old, t)], walls[(new, t)]
+            total[(old, t)] += sum(o)
+            total[(new, t)] += sum(n)
+            cells += [f"{statistics.median(o):.3f}", f"{statistics.median(n):.3f}",
+                      f"{sum(n) / sum(o):.3f}"]
+        print(f"| {name} | {' | '.join(cells)} | {steal:.1f} | {'yes' if same else 'NO'} |")
+        sys.stdout.flush()
+    cells = []
+    for t in (1, 2):
+        o, n = total[(old, t)], total[(new, t)]
+        cells += [f"{o:.3f}", f"{n:.3f}", f"{n / o:.3f}"]
+    print(f"| all (sums) | {' | '.join(cells)} | | {'yes' if all_same else 'NO'} |")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--plan", default=str(PLAN), help="the plan binary (one-binary table)")
+    ap.add_argument("--ab", nargs=2, metavar=("OLD", "NEW"),
+                    help="compare two plan binaries, interleaved")
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=5,
+                    help="runs per seed and thread count; their median wall time counts")
+    ap.add_argument("--cases", help="comma-separated environments (default: all)")
+    args = ap.parse_args()
+    cases = [c for c in CASES if not args.cases or c[0] in args.cases.split(",")]
+    if not cases:
+        sys.exit(f"--cases: none of {', '.join(c[0] for c in CASES)}")
+    if args.ab:
+        ab(*args.ab, cases, args.seeds, args.repeat)
+    else:
+        one_binary(args.plan, cases, args.seeds, args.repeat)
 
 
 if __name__ == "__main__":
