@@ -4,7 +4,6 @@
 
 use super::relax;
 use crate::control::RunControl;
-use crate::engine::profile;
 use crate::grid::Adjacency;
 use crate::result::{path_lengths, METRIC_RESOLUTION};
 
@@ -29,7 +28,6 @@ pub fn refine_path(
     let len = |c: &[Vec<f64>]| path_lengths(model, c, METRIC_RESOLUTION).0;
     let stop = || control.should_stop();
     // Shortcuts.
-    let span = profile::span("refine: shortcuts");
     let mut i = 0;
     while i + 2 < configs.len() && !stop() {
         let mut best_j = None;
@@ -47,16 +45,12 @@ pub fn refine_path(
         }
         i += 1;
     }
-    drop(span);
     if stop() || sweeps == 0 {
         return;
     }
-    let span = profile::span("refine: lengths");
     let before = len(configs);
-    drop(span);
     let mut relaxed = configs.clone();
     relax::relax(adj, &mut relaxed, sweeps, &stop);
-    let _span = profile::span("refine: lengths");
     if len(&relaxed) < before {
         *configs = relaxed;
     }
