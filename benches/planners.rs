@@ -44,7 +44,7 @@ fn adjacency_bench(c: &mut Criterion) {
     grid.neighbours(grid.start_id(), &mut nb);
     let cell = {
         let adj = Adjacency::new(p, grid.clone(), params).unwrap();
-        let mut ws = adj.workspace();
+        let mut ws = adj.scratch();
         nb.iter()
             .filter(|(_, goal_ward)| *goal_ward)
             .map(|&(c, _)| c)
@@ -61,7 +61,7 @@ fn adjacency_bench(c: &mut Criterion) {
         b.iter_batched(
             || {
                 let adj = Adjacency::new(p, grid.clone(), params).unwrap();
-                let ws = adj.workspace();
+                let ws = adj.scratch();
                 (adj, ws)
             },
             |(adj, mut ws)| {

@@ -8,10 +8,10 @@ Units are SI and radians throughout; arrays go in and come out as numpy float64 
   ``jacobian``, ``ik``, dynamics (``rnea``, ``mass_matrix``, ``gravity_torques``).
 - :class:`Scene` — obstacles (spheres, capsules, plates, boxes, meshes, convex hulls) and
   collision queries (``clearance``, ``closest``, ``motion_is_free``).
-- :class:`Problem` — a validated planning problem (robot, scene, start, goal, limits), the
+- :class:`PlanningProblem` — a validated planning problem (robot, scene, start, goal, limits), the
   input of the planners.
 - :func:`load_scenario` — a scenario file as a :class:`Scenario` (robot, scene, start,
-  goal, limits, planner parameters; ``scenario.problem`` is its :class:`Problem`).
+  goal, limits, planner parameters; ``scenario.problem`` is its :class:`PlanningProblem`).
 - :func:`plan` — plans a scenario, a problem or robot + start + goal + scene with any
   method ("path", "indirect", "timing", ...) and returns a :class:`Result` (``.q``, ``.t``,
   ``.metrics``, ``.verification``, ``.sample(dt)``, ``.to_json()``).
@@ -26,7 +26,7 @@ Planning releases the GIL; Ctrl-C stops a running plan with ``KeyboardInterrupt`
 
 from ._native import (
     PlanningError,
-    Problem,
+    PlanningProblem,
     Result,
     Robot,
     Scenario,
@@ -39,7 +39,7 @@ from ._native import (
 
 __all__ = [
     "PlanningError",
-    "Problem",
+    "PlanningProblem",
     "Result",
     "Robot",
     "Scenario",

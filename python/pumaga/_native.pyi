@@ -23,7 +23,7 @@ import numpy.typing as npt
 
 __all__ = [
     "PlanningError",
-    "Problem",
+    "PlanningProblem",
     "Result",
     "Robot",
     "Scenario",
@@ -188,7 +188,7 @@ class Scene:
     def __len__(self) -> int: ...
 
 @final
-class Problem:
+class PlanningProblem:
     """A validated planning problem: robot + scene + start + goal + limits."""
 
     def __new__(
@@ -199,7 +199,7 @@ class Problem:
         scene: Optional[Scene] = None,
         limits: Optional[Mapping[str, Any]] = None,
         self_collision: bool = True,
-    ) -> "Problem": ...
+    ) -> "PlanningProblem": ...
     @property
     def robot(self) -> Robot: ...
     @property
@@ -230,7 +230,7 @@ class Scenario:
     @property
     def seed(self) -> int: ...
     @property
-    def problem(self) -> Problem: ...
+    def problem(self) -> PlanningProblem: ...
     @property
     def robot(self) -> Robot: ...
     @property
@@ -329,13 +329,13 @@ class Result:
         """JSON in the schema of the CLI's result.json."""
 
 def plan(
-    target: Union[Robot, Scenario, Problem],
+    target: Union[Robot, Scenario, PlanningProblem],
     start: Optional[_ArrayLike] = None,
     goal: Optional[_ArrayLike] = None,
     scene: Optional[Scene] = None,
     method: Optional[str] = None,
     *,
-    limits: Union[Mapping[str, Any], Problem, Scenario, None] = None,
+    limits: Union[Mapping[str, Any], PlanningProblem, Scenario, None] = None,
     seed: Optional[int] = None,
     threads: Optional[int] = None,
     time_budget: Optional[float] = None,
@@ -361,7 +361,7 @@ def plan(
 
 def time_optimal(
     q_knots: _ArrayLike,
-    limits: Union[Mapping[str, Any], Problem, Scenario, None] = None,
+    limits: Union[Mapping[str, Any], PlanningProblem, Scenario, None] = None,
     robot: Optional[Robot] = None,
     method: str = "spline-ga",
     seed: int = 0,

@@ -122,8 +122,8 @@ def test_plan_robot_form_equals_scenario(e1_sphere, path_result):
     r = pumaga.plan(s.robot, s.start, s.goal, s.scene, method="path", limits=s.limits,
                     seed=s.seed, **s.planner)
     np.testing.assert_array_equal(r.q, path_result.q)
-    # And through a Problem.
-    p = pumaga.Problem(s.robot, s.start, s.goal, s.scene)
+    # And through a PlanningProblem.
+    p = pumaga.PlanningProblem(s.robot, s.start, s.goal, s.scene)
     r2 = pumaga.plan(p, **s.planner)
     np.testing.assert_array_equal(r2.q, path_result.q)
 

@@ -35,7 +35,7 @@ def test_stub_module_names_match():
     assert set(pumaga.__all__) <= runtime
 
 
-@pytest.mark.parametrize("cls", ["Robot", "Scene", "Problem", "Scenario", "Result"])
+@pytest.mark.parametrize("cls", ["Robot", "Scene", "PlanningProblem", "Scenario", "Result"])
 def test_stub_class_members_match(cls):
     node = next(n for n in stub_tree().body if isinstance(n, ast.ClassDef) and n.name == cls)
     declared = {n.name for n in node.body if isinstance(n, ast.FunctionDef)}

@@ -161,8 +161,8 @@ pub fn table_4_1_on(
                     ..*params
                 },
             )?;
-            let mut wg = ga_adj.workspace();
-            let mut ws = sqp_adj.workspace();
+            let mut wg = ga_adj.scratch();
+            let mut ws = sqp_adj.scratch();
             let mut rng = GaRng::seed_from_u64(seed ^ 0x0074_6162_6c65_3431);
             let mut reached: Vec<(u32, &Node)> = vec![(grid.start_id(), ga_adj.base().start())];
             let mut drawn = HashSet::new();

@@ -392,14 +392,14 @@ fn malformed_scenarios_exit_2_naming_file_key_and_value() {
             vec!["[planner]", "mutation_strength"],
         ),
         (
-            "negative_time_budget",
+            "ga_time_budget_is_unknown",
             Spec {
-                extra: "[planner.path.ga]\ntime_budget = -1.0\n".into(),
+                extra: "[planner.path.ga]\ntime_budget = 1.0\n".into(),
                 ..d()
             }
             .text(),
             vec![],
-            vec!["planner.path.ga.time_budget", "-1"],
+            vec!["planner.path.ga", "time_budget"],
         ),
         (
             "zero_time_budget_option",
@@ -482,7 +482,6 @@ fn sigint_stops_a_long_run_with_exit_130_and_an_interrupted_result() {
         .unwrap();
     ga.insert("max_generations".into(), toml::Value::Integer(1_000_000));
     ga.remove("stall_generations");
-    ga.remove("time_budget");
     t.insert("method".into(), toml::Value::String("path".into()));
     let f = dir.join("long.toml");
     std::fs::write(&f, toml::to_string(&t).unwrap()).unwrap();

@@ -32,7 +32,7 @@
 //!
 //! - [`solve_pose`] / [`solve_point`]: damped least squares (Levenberg–Marquardt with
 //!   adaptive damping and joint-limit clamping) for any serial robot, on the full tool pose
-//!   (6D) or the tool point only (3D), with a reusable [`IkWorkspace`].
+//!   (6D) or the tool point only (3D), with a reusable [`IkScratch`].
 
 use crate::error::{check_vector, Error, Result};
 use crate::kinematics::{forward_unchecked, tool_jacobian, Data};
@@ -605,7 +605,7 @@ impl Default for NumIkOptions {
 /// Reusable per-thread data of the numerical IK: kinematics data, Jacobian, trial vectors. Create
 /// once per robot and thread; the solvers then allocate nothing.
 #[derive(Debug, Clone)]
-pub struct IkWorkspace {
+pub struct IkScratch {
     data: Data,
     jac: Vec<Vector6<f64>>,
     q: Vec<f64>,
@@ -616,11 +616,11 @@ pub struct IkWorkspace {
     residual: f64,
 }
 
-impl IkWorkspace {
+impl IkScratch {
     /// Data sized for `model`.
     pub fn new(model: &Model) -> Self {
         let n = model.dof();
-        IkWorkspace {
+        IkScratch {
             data: Data::new(model),
             jac: vec![Vector6::zeros(); n],
             q: vec![0.0; n],
@@ -656,7 +656,7 @@ impl IkWorkspace {
 /// [`Error::NoConvergence`].
 pub fn solve_pose<'w>(
     model: &Model,
-    ws: &'w mut IkWorkspace,
+    ws: &'w mut IkScratch,
     target: &Pose,
     q_start: &[f64],
     opts: &NumIkOptions,
@@ -684,7 +684,7 @@ pub fn solve_pose<'w>(
 /// Numerical IK on the world tool point only (3D error), otherwise as [`solve_pose`].
 pub fn solve_point<'w>(
     model: &Model,
-    ws: &'w mut IkWorkspace,
+    ws: &'w mut IkScratch,
     target: &Point3<f64>,
     q_start: &[f64],
     opts: &NumIkOptions,
@@ -710,7 +710,7 @@ pub fn solve_point<'w>(
 
 fn lm<'w, const N: usize, E, C>(
     model: &Model,
-    ws: &'w mut IkWorkspace,
+    ws: &'w mut IkScratch,
     q_start: &[f64],
     opts: &NumIkOptions,
     error: E,
@@ -724,7 +724,7 @@ where
     check_vector("q_start", q_start, n)?;
     if ws.q.len() != n || ws.data.frames.len() != n + 1 {
         return Err(Error::WrongLength {
-            field: "workspace (IkWorkspace::new for this model)".into(),
+            field: "scratch (IkScratch::new for this model)".into(),
             expected: n,
             got: ws.q.len(),
         });

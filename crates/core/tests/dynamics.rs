@@ -577,7 +577,7 @@ fn bad_input_names_the_argument() {
     let e = dynamics::joint_power(&ok, &ok, &mut [0.0; 2]).unwrap_err();
     assert_eq!(field_of(&e), "out");
 
-    // A workspace sized for another model is refused, not indexed out of bounds.
+    // Data sized for another model is refused, not indexed out of bounds.
     let toy = toy_prismatic();
     let e =
         dynamics::rnea(&toy, &mut d, &[0.0; 4], &[0.0; 4], &[0.0; 4], &mut [0.0; 4]).unwrap_err();

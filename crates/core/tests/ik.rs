@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use pumaga_core::ik::{
-    puma_ik, puma_ik_branches, rotation_log, solve_point, solve_pose, IkWorkspace, NumIkOptions,
+    puma_ik, puma_ik_branches, rotation_log, solve_point, solve_pose, IkScratch, NumIkOptions,
     PumaIk,
 };
 use pumaga_core::kinematics::{self, Data};
@@ -479,7 +479,7 @@ proptest! {
         // A local solver converges within the basin of the start: keep the start in the same
         // closed-form branch (shoulder, elbow, wrist sign) as the target configuration.
         prop_assume!(branch_of(&m, &q) == branch_of(&m, &start));
-        let mut ws = IkWorkspace::new(&m);
+        let mut ws = IkScratch::new(&m);
         let sol = solve_pose(&m, &mut ws, &target, &start, &NumIkOptions::default()).unwrap().to_vec();
         prop_assert!(m.within_limits(&sol));
         prop_assert!(pose_error(&fk(&m, &sol), &target) < 1e-9);
@@ -491,7 +491,7 @@ proptest! {
         let q = in_limits(&m, u.map(|x| 0.05 + 0.9 * x));
         let target = Point3::from(fk(&m, &q).translation.vector);
         let start: Vec<f64> = q.iter().zip(du).map(|(a, d)| a + d).collect();
-        let mut ws = IkWorkspace::new(&m);
+        let mut ws = IkScratch::new(&m);
         let sol = solve_point(&m, &mut ws, &target, &start, &NumIkOptions::default()).unwrap().to_vec();
         prop_assert!(m.within_limits(&sol));
         prop_assert!((fk(&m, &sol).translation.vector - target.coords).norm() < 1e-9);
@@ -504,7 +504,7 @@ proptest! {
         let q: Vec<f64> = q6.iter().copied().chain([-3.0 + 6.0 * w]).collect();
         let target = fk(&m, &q);
         let start: Vec<f64> = q.iter().zip(du.iter().chain(&[0.1])).map(|(a, d)| a + d).collect();
-        let mut ws = IkWorkspace::new(&m);
+        let mut ws = IkScratch::new(&m);
         let sol = solve_pose(&m, &mut ws, &target, &start, &NumIkOptions::default()).unwrap().to_vec();
         prop_assert!(m.within_limits(&sol));
         prop_assert!(pose_error(&fk(&m, &sol), &target) < 1e-9);
@@ -514,7 +514,7 @@ proptest! {
 #[test]
 fn numerical_ik_reports_no_convergence_for_unreachable_targets() {
     let m = puma560();
-    let mut ws = IkWorkspace::new(&m);
+    let mut ws = IkScratch::new(&m);
     let opts = NumIkOptions::default();
     let mut far = fk(&m, &[0.0; 6]);
     far.translation.vector = Vector3::new(3.0, 0.0, 0.0);
@@ -534,8 +534,8 @@ fn numerical_ik_reports_no_convergence_for_unreachable_targets() {
         "residual {} reach {reach}",
         ws.residual()
     );
-    // A workspace of another robot is refused.
-    let mut small = IkWorkspace::new(&seven_dof());
+    // Scratch of another robot is refused.
+    let mut small = IkScratch::new(&seven_dof());
     assert!(matches!(
         solve_pose(&m, &mut small, &far, &[0.0; 6], &opts),
         Err(Error::WrongLength { .. })
@@ -574,7 +574,7 @@ fn solvers_do_not_allocate() {
     let target = fk(&m, &q);
     let point = Point3::from(target.translation.vector);
     let start = [0.35, -0.65, 0.45, 0.5, 0.55, 2.1];
-    let mut ws = IkWorkspace::new(&m);
+    let mut ws = IkScratch::new(&m);
     let opts = NumIkOptions::default();
     let before = allocations();
     let sols = ik.solve(&target, &q).unwrap();

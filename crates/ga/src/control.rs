@@ -4,7 +4,7 @@
 //! refinement, the time optimizer and its refinement, knot insertion, the trajectory GA,
 //! graph searches) takes the same [`RunControl`] and stops at the same deadline.
 
-use crate::engine::{self, GaParams, IslandGa, Problem};
+use crate::engine::{self, GaParams, GaProblem, IslandGa};
 use pumaga_core::{Error, Result};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -135,7 +135,7 @@ impl RunControl {
     /// An island GA over `problem` with `params`, seeded, cancellable, reporting progress as
     /// `phase`, stopping at the deadline. `creation`: the deadline also stops the creation of
     /// the initial population (otherwise the initial population is always completed).
-    pub(crate) fn island_ga<'a, P: Problem>(
+    pub(crate) fn island_ga<'a, P: GaProblem>(
         &'a self,
         problem: &'a P,
         params: GaParams,
@@ -146,7 +146,7 @@ impl RunControl {
     }
 
     /// [`RunControl::island_ga`] with another seed than the control's.
-    pub(crate) fn island_ga_seeded<'a, P: Problem>(
+    pub(crate) fn island_ga_seeded<'a, P: GaProblem>(
         &'a self,
         problem: &'a P,
         params: GaParams,

@@ -46,7 +46,7 @@
 
 use crate::control::RunControl;
 use crate::grid::WorkspaceParams;
-use crate::grid::{AdjWorkspace, Adjacency, AdjacencyParams, Node};
+use crate::grid::{Adjacency, AdjacencyParams, AdjacencyScratch, Node};
 use crate::method::Method;
 use crate::path::{initial_grid, refine_path};
 use crate::problem::PlanningProblem;
@@ -243,16 +243,16 @@ enum Outcome {
     Stopped(String),
 }
 
-/// Scratch memory of one search: a workspace per rayon thread (plus one for the caller).
+/// Scratch memory of one search: a scratch per rayon thread (plus one for the caller).
 struct Pool {
-    ws: Vec<Mutex<AdjWorkspace>>,
+    ws: Vec<Mutex<AdjacencyScratch>>,
 }
 
 impl Pool {
     fn new(adj: &Adjacency) -> Pool {
         let n = rayon::current_num_threads() + 1;
         Pool {
-            ws: (0..n).map(|_| Mutex::new(adj.workspace())).collect(),
+            ws: (0..n).map(|_| Mutex::new(adj.scratch())).collect(),
         }
     }
 
@@ -438,7 +438,7 @@ pub fn search_path(
     };
     if grid.start_id() == grid.goal_id() {
         let adj = Adjacency::new(problem, grid, *adjacency)?;
-        let mut ws = adj.workspace();
+        let mut ws = adj.scratch();
         if adj.motion_free(&mut ws, &problem.start, &problem.goal) {
             let r = finish(result, vec![problem.start.clone(), problem.goal.clone()])?;
             stats.cost = r.metrics.d_s;

@@ -3,8 +3,8 @@
 use proptest::prelude::*;
 use pumaga_core::Error;
 use pumaga_ga::engine::{
-    run, GaParams, GaResult, GaRng, IslandGa, IslandModel, Offspring, Problem, Scaling, Selection,
-    Selector, SteadyState, Termination,
+    run, GaParams, GaProblem, GaResult, GaRng, IslandGa, IslandModel, Offspring, Scaling,
+    Selection, Selector, SteadyState, Termination,
 };
 use rand::{Rng, SeedableRng};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -47,10 +47,10 @@ struct Sphere {
     dim: usize,
 }
 
-impl Problem for Sphere {
+impl GaProblem for Sphere {
     type Genome = Vec<f64>;
-    type Workspace = ();
-    fn workspace(&self) {}
+    type Scratch = ();
+    fn scratch(&self) {}
     fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<Vec<f64>> {
         Some((0..self.dim).map(|_| rng.random_range(-5.0..5.0)).collect())
     }
@@ -89,10 +89,10 @@ struct Tagged {
     next_island: AtomicUsize,
 }
 
-impl Problem for Tagged {
+impl GaProblem for Tagged {
     type Genome = (usize, f64);
-    type Workspace = usize;
-    fn workspace(&self) -> usize {
+    type Scratch = usize;
+    fn scratch(&self) -> usize {
         self.next_island.fetch_add(1, Ordering::SeqCst)
     }
     fn create(&self, ws: &mut usize, rng: &mut GaRng) -> Option<(usize, f64)> {
@@ -121,10 +121,10 @@ impl Problem for Tagged {
 /// mutation = ±1..3 clamped.
 struct Discrete;
 
-impl Problem for Discrete {
+impl GaProblem for Discrete {
     type Genome = u32;
-    type Workspace = ();
-    fn workspace(&self) {}
+    type Scratch = ();
+    fn scratch(&self) {}
     fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<u32> {
         Some(rng.random_range(0..40))
     }
@@ -158,10 +158,10 @@ impl Problem for Discrete {
 /// Every individual has the same objective: nothing can ever improve.
 struct Flat;
 
-impl Problem for Flat {
+impl GaProblem for Flat {
     type Genome = f64;
-    type Workspace = ();
-    fn workspace(&self) {}
+    type Scratch = ();
+    fn scratch(&self) {}
     fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<f64> {
         Some(rng.random())
     }
@@ -192,10 +192,10 @@ struct Flaky {
     p_create: f64,
 }
 
-impl Problem for Flaky {
+impl GaProblem for Flaky {
     type Genome = f64;
-    type Workspace = ();
-    fn workspace(&self) {}
+    type Scratch = ();
+    fn scratch(&self) {}
     fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<f64> {
         if rng.random_bool(self.p_create) {
             Some(rng.random_range(-1.0..1.0))
@@ -258,10 +258,10 @@ fn cheb(a: Cell2, b: Cell2) -> i32 {
     (a.0 - b.0).abs().max((a.1 - b.1).abs())
 }
 
-impl Problem for GridPath {
+impl GaProblem for GridPath {
     type Genome = Vec<Cell2>;
-    type Workspace = ();
-    fn workspace(&self) {}
+    type Scratch = ();
+    fn scratch(&self) {}
     fn create(&self, _: &mut (), rng: &mut GaRng) -> Option<Vec<Cell2>> {
         let mut p = vec![(0, 0)];
         for _ in 0..300 {
@@ -998,10 +998,13 @@ fn stall_termination() {
 fn time_budget_termination() {
     let params = GaParams {
         max_generations: u64::MAX,
-        time_budget: Some(0.05),
         ..sphere_params()
     };
-    let res = run(&Sphere { dim: 6 }, &params, 1).unwrap();
+    let problem = Sphere { dim: 6 };
+    let res = IslandGa::new(&problem, params)
+        .deadline(Instant::now() + Duration::from_millis(50), false)
+        .run()
+        .unwrap();
     assert_eq!(res.termination, Termination::TimeBudget);
     assert!(res.elapsed >= Duration::from_millis(50));
     assert!(res.elapsed < Duration::from_secs(5));
@@ -1044,7 +1047,7 @@ fn pool(threads: usize) -> rayon::ThreadPool {
 /// The driver's epoch loop written with the public `IslandModel` API (no cancellation, no
 /// deadline): what `IslandGa::run` must reproduce bit for bit, with the progress reports it
 /// must make.
-fn reference<P: Problem>(
+fn reference<P: GaProblem>(
     problem: &P,
     params: &GaParams,
     seed: u64,
@@ -1130,7 +1133,7 @@ fn assert_same_reports(a: &[Report], b: &[Report], what: &str) {
 
 /// Runs the driver on pools of 1, 2 and 4 threads and checks result and progress
 /// reports (made on the calling thread) against the reference loop.
-fn check_against_reference<P: Problem>(problem: &P, params: &GaParams, seeds: &[u64], what: &str)
+fn check_against_reference<P: GaProblem>(problem: &P, params: &GaParams, seeds: &[u64], what: &str)
 where
     P::Genome: Debug,
 {
@@ -1274,10 +1277,10 @@ struct SlowLast {
     next: AtomicUsize,
 }
 
-impl Problem for SlowLast {
+impl GaProblem for SlowLast {
     type Genome = Vec<f64>;
-    type Workspace = usize;
-    fn workspace(&self) -> usize {
+    type Scratch = usize;
+    fn scratch(&self) -> usize {
         self.next.fetch_add(1, Ordering::SeqCst) % self.islands
     }
     fn create(&self, _: &mut usize, rng: &mut GaRng) -> Option<Vec<f64>> {
@@ -1434,22 +1437,12 @@ fn deadlines_and_cancellation_end_the_run_on_any_pool() {
                 assert_eq!(res.termination, Termination::TimeBudget);
                 assert_eq!(res.generations, 0);
                 assert_consistent(&res, 4);
-                // A tiny budget and a tiny deadline.
-                for res in [
-                    run(
-                        &problem,
-                        &GaParams {
-                            time_budget: Some(2e-3),
-                            ..params
-                        },
-                        1,
-                    )
-                    .unwrap(),
-                    IslandGa::new(&problem, params)
-                        .deadline(Instant::now() + Duration::from_millis(3), false)
+                // Tiny deadlines.
+                for ms in [2, 3] {
+                    let res = IslandGa::new(&problem, params)
+                        .deadline(Instant::now() + Duration::from_millis(ms), false)
                         .run()
-                        .unwrap(),
-                ] {
+                        .unwrap();
                     assert_eq!(res.termination, Termination::TimeBudget);
                     assert_eq!(res.generations % interval, 0);
                     assert_consistent(&res, 4);
@@ -1481,10 +1474,10 @@ struct Exploding {
     calls: AtomicUsize,
 }
 
-impl Problem for Exploding {
+impl GaProblem for Exploding {
     type Genome = Vec<f64>;
-    type Workspace = ();
-    fn workspace(&self) {}
+    type Scratch = ();
+    fn scratch(&self) {}
     fn create(&self, ws: &mut (), rng: &mut GaRng) -> Option<Vec<f64>> {
         Sphere { dim: 3 }.create(ws, rng)
     }
@@ -1681,36 +1674,12 @@ fn parameter_validation_names_the_field() {
             },
             "stall_tolerance",
         ),
-        (
-            GaParams {
-                time_budget: Some(-1.0),
-                ..ok
-            },
-            "time_budget",
-        ),
-        (
-            GaParams {
-                time_budget: Some(f64::NAN),
-                ..ok
-            },
-            "time_budget",
-        ),
     ];
     for (p, field) in cases {
         assert_eq!(field_of(p.validate().unwrap_err()), field);
         // The engine refuses them too, without panicking.
         assert_eq!(field_of(run(&Sphere { dim: 2 }, &p, 0).unwrap_err()), field);
     }
-    // A huge budget is valid and simply never reached.
-    let huge = GaParams {
-        time_budget: Some(1e300),
-        max_generations: 3,
-        ..ok
-    };
-    assert_eq!(
-        run(&Sphere { dim: 2 }, &huge, 0).unwrap().termination,
-        Termination::MaxGenerations
-    );
     // One island needs no migration bound; the message shows the value.
     assert!(GaParams {
         islands: 1,
@@ -1736,14 +1705,15 @@ fn parameter_validation_names_the_field() {
 fn parameters_from_scenario_files() {
     let p: GaParams = serde_json::from_str(
         r#"{"population_size": 50, "selection": "tournament", "scaling": "rank",
-            "stall_generations": 20, "time_budget": 1.5}"#,
+            "stall_generations": 20}"#,
     )
     .unwrap();
     assert_eq!(p.population_size, 50);
     assert_eq!(p.selection, Selection::Tournament);
     assert_eq!(p.scaling, Scaling::Rank);
     assert_eq!(p.stall_generations, Some(20));
-    assert_eq!(p.time_budget, Some(1.5));
+    // The wall-clock budget is the run control's, not a GA parameter.
+    assert!(serde_json::from_str::<GaParams>(r#"{"time_budget": 1.5}"#).is_err());
     // Everything else is Table 3.9.
     assert_eq!(p.islands, 3);
     assert_eq!(p.replacement, 5);

@@ -6,10 +6,10 @@ use pumaga_core::geometry::{Obstacle, Scene};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::robots::puma560;
-use pumaga_ga::engine::{GaParams, GaRng, Offspring, Problem};
+use pumaga_ga::engine::{GaParams, GaProblem, GaRng, Offspring};
 use pumaga_ga::grid::{increment_for, Grid};
 use pumaga_ga::grid::{Adjacency, AdjacencyParams, Node};
-use pumaga_ga::path::{plan_path, PathGenome, PathParams, PathProblem};
+use pumaga_ga::path::{plan_path, PathGaProblem, PathGenome, PathParams};
 use pumaga_ga::result::{path_lengths, verify_path, METRIC_RESOLUTION};
 use pumaga_ga::RunControl;
 use pumaga_ga::{Limits, PlanningProblem};
@@ -182,7 +182,7 @@ fn adjacent_configurations_meet_the_conditions() {
             ..AdjacencyParams::default()
         };
         let adj = Adjacency::new(&p, grid.clone(), params).unwrap();
-        let mut ws = adj.workspace();
+        let mut ws = adj.scratch();
         let start = adj.start().clone();
         let mut nb = Vec::new();
         grid.neighbours(grid.start_id(), &mut nb);
@@ -196,7 +196,7 @@ fn adjacent_configurations_meet_the_conditions() {
                 let again = adj.solve(&mut ws, grid.start_id(), &start, c).unwrap();
                 assert_eq!(again.q, n.q);
                 let fresh = Adjacency::new(&p, grid.clone(), params).unwrap();
-                let mut ws2 = fresh.workspace();
+                let mut ws2 = fresh.scratch();
                 let other = fresh.solve(&mut ws2, grid.start_id(), &start, c).unwrap();
                 assert_eq!(other.q, n.q);
             }
@@ -205,7 +205,7 @@ fn adjacent_configurations_meet_the_conditions() {
     }
 }
 
-fn assert_valid_path(p: &PlanningProblem, pp: &PathProblem, g: &PathGenome) {
+fn assert_valid_path(p: &PlanningProblem, pp: &PathGaProblem, g: &PathGenome) {
     let grid = pp.adj.grid();
     assert_eq!(g.cells.first(), Some(&grid.start_id()));
     assert_eq!(g.cells.last(), Some(&grid.goal_id()));
@@ -230,11 +230,11 @@ fn crossover_and_mutation_keep_paths_valid() {
     let p = example1(true);
     let grid = grid_for(&p);
     let adj = Adjacency::new(&p, grid, AdjacencyParams::default()).unwrap();
-    let pp = PathProblem {
+    let pp = PathGaProblem {
         adj: &adj,
         params: PathParams::default(),
     };
-    let mut ws = pp.workspace();
+    let mut ws = pp.scratch();
     let mut rng = GaRng::seed_from_u64(7);
     let mut pop: Vec<PathGenome> = (0..8)
         .filter_map(|_| pp.create(&mut ws, &mut rng))
@@ -419,7 +419,7 @@ fn urdf_robot_uses_the_numerical_ik() {
     .unwrap();
     let grid = grid_for(&p);
     let adj = Adjacency::new(&p, grid.clone(), AdjacencyParams::default()).unwrap();
-    let mut ws = adj.workspace();
+    let mut ws = adj.scratch();
     let start = adj.start().clone();
     let mut nb = Vec::new();
     grid.neighbours(grid.start_id(), &mut nb);

@@ -80,7 +80,7 @@ fn assert_feasible(adj: &TrajectoryAdjacency, prev: &Node, target: &Point3<f64>,
         assert!(c > 0.0, "collision at s = {s}: clearance {c}");
         assert!(collision::self_clearance(m, &d).distance > 0.0);
     }
-    let mut ws = adj.workspace();
+    let mut ws = adj.scratch();
     let t = adj.step_time(&mut ws, &prev.q, q);
     assert!(t.is_finite() && t > 0.0);
     let r = peak_torque_ratio(m, &prev.q, q, t, 400);
@@ -101,8 +101,8 @@ fn sqp_answers_satisfy_every_constraint_and_compare_with_the_ga() {
         let g = grid(&p);
         let ga = TrajectoryAdjacency::new(&p, g.clone(), Default::default()).unwrap();
         let sqp = TrajectoryAdjacency::new(&p, g.clone(), sqp_params()).unwrap();
-        let mut wg = ga.workspace();
-        let mut ws = sqp.workspace();
+        let mut wg = ga.scratch();
+        let mut ws = sqp.scratch();
         let start = sqp.base().start().clone();
         let mut nbrs = Vec::new();
         g.neighbours(g.start_id(), &mut nbrs);
@@ -161,7 +161,7 @@ fn sqp_from_the_previous_configuration_also_converges_without_obstacles() {
     let p = problem(vec![]);
     let g = grid(&p);
     let sqp = TrajectoryAdjacency::new(&p, g.clone(), sqp_params()).unwrap();
-    let mut ws = sqp.workspace();
+    let mut ws = sqp.scratch();
     let start = sqp.base().start().clone();
     let mut nbrs = Vec::new();
     g.neighbours(g.start_id(), &mut nbrs);
@@ -298,7 +298,7 @@ proptest! {
         let v = pumaga_core::nalgebra::Vector3::new(dir[0], dir[1], dir[2]);
         prop_assume!(v.norm() > 0.1);
         let target = tool(&p.model, &prev.q) + v.normalize() * dist;
-        let mut ws = adj.workspace();
+        let mut ws = adj.scratch();
         let opts = SqpOptions {
             start: if previous { SqpStart::Previous } else { SqpStart::PointIk },
             ..SqpOptions::default()

@@ -154,7 +154,7 @@ fn scaling_restores_feasibility_exactly_kinematic() {
     let knots = table_3_7();
     let limits = table_3_8();
     let ev = LimitEvaluator::new(None, &limits, 6, 4).unwrap();
-    let mut ws = ev.workspace();
+    let mut ws = ev.scratch();
     let mut rng = 12345u64;
     for _ in 0..50 {
         let h: Vec<f64> = (0..9)
@@ -191,7 +191,7 @@ fn scaling_restores_feasibility_exactly_torque() {
     let mut limits = torque_limits();
     limits.velocity = Some(vec![3.0; 6]);
     let ev = LimitEvaluator::new(Some(&model), &limits, 6, 10).unwrap();
-    let mut ws = ev.workspace();
+    let mut ws = ev.scratch();
     for h in [[1.0, 1.0], [0.3, 0.9], [2.0, 0.4]] {
         let mut s = ClampedSpline::new(&knots, &h).unwrap();
         let lam = ev.min_scale(&s, &mut ws);
@@ -225,7 +225,7 @@ fn dense_sampling_agrees_with_exact_maxima() {
     let knots = table_3_7();
     let limits = table_3_8();
     let ev = LimitEvaluator::new(None, &limits, 6, 4).unwrap();
-    let mut ws = ev.workspace();
+    let mut ws = ev.scratch();
     let s = ClampedSpline::new(&knots, &[1.2, 2.5, 1.9, 3.1, 2.2, 1.7, 2.8, 1.4, 1.1]).unwrap();
     let exact = ev.check(&s, &mut ws);
     let dense = verify_timing(&s, None, &limits, 4000).unwrap();
@@ -244,7 +244,7 @@ fn min_scale_allocates_nothing() {
     limits.power = Some(vec![275., 350., 275., 200., 200., 200.]);
     limits.acceleration = Some(vec![20.0; 6]);
     let ev = LimitEvaluator::new(Some(&model), &limits, 6, 8).unwrap();
-    let mut ws = ev.workspace();
+    let mut ws = ev.scratch();
     let mut s = ClampedSpline::new(&knots, &[1.0; 4]).unwrap();
     ev.min_scale(&s, &mut ws); // warm-up sizes the buffers
     let before = allocations();
@@ -314,7 +314,7 @@ fn tse_wang_reaches_target_and_is_feasible() {
     assert!(r.total_time <= r.ga_time + 1e-12);
     // Exact kinematic check of the returned spline: the active limit is at 1.
     let ev = LimitEvaluator::new(None, &table_3_8(), 6, 4).unwrap();
-    let m = max_ratio(&ev.check(&r.spline, &mut ev.workspace()));
+    let m = max_ratio(&ev.check(&r.spline, &mut ev.scratch()));
     assert!((m - 1.0).abs() < 1e-9, "{m}");
     assert_eq!(r.history.len() as u64, r.generations + 1);
     // The thesis preset (GA alone) is feasible too and no better than the refined result.
@@ -589,7 +589,7 @@ proptest! {
             Ok(r) => {
                 prop_assert!(r.verified(), "{:?}", r.limits);
                 let ev = LimitEvaluator::new(None, &limits, 3, 4).unwrap();
-                let m = max_ratio(&ev.check(&r.spline, &mut ev.workspace()));
+                let m = max_ratio(&ev.check(&r.spline, &mut ev.scratch()));
                 prop_assert!((m - 1.0).abs() < 1e-9, "{}", m);
             }
             // Only a degenerate input (e.g. repeated knots making the path still) may fail.

@@ -8,15 +8,15 @@ use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::robots::puma560;
 use pumaga_core::Model;
-use pumaga_ga::engine::{GaParams, GaRng, Problem};
+use pumaga_ga::engine::{GaParams, GaProblem, GaRng};
 use pumaga_ga::grid::{increment_for, Grid, WorkspaceParams};
 use pumaga_ga::path::PathParams;
 use pumaga_ga::planner::{plan, sample_result, Method, PlannerParams};
 use pumaga_ga::timing::TimeOptimizerParams;
 use pumaga_ga::trajectory::{
     cubic_result, min_time, plan_trajectory, plan_trajectory_detailed, verify_cubic_sequence,
-    CubicSequence, CubicWorkspace, MinTimeOptions, TrajectoryAdjacency, TrajectoryParams,
-    TrajectoryProblem,
+    CubicScratch, CubicSequence, MinTimeOptions, TrajectoryAdjacency, TrajectoryGaProblem,
+    TrajectoryParams,
 };
 use pumaga_ga::RunControl;
 use pumaga_ga::{Limits, PlanningProblem};
@@ -55,7 +55,7 @@ fn t_pk_is_the_minimal_torque_feasible_time() {
     q1[1] += 0.08;
     q1[2] -= 0.1;
     q1[4] += 0.05;
-    let mut ws = CubicWorkspace::new(&model);
+    let mut ws = CubicScratch::new(&model);
     let opts = MinTimeOptions {
         samples: 64,
         refine: true,
@@ -88,7 +88,7 @@ fn t_pk_kinematic_limits_are_closed_form() {
     let model = puma560();
     let q0 = vec![0.0; 6];
     let q1 = vec![0.2, -0.4, 0.1, 0.0, 0.0, 0.3];
-    let mut ws = CubicWorkspace::new(&model);
+    let mut ws = CubicScratch::new(&model);
     let o = MinTimeOptions::default();
     let vel = Limits {
         velocity: Some(vec![2.0; 6]),
@@ -117,7 +117,7 @@ fn gravity_beyond_a_torque_limit_makes_a_step_infeasible() {
     let q0 = ex1_start();
     let mut q1 = q0.clone();
     q1[0] += 0.05;
-    let mut ws = CubicWorkspace::new(&model);
+    let mut ws = CubicScratch::new(&model);
     let t = min_time(
         &model,
         &limits,
@@ -141,7 +141,7 @@ proptest! {
         let mut q0 = ex1_start();
         for i in 0..3 { q0[i] += base[i]; }
         let q1: Vec<f64> = q0.iter().zip(&d).map(|(a, b)| a + b).collect();
-        let mut ws = CubicWorkspace::new(&model);
+        let mut ws = CubicScratch::new(&model);
         let opts = MinTimeOptions { samples: 64, refine: true };
         let t = min_time(&model, &limits, &mut ws, &q0, &q1, &opts);
         prop_assume!(t.is_finite() && t > 0.0);
@@ -168,7 +168,7 @@ fn adjacency_meets_the_conditions_of_4_1() {
     let (a, b) = (tool(&p.model, &p.start), tool(&p.model, &p.goal));
     let grid = Grid::new(a, b, increment_for(&p.model, &p.scene, 0.9), 1, 1_000_000).unwrap();
     let adj = TrajectoryAdjacency::new(&p, grid.clone(), Default::default()).unwrap();
-    let mut ws = adj.workspace();
+    let mut ws = adj.scratch();
     let start = adj.base().start().clone();
     let mut nbrs = Vec::new();
     grid.neighbours(grid.start_id(), &mut nbrs);
@@ -263,11 +263,11 @@ fn backtracking_then_extension_when_the_grid_is_cut() {
     let grid = Grid::new(a, b, d, 0, 1_000_000).unwrap();
     assert_eq!(grid.dims()[2], 1, "the initial grid is flat");
     let adj = TrajectoryAdjacency::new(&p, grid, params.adjacency).unwrap();
-    let tp = TrajectoryProblem {
+    let tp = TrajectoryGaProblem {
         adj: &adj,
         params: PathParams::default(),
     };
-    let mut ws = tp.workspace();
+    let mut ws = tp.scratch();
     let mut rng = GaRng::seed_from_u64(1);
     for _ in 0..3 {
         assert!(tp.create(&mut ws, &mut rng).is_none());
@@ -469,7 +469,7 @@ fn diagnose_scenario_adjacency() {
         );
     }
     let adj = TrajectoryAdjacency::new(p, grid.clone(), Default::default()).unwrap();
-    let mut ws = adj.workspace();
+    let mut ws = adj.scratch();
     let start = adj.base().start();
     let mut nbrs = Vec::new();
     grid.neighbours(grid.start_id(), &mut nbrs);

@@ -2,7 +2,7 @@
 //! argument).
 
 use crate::convert::{arg_err, matrix};
-use crate::problem::{limits_from_dict, Problem};
+use crate::problem::{limits_from_dict, PlanningProblem};
 use crate::scenario::Scenario;
 use pumaga_ga::Limits;
 use pyo3::prelude::*;
@@ -26,9 +26,9 @@ pub(crate) fn int_arg(obj: &Bound<'_, PyAny>, field: &str, min: u64) -> PyResult
 }
 
 /// `limits`: a dict (keys velocity, acceleration, jerk, torque, power → (dof,), energy →
-/// float; absent or None = unlimited), or a Problem / Scenario (its limits).
+/// float; absent or None = unlimited), or a PlanningProblem / Scenario (its limits).
 pub(crate) fn limits_arg(obj: &Bound<'_, PyAny>, dof: usize) -> PyResult<Limits> {
-    if let Ok(p) = obj.cast::<Problem>() {
+    if let Ok(p) = obj.cast::<PlanningProblem>() {
         return Ok(p.get().problem.limits.clone());
     }
     if let Ok(s) = obj.cast::<Scenario>() {

@@ -2,7 +2,7 @@
 //!
 //! Layout: `convert` (array conversion, error mapping, panic guard), `robot`
 //! (`Robot`), `scene` (`Scene`), `scenario` (`Scenario`, `load_scenario`), `problem`
-//! (`Problem`), `plan` (`plan`, `time_optimal`: every method through
+//! (`PlanningProblem`), `plan` (`plan`, `time_optimal`: every method through
 //! `pumaga_ga::planner::plan`), `result` (`Result`). Planners raise [`PlanningError`] when
 //! no plan is found.
 
@@ -21,7 +21,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
-pub use problem::Problem;
+pub use problem::PlanningProblem;
 pub use result::PlanResultPy;
 pub use robot::Robot;
 pub use scenario::Scenario;
@@ -47,7 +47,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Robot>()?;
     m.add_class::<Scene>()?;
     m.add_class::<Scenario>()?;
-    m.add_class::<Problem>()?;
+    m.add_class::<PlanningProblem>()?;
     m.add_class::<PlanResultPy>()?;
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;

@@ -5,7 +5,7 @@
 use crate::args::{int_arg, knots_arg, limits_arg, threads_arg, time_budget_arg};
 use crate::convert::{arg_err, f64_array, to_py_err, vec_n};
 use crate::params::{merge, params_table, planner_params};
-use crate::problem::Problem;
+use crate::problem::PlanningProblem as PyProblem;
 use crate::result::PlanResultPy;
 use crate::robot::Robot;
 use crate::run::{finish, progress_arg, ProgressArg, Run};
@@ -44,14 +44,14 @@ fn scenario_json(s: &pumaga_ga::scenario::Scenario) -> serde_json::Value {
 /// Plans a motion and returns a `pumaga.Result`.
 ///
 /// `plan(scenario)` plans a loaded scenario with its own method, seed and `[planner]` tables;
-/// `plan(problem)` a `Problem`; `plan(robot, start, goal, scene=None)` builds the problem
+/// `plan(problem)` a `PlanningProblem`; `plan(robot, start, goal, scene=None)` builds the problem
 /// (start and goal (dof,) radians; the robot's own limits unless `limits` is given).
 ///
 /// - `method`: "path" (GA path, §3.2, untimed), "indirect" (path, then the GA time
 ///   optimizer, §3.3), "timing" (times `knots`, §3.4), or any method this build adds;
 ///   default: the scenario's, else "path".
 /// - `limits`: dict with keys velocity, acceleration, jerk, torque, power ((dof,) SI) and
-///   energy (J); absent or None = unlimited. Or a Problem / Scenario (its limits).
+///   energy (J); absent or None = unlimited. Or a PlanningProblem / Scenario (its limits).
 /// - `seed`: fixes the result (default: the scenario's, else 0). `threads`: size of the
 ///   worker pool (default: all cores); the result does not depend on it.
 /// - `time_budget`: wall-clock seconds for the whole plan, every phase included (the result
@@ -134,7 +134,7 @@ pub fn plan(
                 if !none(v) {
                     return Err(arg_err(
                         name,
-                        "give start, goal and scene only with a Robot (a Scenario or Problem has its own)",
+                        "give start, goal and scene only with a Robot (a Scenario or PlanningProblem has its own)",
                     ));
                 }
             }
@@ -148,7 +148,7 @@ pub fn plan(
                     planner: s.planner.clone(),
                     scenario: Some(scenario_json(s)),
                 }
-            } else if let Ok(p) = target.cast::<Problem>() {
+            } else if let Ok(p) = target.cast::<PyProblem>() {
                 Target {
                     problem: p.get().problem.clone(),
                     knots: None,
@@ -161,14 +161,14 @@ pub fn plan(
                 return Err(arg_err(
                     "target",
                     format!(
-                        "expected a Robot, Scenario or Problem, got {}",
+                        "expected a Robot, Scenario or PlanningProblem, got {}",
                         target.get_type().name()?
                     ),
                 ));
             }
         };
         let n = t.problem.dof();
-        // Overrides of a Scenario's / Problem's limits and self-collision: rebuilt and
+        // Overrides of a Scenario's / PlanningProblem's limits and self-collision: rebuilt and
         // validated like a new problem.
         let new_limits = match limits.filter(|l| !l.is_none()) {
             Some(l) => Some(limits_arg(l, n)?),

@@ -1,4 +1,4 @@
-//! `pumaga.Problem`: a validated planning problem (robot + scene + start + goal + limits,
+//! `pumaga.PlanningProblem`: a validated planning problem (robot + scene + start + goal + limits,
 //! OMPL style), the input the planners (`pumaga.plan`, `pumaga.time_optimal`) take.
 
 use crate::convert::{arg_err, array1, guard, to_py_err, vec_n};
@@ -7,26 +7,26 @@ use crate::scenario::limits_dict;
 use crate::scene::Scene;
 use numpy::PyArray1;
 use pumaga_core::geometry::Scene as CoreScene;
-use pumaga_ga::{Limits, PlanningProblem};
+use pumaga_ga::{Limits, PlanningProblem as CoreProblem};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// A planning problem (immutable), validated on construction.
 #[pyclass(module = "pumaga", frozen)]
-pub struct Problem {
-    pub(crate) problem: PlanningProblem,
+pub struct PlanningProblem {
+    pub(crate) problem: CoreProblem,
     robot: Py<Robot>,
     scene: Py<Scene>,
 }
 
-impl Problem {
+impl PlanningProblem {
     /// Wraps an already validated problem (e.g. a scenario's).
-    pub fn from_core(py: Python<'_>, problem: PlanningProblem) -> PyResult<Problem> {
+    pub fn from_core(py: Python<'_>, problem: CoreProblem) -> PyResult<PlanningProblem> {
         let robot = Robot::new(problem.model.clone()).map_err(to_py_err)?;
         let scene = Scene {
             scene: problem.scene.clone(),
         };
-        Ok(Problem {
+        Ok(PlanningProblem {
             robot: Py::new(py, robot)?,
             scene: Py::new(py, scene)?,
             problem,
@@ -83,7 +83,7 @@ pub(crate) fn limits_from_dict(d: &Bound<'_, PyDict>, dof: usize) -> PyResult<Li
 }
 
 #[pymethods]
-impl Problem {
+impl PlanningProblem {
     /// A planning problem: `robot`, obstacles `scene` (default: none), `start` and `goal`
     /// configurations (dof,), `limits` (dict, see `Robot.limits`; default: the robot's own
     /// limits; keys absent or None are unlimited). Raises ValueError naming the argument when
@@ -114,7 +114,7 @@ impl Problem {
                 Some(s) => s.get().scene.clone(),
                 None => CoreScene::empty(),
             };
-            let p = PlanningProblem::with_self_collision(
+            let p = CoreProblem::with_self_collision(
                 r.model.clone(),
                 core_scene,
                 start,
@@ -132,7 +132,7 @@ impl Problem {
                     },
                 )?,
             };
-            Ok(Problem {
+            Ok(PlanningProblem {
                 problem: p,
                 robot: robot.clone().unbind(),
                 scene,
@@ -187,7 +187,7 @@ impl Problem {
 
     fn __repr__(&self) -> String {
         format!(
-            "Problem(robot={:?}, obstacles={}, dof={})",
+            "PlanningProblem(robot={:?}, obstacles={}, dof={})",
             self.problem.model.name,
             self.problem.scene.len(),
             self.problem.dof()

@@ -5,7 +5,7 @@ use crate::convert::{
 };
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pumaga_core::collision::{self, MotionBound};
-use pumaga_core::ik::{self, IkWorkspace, NumIkOptions, PumaIk};
+use pumaga_core::ik::{self, IkScratch, NumIkOptions, PumaIk};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::{DMatrix, Vector3, Vector6};
 use pumaga_core::urdf::{self, UrdfOptions};
@@ -43,7 +43,7 @@ impl Robot {
         vec_n(q, field, self.model.dof())
     }
 
-    /// Forward kinematics at `q` (checked) into a fresh workspace.
+    /// Forward kinematics at `q` (checked) into a fresh `Data`.
     pub fn forward(&self, q: &Bound<'_, PyAny>) -> PyResult<Data> {
         let q = self.config(q, "q")?;
         let mut data = Data::new(&self.model);
@@ -442,7 +442,7 @@ impl Robot {
             return Ok(sols.iter().map(|q| q.to_vec()).collect());
         }
         let opts = NumIkOptions::default();
-        let mut ws = IkWorkspace::new(&self.model);
+        let mut ws = IkScratch::new(&self.model);
         let mut found: Vec<Vec<f64>> = Vec::new();
         let mut last_err = None;
         for start in self.ik_starts(q_ref, 24) {

@@ -2,7 +2,7 @@
 //! Python objects. The planners take a `Scenario` (or robot, scene, start, goal, limits).
 
 use crate::convert::{array1, array2_rows, guard, to_py_err};
-use crate::problem::Problem;
+use crate::problem::PlanningProblem;
 use crate::robot::Robot;
 use crate::scene::Scene;
 use numpy::{PyArray1, PyArray2};
@@ -16,7 +16,7 @@ use std::path::PathBuf;
 #[pyclass(module = "pumaga", frozen)]
 pub struct Scenario {
     pub(crate) inner: CoreScenario,
-    problem: Py<Problem>,
+    problem: Py<PlanningProblem>,
     robot: Py<Robot>,
     scene: Py<Scene>,
 }
@@ -76,7 +76,7 @@ pub fn table_to_py<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py,
 pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<Scenario> {
     guard(|| {
         let inner = scenario::load_scenario(&path).map_err(to_py_err)?;
-        let problem = Problem::from_core(py, inner.problem.clone())?;
+        let problem = PlanningProblem::from_core(py, inner.problem.clone())?;
         let robot = problem.robot(py);
         let scene = problem.scene(py);
         Ok(Scenario {
@@ -121,9 +121,9 @@ impl Scenario {
         self.inner.seed
     }
 
-    /// The planning problem (a `Problem`: robot, scene, start, goal, limits).
+    /// The planning problem (a `PlanningProblem`: robot, scene, start, goal, limits).
     #[getter]
-    fn problem(&self, py: Python<'_>) -> Py<Problem> {
+    fn problem(&self, py: Python<'_>) -> Py<PlanningProblem> {
         self.problem.clone_ref(py)
     }
 

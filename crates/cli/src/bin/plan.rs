@@ -171,49 +171,9 @@ fn write_plots(
             label,
         ))
     };
-    let (scene, profiles, convergence) =
-        match plot::ScenePlot::new(&problem.model, &problem.scene, &result.q) {
-            Err(e) => (Err(e), profiles(), convergence()),
-            Ok(plot) if rayon::current_num_threads() > 1 => {
-                // Two threads: the second draws the scene's top view first (the other half
-                // of the scene is drawn here, then encoded), then the two other plots.
-                let text = plot::text_available();
-                std::thread::scope(|s| {
-                    let (tx, rx) = std::sync::mpsc::channel();
-                    let plot = &plot;
-                    let other = s.spawn(move || {
-                        let work = || {
-                            let _ = tx.send(plot.draw_top_view());
-                            (profiles(), convergence())
-                        };
-                        if text {
-                            work()
-                        } else {
-                            plot::without_text(work)
-                        }
-                    });
-                    let scene = plot.write_png(&scene_path, || {
-                        rx.recv().unwrap_or_else(|_| plot.draw_top_view())
-                    });
-                    match other.join() {
-                        Ok((p, c)) => (scene, p, c),
-                        Err(_) => (
-                            scene,
-                            Err(pumaga_core::Error::Io {
-                                path: "profiles.png".into(),
-                                message: "plotting thread panicked".into(),
-                            }),
-                            None,
-                        ),
-                    }
-                })
-            }
-            Ok(plot) => (
-                plot.write_png(&scene_path, || plot.draw_top_view()),
-                profiles(),
-                convergence(),
-            ),
-        };
+    let scene = plot::ScenePlot::new(&problem.model, &problem.scene, &result.q)
+        .and_then(|plot| plot.write_png(&scene_path, || plot.draw_top_view()));
+    let (profiles, convergence) = (profiles(), convergence());
     let mut written = Vec::new();
     let drawn = [
         ("scene.png", Some(scene)),

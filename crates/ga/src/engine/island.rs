@@ -4,7 +4,7 @@
 
 use super::params::GaParams;
 use super::steady::{Individual, SteadyState};
-use super::{GaRng, Offspring, Problem};
+use super::{GaProblem, GaRng, Offspring};
 use pumaga_core::{Error, Result};
 use rand::SeedableRng;
 use rayon::prelude::*;
@@ -13,23 +13,23 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-struct Island<P: Problem> {
+struct Island<P: GaProblem> {
     ga: SteadyState<P::Genome>,
-    ws: P::Workspace,
+    ws: P::Scratch,
     rng: GaRng,
     /// Best objective after initialisation (entry 0) and after each generation.
     history: Vec<f64>,
 }
 
-impl<P: Problem> Island<P> {
-    /// Island `i` of a run with `seed`: its workspace and its random stream
+impl<P: GaProblem> Island<P> {
+    /// Island `i` of a run with `seed`: its scratch and its random stream
     /// `ChaCha8Rng::seed_from_u64(seed)` with `set_stream(i)`.
     fn new(problem: &P, params: &GaParams, seed: u64, i: usize) -> Self {
         let mut rng = GaRng::seed_from_u64(seed);
         rng.set_stream(i as u64);
         Island {
             ga: SteadyState::new(),
-            ws: problem.workspace(),
+            ws: problem.scratch(),
             rng,
             history: Vec::with_capacity(params.max_generations.min(1 << 16) as usize + 1),
         }
@@ -50,12 +50,12 @@ fn fill_outbox<G: Clone>(out: &mut Vec<Individual<G>>, pop: &[Individual<G>], n:
 }
 
 /// Several steady-state populations ("islands", GAlib demes) of one problem. Each island has
-/// its own workspace and its own random stream `ChaCha8Rng::seed_from_u64(seed)` with
+/// its own scratch and its own random stream `ChaCha8Rng::seed_from_u64(seed)` with
 /// `set_stream(island index)`, so islands evolve independently and in parallel (rayon) and
 /// the result does not depend on the thread count. [`IslandModel::migrate`] then copies each
 /// island's best `migration_count` individuals over the worst of the next island in the ring
 /// (island i receives from island i − 1, island 0 from the last), in a fixed order.
-pub struct IslandModel<'p, P: Problem> {
+pub struct IslandModel<'p, P: GaProblem> {
     problem: &'p P,
     params: GaParams,
     islands: Vec<Island<P>>,
@@ -63,8 +63,8 @@ pub struct IslandModel<'p, P: Problem> {
     generation: u64,
 }
 
-impl<'p, P: Problem> IslandModel<'p, P> {
-    /// Validates `params`, creates one workspace per island (in island order) and initialises
+impl<'p, P: GaProblem> IslandModel<'p, P> {
+    /// Validates `params`, creates one scratch per island (in island order) and initialises
     /// the populations in parallel. Fails if an island cannot create any individual.
     pub fn new(problem: &'p P, params: &GaParams, seed: u64) -> Result<Self> {
         params.validate()?;
@@ -122,7 +122,7 @@ impl<'p, P: Problem> IslandModel<'p, P> {
         self.generation
     }
 
-    /// Calls of `Problem::evaluate` over all islands.
+    /// Calls of `GaProblem::evaluate` over all islands.
     pub fn evaluations(&self) -> u64 {
         self.islands.iter().map(|i| i.ga.evaluations()).sum()
     }
@@ -213,7 +213,7 @@ pub enum Termination {
     MaxGenerations,
     /// The overall best did not improve for `stall_generations` generations.
     Stalled,
-    /// The `time_budget` was used up.
+    /// The deadline passed.
     TimeBudget,
     /// The cancellation flag was set.
     Cancelled,
@@ -230,7 +230,7 @@ pub struct Progress<'a> {
     pub best: f64,
     /// Time since the run started.
     pub elapsed: Duration,
-    /// Calls of `Problem::evaluate` so far.
+    /// Calls of `GaProblem::evaluate` so far.
     pub evaluations: u64,
 }
 
@@ -252,7 +252,7 @@ pub struct GaResult<G> {
     pub generations: u64,
     /// Why the run ended.
     pub termination: Termination,
-    /// Calls of `Problem::evaluate`.
+    /// Calls of `GaProblem::evaluate`.
     pub evaluations: u64,
     /// Wall-clock time of the run.
     pub elapsed: Duration,
@@ -266,7 +266,7 @@ impl<G> GaResult<G> {
 }
 
 /// Runs the island GA with `params` and `seed` (no cancellation, no progress reports).
-pub fn run<P: Problem>(problem: &P, params: &GaParams, seed: u64) -> Result<GaResult<P::Genome>> {
+pub fn run<P: GaProblem>(problem: &P, params: &GaParams, seed: u64) -> Result<GaResult<P::Genome>> {
     IslandGa::new(problem, *params).seed(seed).run()
 }
 
@@ -277,7 +277,7 @@ type ProgressFn<'a> = Box<dyn FnMut(&Progress) + 'a>;
 /// this order: cancellation, `max_generations`, stall, time budget) and the progress
 /// callback, on the calling thread. An epoch cut short by cancellation or the deadline is
 /// discarded: the run ends at the last epoch boundary every island completed.
-pub struct IslandGa<'a, P: Problem> {
+pub struct IslandGa<'a, P: GaProblem> {
     problem: &'a P,
     params: GaParams,
     seed: u64,
@@ -287,7 +287,7 @@ pub struct IslandGa<'a, P: Problem> {
     creation_deadline: bool,
 }
 
-/// A problem whose [`Problem::create`] fails once `deadline` has passed (so that the
+/// A problem whose [`GaProblem::create`] fails once `deadline` has passed (so that the
 /// initialisation of a run whose wall-clock budget is used up ends at once); every other
 /// operator is the wrapped problem's.
 struct CreationDeadline<'a, P> {
@@ -295,24 +295,24 @@ struct CreationDeadline<'a, P> {
     deadline: Instant,
 }
 
-impl<P: Problem> Problem for CreationDeadline<'_, P> {
+impl<P: GaProblem> GaProblem for CreationDeadline<'_, P> {
     type Genome = P::Genome;
-    type Workspace = P::Workspace;
-    fn workspace(&self) -> P::Workspace {
-        self.inner.workspace()
+    type Scratch = P::Scratch;
+    fn scratch(&self) -> P::Scratch {
+        self.inner.scratch()
     }
-    fn create(&self, ws: &mut P::Workspace, rng: &mut GaRng) -> Option<P::Genome> {
+    fn create(&self, ws: &mut P::Scratch, rng: &mut GaRng) -> Option<P::Genome> {
         if Instant::now() >= self.deadline {
             return None;
         }
         self.inner.create(ws, rng)
     }
-    fn evaluate(&self, ws: &mut P::Workspace, g: &P::Genome) -> f64 {
+    fn evaluate(&self, ws: &mut P::Scratch, g: &P::Genome) -> f64 {
         self.inner.evaluate(ws, g)
     }
     fn crossover(
         &self,
-        ws: &mut P::Workspace,
+        ws: &mut P::Scratch,
         mom: &P::Genome,
         dad: &P::Genome,
         kid1: &mut P::Genome,
@@ -321,7 +321,7 @@ impl<P: Problem> Problem for CreationDeadline<'_, P> {
     ) -> Offspring {
         self.inner.crossover(ws, mom, dad, kid1, kid2, rng)
     }
-    fn mutate(&self, ws: &mut P::Workspace, g: &mut P::Genome, rng: &mut GaRng) -> bool {
+    fn mutate(&self, ws: &mut P::Scratch, g: &mut P::Genome, rng: &mut GaRng) -> bool {
         self.inner.mutate(ws, g, rng)
     }
     fn same(&self, a: &P::Genome, b: &P::Genome) -> bool {
@@ -329,7 +329,7 @@ impl<P: Problem> Problem for CreationDeadline<'_, P> {
     }
     fn local_refine(
         &self,
-        ws: &mut P::Workspace,
+        ws: &mut P::Scratch,
         g: &mut P::Genome,
         objective: f64,
         rng: &mut GaRng,
@@ -338,7 +338,7 @@ impl<P: Problem> Problem for CreationDeadline<'_, P> {
     }
 }
 
-impl<'a, P: Problem> IslandGa<'a, P> {
+impl<'a, P: GaProblem> IslandGa<'a, P> {
     /// A run of `problem` with `params` and seed 0.
     pub fn new(problem: &'a P, params: GaParams) -> Self {
         IslandGa {
@@ -353,8 +353,8 @@ impl<'a, P: Problem> IslandGa<'a, P> {
     }
 
     /// A wall-clock deadline: no generation starts after it and the run ends with
-    /// [`Termination::TimeBudget`] at the last epoch boundary that every island completed
-    /// (with `params.time_budget`, the earlier of the two counts). With `creation = true` the
+    /// [`Termination::TimeBudget`] at the last epoch boundary that every island completed.
+    /// With `creation = true` the
     /// initial population's creations also stop at the deadline (a run that then has no
     /// individual fails with [`Error::NoConvergence`], as when no individual can be created);
     /// with `false` the initial population is always completed (cheap problems whose initial
@@ -414,15 +414,7 @@ impl<'a, P: Problem> IslandGa<'a, P> {
         let prm = self.params;
         let mut model = IslandModel::new(self.problem, &prm, self.seed)?;
         let k = model.num_islands();
-        // A budget too large for a `Duration` is no budget; the deadline, if earlier, counts.
-        let budget_end = prm
-            .time_budget
-            .and_then(|t| Duration::try_from_secs_f64(t).ok())
-            .and_then(|b| start.checked_add(b));
-        let deadline = match (budget_end, self.deadline) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        };
+        let deadline = self.deadline;
         let cancel = self.cancel.clone();
         let cancelled = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
         let mut boundary = Boundary::new(&model);
@@ -518,7 +510,7 @@ struct Boundary<G> {
 }
 
 impl<G: Clone> Boundary<G> {
-    fn new<P: Problem<Genome = G>>(model: &IslandModel<P>) -> Self {
+    fn new<P: GaProblem<Genome = G>>(model: &IslandModel<P>) -> Self {
         let best = model
             .islands
             .iter()
@@ -532,7 +524,7 @@ impl<G: Clone> Boundary<G> {
     }
 
     /// The model's state now (a best is copied only when it may have changed).
-    fn record<P: Problem<Genome = G>>(&mut self, model: &IslandModel<P>) {
+    fn record<P: GaProblem<Genome = G>>(&mut self, model: &IslandModel<P>) {
         for ((seen, best), isl) in self.best.iter_mut().zip(&model.islands) {
             if isl.ga.best_changes() != *seen {
                 *seen = isl.ga.best_changes();

@@ -1,7 +1,7 @@
 //! Robot-agnostic genetic-algorithm engine (thesis §3.1.3, §3.2, §3.4.2).
 //!
 //! Styled after GAlib (steady-state GA with overlapping populations, deme GA with
-//! stepping-stone migration) and DEAP's toolbox: a [`Problem`] supplies creation, evaluation,
+//! stepping-stone migration) and DEAP's toolbox: a [`GaProblem`] supplies creation, evaluation,
 //! crossover and mutation of its genomes; the engine supplies selection, replacement,
 //! migration and termination. The engine knows nothing about robots.
 //!
@@ -46,24 +46,24 @@ pub enum Offspring {
 
 /// An optimisation problem solved by the engine (the planner side of the problem/planner
 /// split). Methods take `&self` because the problem is shared by all islands; per-island
-/// scratch memory lives in [`Problem::Workspace`], created once per island and passed `&mut`
+/// scratch memory lives in [`GaProblem::Scratch`], created once per island and passed `&mut`
 /// to every operator, so that operators need not allocate.
-pub trait Problem: Sync {
+pub trait GaProblem: Sync {
     /// The chromosome: fixed or variable length (`Vec<f64>`, a path of grid points, ...).
     type Genome: Clone + Send + Sync;
     /// Per-island scratch memory (kinematics data, buffers, ...).
-    type Workspace: Send;
+    type Scratch: Send;
 
-    /// Creates a workspace. Called once per island, in island order, on the calling thread.
-    fn workspace(&self) -> Self::Workspace;
+    /// Creates a scratch. Called once per island, in island order, on the calling thread.
+    fn scratch(&self) -> Self::Scratch;
 
     /// Creates a random individual, or `None` when this attempt failed (the engine retries up
     /// to `create_attempts` times per population slot).
-    fn create(&self, ws: &mut Self::Workspace, rng: &mut GaRng) -> Option<Self::Genome>;
+    fn create(&self, ws: &mut Self::Scratch, rng: &mut GaRng) -> Option<Self::Genome>;
 
     /// The objective to MINIMISE; `f64::INFINITY` for an infeasible genome (NaN counts as
     /// `+∞`).
-    fn evaluate(&self, ws: &mut Self::Workspace, genome: &Self::Genome) -> f64;
+    fn evaluate(&self, ws: &mut Self::Scratch, genome: &Self::Genome) -> f64;
 
     /// Recombines `mom` and `dad` into `kid1` (and `kid2`). The kid buffers hold arbitrary
     /// recycled genomes of this problem: overwrite them (`clone_from`, `clear` + `extend`, ...
@@ -71,7 +71,7 @@ pub trait Problem: Sync {
     /// the crossover.
     fn crossover(
         &self,
-        ws: &mut Self::Workspace,
+        ws: &mut Self::Scratch,
         mom: &Self::Genome,
         dad: &Self::Genome,
         kid1: &mut Self::Genome,
@@ -81,7 +81,7 @@ pub trait Problem: Sync {
 
     /// Mutates `genome` in place; returns `false` if it was left unchanged (then it is not
     /// re-evaluated).
-    fn mutate(&self, ws: &mut Self::Workspace, genome: &mut Self::Genome, rng: &mut GaRng) -> bool;
+    fn mutate(&self, ws: &mut Self::Scratch, genome: &mut Self::Genome, rng: &mut GaRng) -> bool;
 
     /// Equality for duplicate rejection (`reject_duplicates`). Default: never equal.
     fn same(&self, _a: &Self::Genome, _b: &Self::Genome) -> bool {
@@ -93,7 +93,7 @@ pub trait Problem: Sync {
     /// are not counted by the engine. Default: no change.
     fn local_refine(
         &self,
-        _ws: &mut Self::Workspace,
+        _ws: &mut Self::Scratch,
         _genome: &mut Self::Genome,
         objective: f64,
         _rng: &mut GaRng,

@@ -51,16 +51,16 @@ pub struct GaParams {
     pub replacement: usize,
     /// Probability that a selected pair is recombined (pcross).
     pub crossover_probability: f64,
-    /// Probability that a child is passed to `Problem::mutate` (pmut; per child, not per gene).
+    /// Probability that a child is passed to `GaProblem::mutate` (pmut; per child, not per gene).
     pub mutation_probability: f64,
-    /// Probability that a child is passed to `Problem::local_refine`.
+    /// Probability that a child is passed to `GaProblem::local_refine`.
     pub refine_probability: f64,
     /// Best individuals each island copies to its ring neighbour after each epoch (nmig).
     pub migration_count: usize,
     /// Generations per epoch, i.e. between two migrations.
     pub migration_interval: u64,
     /// Discard offspring (and immigrants, and initial individuals while attempts remain) that
-    /// `Problem::same` reports equal to a member of the population.
+    /// `GaProblem::same` reports equal to a member of the population.
     pub reject_duplicates: bool,
     /// Parent selection scheme.
     pub selection: Selection,
@@ -70,7 +70,7 @@ pub struct GaParams {
     pub selection_pressure: f64,
     /// Tournament size (≥ 1) for [`Selection::Tournament`].
     pub tournament_size: usize,
-    /// Calls of `Problem::create` allowed per population slot during initialisation.
+    /// Calls of `GaProblem::create` allowed per population slot during initialisation.
     pub create_attempts: usize,
     /// Maximum number of generations (ngen).
     pub max_generations: u64,
@@ -78,9 +78,6 @@ pub struct GaParams {
     pub stall_generations: Option<u64>,
     /// An improvement counts for the stall test only if it exceeds this amount.
     pub stall_tolerance: f64,
-    /// Wall-clock budget in seconds (checked after each epoch). Results then depend on the
-    /// speed of the machine; generation and stall terminations are deterministic.
-    pub time_budget: Option<f64>,
 }
 
 impl Default for GaParams {
@@ -103,7 +100,6 @@ impl Default for GaParams {
             max_generations: 150,
             stall_generations: None,
             stall_tolerance: 0.0,
-            time_budget: None,
         }
     }
 }
@@ -177,15 +173,6 @@ impl GaParams {
                 self.stall_tolerance,
                 "must be a finite number ≥ 0",
             ));
-        }
-        if let Some(t) = self.time_budget {
-            if !(t >= 0.0 && t.is_finite()) {
-                return Err(Error::invalid(
-                    "time_budget",
-                    t,
-                    "must be a finite number of seconds ≥ 0",
-                ));
-            }
         }
         Ok(())
     }

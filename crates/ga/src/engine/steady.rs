@@ -2,7 +2,7 @@
 
 use super::params::GaParams;
 use super::select::{sanitize, Selector};
-use super::{GaRng, Offspring, Problem};
+use super::{GaProblem, GaRng, Offspring};
 use pumaga_core::{Error, Result};
 use rand::Rng;
 
@@ -110,7 +110,7 @@ impl<G: Clone> SteadyState<G> {
         self.pop.first()
     }
 
-    /// Calls of `Problem::evaluate` since the last initialisation.
+    /// Calls of `GaProblem::evaluate` since the last initialisation.
     pub fn evaluations(&self) -> u64 {
         self.evaluations
     }
@@ -133,30 +133,30 @@ impl<G: Clone> SteadyState<G> {
         }
     }
 
-    fn is_duplicate<P: Problem<Genome = G>>(&self, problem: &P, g: &G) -> bool {
+    fn is_duplicate<P: GaProblem<Genome = G>>(&self, problem: &P, g: &G) -> bool {
         self.pop.iter().any(|m| problem.same(&m.genome, g))
             || self.kids.iter().any(|m| problem.same(&m.genome, g))
     }
 
-    fn evaluate<P: Problem<Genome = G>>(
+    fn evaluate<P: GaProblem<Genome = G>>(
         &mut self,
         problem: &P,
-        ws: &mut P::Workspace,
+        ws: &mut P::Scratch,
         g: &G,
     ) -> f64 {
         self.evaluations += 1;
         sanitize(problem.evaluate(ws, g))
     }
 
-    /// Validates `params` and fills a new population by calling `Problem::create` at most
+    /// Validates `params` and fills a new population by calling `GaProblem::create` at most
     /// `population_size × create_attempts` times (with `reject_duplicates`, duplicates count
     /// as failed attempts). If fewer than `population_size` individuals could be created,
     /// the remaining slots are filled with copies of the created ones; if none could be
     /// created the error is [`Error::NoConvergence`].
-    pub fn initialise<P: Problem<Genome = G>>(
+    pub fn initialise<P: GaProblem<Genome = G>>(
         &mut self,
         problem: &P,
-        ws: &mut P::Workspace,
+        ws: &mut P::Scratch,
         params: &GaParams,
         rng: &mut GaRng,
     ) -> Result<()> {
@@ -193,7 +193,7 @@ impl<G: Clone> SteadyState<G> {
         if created == 0 {
             return Err(Error::NoConvergence {
                 reason: format!(
-                    "genetic algorithm: Problem::create produced no individual in {attempts} attempts"
+                    "genetic algorithm: GaProblem::create produced no individual in {attempts} attempts"
                 ),
             });
         }
@@ -211,10 +211,10 @@ impl<G: Clone> SteadyState<G> {
 
     /// Mutates (with probability pmut), evaluates if changed, refines (with probability
     /// `refine_probability`), rejects duplicates and stores one child.
-    fn finish_child<P: Problem<Genome = G>>(
+    fn finish_child<P: GaProblem<Genome = G>>(
         &mut self,
         problem: &P,
-        ws: &mut P::Workspace,
+        ws: &mut P::Scratch,
         rng: &mut GaRng,
         mut g: G,
         mut changed: bool,
@@ -249,10 +249,10 @@ impl<G: Clone> SteadyState<G> {
     /// with probability pmut — then the children that are not rejected as duplicates join
     /// the population and as many of the worst individuals are removed. Does nothing before
     /// initialisation.
-    pub fn step<P: Problem<Genome = G>>(
+    pub fn step<P: GaProblem<Genome = G>>(
         &mut self,
         problem: &P,
-        ws: &mut P::Workspace,
+        ws: &mut P::Scratch,
         rng: &mut GaRng,
     ) {
         let n = self.pop.len();
@@ -308,7 +308,7 @@ impl<G: Clone> SteadyState<G> {
     /// Stepping-stone immigration: copies of `migrants` replace the worst individuals (never
     /// the best, since fewer than `population_size` migrate). With `reject_duplicates`,
     /// migrants equal to a member, or to an earlier migrant, are skipped.
-    pub(crate) fn receive<P: Problem<Genome = G>>(
+    pub(crate) fn receive<P: GaProblem<Genome = G>>(
         &mut self,
         problem: &P,
         migrants: &[Individual<G>],

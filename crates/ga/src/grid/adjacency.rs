@@ -44,7 +44,7 @@ use crate::grid::Grid;
 use crate::problem::PlanningProblem;
 use elsa::sync::FrozenMap;
 use pumaga_core::collision::{self, MotionOptions};
-use pumaga_core::ik::{self, IkWorkspace, NumIkOptions, PumaIk};
+use pumaga_core::ik::{self, IkScratch, NumIkOptions, PumaIk};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::{Point3, Translation3, UnitQuaternion};
 use pumaga_core::{Error, Pose, Result};
@@ -54,7 +54,7 @@ use std::hash::{Hash, Hasher};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
-use crate::engine::{GaParams, GaRng, Offspring, Problem, SteadyState};
+use crate::engine::{GaParams, GaProblem, GaRng, Offspring, SteadyState};
 
 /// Parameters of the adjacent-configuration search.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -156,10 +156,10 @@ pub struct Node {
 }
 
 /// Per-thread scratch memory of the adjacency solver.
-pub struct AdjWorkspace {
+pub struct AdjacencyScratch {
     data: Data,
     data2: Data,
-    ik: IkWorkspace,
+    ik: IkScratch,
     ssga: SteadyState<Vec<f64>>,
     q: Vec<f64>,
 }
@@ -346,13 +346,13 @@ impl<'p> Adjacency<'p> {
         self.cache.len()
     }
 
-    /// A workspace for [`Adjacency::solve`].
-    pub fn workspace(&self) -> AdjWorkspace {
+    /// Scratch memory for [`Adjacency::solve`].
+    pub fn scratch(&self) -> AdjacencyScratch {
         let m = &self.problem.model;
-        AdjWorkspace {
+        AdjacencyScratch {
             data: Data::new(m),
             data2: Data::new(m),
-            ik: IkWorkspace::new(m),
+            ik: IkScratch::new(m),
             ssga: SteadyState::new(),
             q: vec![0.0; m.dof()],
         }
@@ -372,7 +372,7 @@ impl<'p> Adjacency<'p> {
     /// or `None` (cached; see the module doc).
     pub fn solve(
         &self,
-        ws: &mut AdjWorkspace,
+        ws: &mut AdjacencyScratch,
         prev_cell: u32,
         prev: &Node,
         cell: u32,
@@ -388,7 +388,7 @@ impl<'p> Adjacency<'p> {
     /// Conditions 2 (and limits) for the candidate `q` after `prev`: joint limits, joint step,
     /// significant-point step (eq. 3.1), clearance > 0 and the conservative motion check.
     /// Returns the node when adjacent. `q` must already put the tool on the grid point.
-    pub fn check(&self, ws: &mut AdjWorkspace, prev: &Node, q: &[f64]) -> Option<Node> {
+    pub fn check(&self, ws: &mut AdjacencyScratch, prev: &Node, q: &[f64]) -> Option<Node> {
         let model = &self.problem.model;
         if !model.within_limits(q) {
             return None;
@@ -435,7 +435,7 @@ impl<'p> Adjacency<'p> {
     }
 
     /// True when the joint-linear motion a → b is collision-free (conservative check).
-    pub fn motion_free(&self, ws: &mut AdjWorkspace, a: &[f64], b: &[f64]) -> bool {
+    pub fn motion_free(&self, ws: &mut AdjacencyScratch, a: &[f64], b: &[f64]) -> bool {
         collision::motion_is_free(
             &self.problem.model,
             &mut ws.data2,
@@ -451,7 +451,7 @@ impl<'p> Adjacency<'p> {
 
     fn solve_uncached(
         &self,
-        ws: &mut AdjWorkspace,
+        ws: &mut AdjacencyScratch,
         prev: &Node,
         cell: u32,
         key: Key,
@@ -532,7 +532,7 @@ impl<'p> Adjacency<'p> {
     /// The steady-state GA of §3.1.3, then the numerical point IK onto the grid point.
     fn solve_ga(
         &self,
-        ws: &mut AdjWorkspace,
+        ws: &mut AdjacencyScratch,
         prev: &Node,
         target: &Pose,
         key: Key,
@@ -607,11 +607,11 @@ struct AdjGa<'a, 'p> {
     hi: Vec<f64>,
 }
 
-impl Problem for AdjGa<'_, '_> {
+impl GaProblem for AdjGa<'_, '_> {
     type Genome = Vec<f64>;
-    type Workspace = Data;
+    type Scratch = Data;
 
-    fn workspace(&self) -> Data {
+    fn scratch(&self) -> Data {
         Data::new(&self.adj.problem.model)
     }
 

@@ -6,5 +6,5 @@
 pub mod adjacency;
 pub mod workspace;
 
-pub use adjacency::{config_hash, AdjWorkspace, Adjacency, AdjacencyParams, Node};
+pub use adjacency::{config_hash, Adjacency, AdjacencyParams, AdjacencyScratch, Node};
 pub use workspace::{increment_for, obstacle_size, Grid, WorkspaceParams};

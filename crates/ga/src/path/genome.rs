@@ -1,7 +1,7 @@
 //! The path chromosome of §3.2 (Figure 3.4): grid points and their adjacent configurations
 //! from C^i to C^f, its eq. 3.6 objective, and the per-island scratch of its operators.
 
-use crate::grid::{AdjWorkspace, Node};
+use crate::grid::{AdjacencyScratch, Node};
 
 /// A path chromosome: grid points and their configurations, C^i first, C^f last. The
 /// configurations are borrowed from the adjacency solver's cache (`'a`).
@@ -67,9 +67,9 @@ pub fn chord_length(g: &PathGenome) -> f64 {
         .sum()
 }
 
-/// Per-island scratch memory of the path GA (`W`: the adjacency solver's own workspace; `'a`:
+/// Per-island scratch memory of the path GA (`W`: the adjacency solver's own scratch; `'a`:
 /// the solver whose nodes the scratch chromosome borrows).
-pub struct PathWorkspace<'a, W = AdjWorkspace> {
+pub struct PathScratch<'a, W = AdjacencyScratch> {
     pub(super) adj: W,
     pub(super) nbrs: Vec<(u32, bool)>,
     pub(super) weights: Vec<f64>,
@@ -89,10 +89,10 @@ pub struct PathWorkspace<'a, W = AdjWorkspace> {
     pub(super) backtracks: u64,
 }
 
-impl<W> PathWorkspace<'_, W> {
-    /// A workspace for a grid of `n` points around the solver workspace `adj`.
+impl<W> PathScratch<'_, W> {
+    /// Scratch memory for a grid of `n` points around the solver scratch `adj`.
     pub(crate) fn new(n: usize, adj: W) -> Self {
-        PathWorkspace {
+        PathScratch {
             adj,
             nbrs: Vec::with_capacity(26),
             weights: Vec::with_capacity(26),
@@ -108,12 +108,12 @@ impl<W> PathWorkspace<'_, W> {
         }
     }
 
-    /// The adjacency solver's workspace.
+    /// The adjacency solver's scratch.
     pub(crate) fn solver(&mut self) -> &mut W {
         &mut self.adj
     }
 
-    /// Dead ends backtracked by the creations run with this workspace (§4.2.1.1).
+    /// Dead ends backtracked by the creations run with this scratch (§4.2.1.1).
     pub fn backtracks(&self) -> u64 {
         self.backtracks
     }

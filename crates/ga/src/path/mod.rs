@@ -36,8 +36,8 @@ mod operators;
 mod refine;
 mod relax;
 
-pub use genome::{chord_length, PathGenome, PathWorkspace};
-pub use operators::PathProblem;
+pub use genome::{chord_length, PathGenome, PathScratch};
+pub use operators::PathGaProblem;
 pub(crate) use operators::{GridOps, StepSolver};
 pub use refine::refine_path;
 
@@ -182,7 +182,7 @@ fn plan_path_inner(
     if grid.start_id() == grid.goal_id() {
         // Start and goal tool points coincide: the direct motion, if free.
         let adj = Adjacency::new(problem, grid, params.adjacency)?;
-        let mut ws = adj.workspace();
+        let mut ws = adj.scratch();
         if adj.motion_free(&mut ws, &problem.start, &problem.goal) {
             return finish(result, vec![problem.start.clone(), problem.goal.clone()]);
         }
@@ -204,7 +204,7 @@ fn plan_path_inner(
             )?;
         }
         let adj = Adjacency::new(problem, grid.clone(), params.adjacency)?;
-        let pp = PathProblem {
+        let pp = PathGaProblem {
             adj: &adj,
             params: *params,
         };

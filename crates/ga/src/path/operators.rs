@@ -3,14 +3,14 @@
 //! and quantum mutation (Figure 3.6), over any adjacent-configuration solver ([`StepSolver`]:
 //! the path's of §3.1 or the trajectory's of §4.1).
 
-use super::genome::{chord_length, PathGenome, PathWorkspace};
+use super::genome::{chord_length, PathGenome, PathScratch};
 use super::PathParams;
-use crate::engine::{GaRng, Offspring, Problem};
-use crate::grid::{AdjWorkspace, Adjacency, Grid, Node};
+use crate::engine::{GaProblem, GaRng, Offspring};
+use crate::grid::{Adjacency, AdjacencyScratch, Grid, Node};
 use rand::Rng;
 
-/// The path GA as an engine [`Problem`].
-pub struct PathProblem<'a, 'p> {
+/// The path GA as an engine [`GaProblem`].
+pub struct PathGaProblem<'a, 'p> {
     /// Adjacent-configuration solver (owns the grid and the cache).
     pub adj: &'a Adjacency<'p>,
     /// Parameters.
@@ -21,7 +21,7 @@ pub struct PathProblem<'a, 'p> {
 /// configurations, incremental-and-quantum mutation) need from an adjacent-configuration
 /// solver: the path's [`Adjacency`] (§3.1) or the trajectory's (§4.1).
 pub(crate) trait StepSolver: Sync {
-    /// The solver's per-island workspace.
+    /// The solver's per-island scratch.
     type Ws: Send;
     /// The grid.
     fn grid(&self) -> &Grid;
@@ -41,7 +41,7 @@ pub(crate) trait StepSolver: Sync {
 }
 
 impl StepSolver for Adjacency<'_> {
-    type Ws = AdjWorkspace;
+    type Ws = AdjacencyScratch;
     fn grid(&self) -> &Grid {
         Adjacency::grid(self)
     }
@@ -50,14 +50,14 @@ impl StepSolver for Adjacency<'_> {
     }
     fn solve_step(
         &self,
-        ws: &mut AdjWorkspace,
+        ws: &mut AdjacencyScratch,
         prev_cell: u32,
         prev: &Node,
         cell: u32,
     ) -> Option<&Node> {
         self.solve(ws, prev_cell, prev, cell)
     }
-    fn joins(&self, ws: &mut AdjWorkspace, prev: &Node, q: &[f64]) -> bool {
+    fn joins(&self, ws: &mut AdjacencyScratch, prev: &Node, q: &[f64]) -> bool {
         self.check(ws, prev, q).is_some()
     }
 }
@@ -69,7 +69,7 @@ pub(crate) struct GridOps<'a, 'o, S> {
     pub(crate) params: &'o PathParams,
 }
 
-impl<'a, 'p> PathProblem<'a, 'p> {
+impl<'a, 'p> PathGaProblem<'a, 'p> {
     fn ops(&self) -> GridOps<'a, '_, Adjacency<'p>> {
         GridOps {
             adj: self.adj,
@@ -90,7 +90,7 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     /// the grid points already in `out`.
     fn resolve_tail(
         &self,
-        ws: &mut PathWorkspace<'a, S::Ws>,
+        ws: &mut PathScratch<'a, S::Ws>,
         out: &mut PathGenome<'a>,
         src: &PathGenome<'a>,
         from: usize,
@@ -136,7 +136,7 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     /// Child = `a[..=i]` + `b[j..]` re-solved; into `kid`.
     fn splice(
         &self,
-        ws: &mut PathWorkspace<'a, S::Ws>,
+        ws: &mut PathScratch<'a, S::Ws>,
         a: &PathGenome<'a>,
         i: usize,
         b: &PathGenome<'a>,
@@ -156,7 +156,7 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     /// (junction continues at j + 1) or neighbouring (continues at j) a's grid point i.
     fn intersections(
         &self,
-        ws: &mut PathWorkspace<'a, S::Ws>,
+        ws: &mut PathScratch<'a, S::Ws>,
         a: &PathGenome<'a>,
         b: &PathGenome<'a>,
     ) {
@@ -193,7 +193,7 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
 
     fn cross_one(
         &self,
-        ws: &mut PathWorkspace<'a, S::Ws>,
+        ws: &mut PathScratch<'a, S::Ws>,
         a: &PathGenome<'a>,
         b: &PathGenome<'a>,
         kid: &mut PathGenome<'a>,
@@ -218,7 +218,7 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     /// Random ramification without repetition, biased toward the goal, with backtracking.
     pub(crate) fn create(
         &self,
-        ws: &mut PathWorkspace<'a, S::Ws>,
+        ws: &mut PathScratch<'a, S::Ws>,
         rng: &mut GaRng,
     ) -> Option<PathGenome<'a>> {
         let grid = self.grid();
@@ -291,7 +291,7 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     /// Crossover at intersection configurations (eq. 3.7–3.12).
     pub(crate) fn crossover(
         &self,
-        ws: &mut PathWorkspace<'a, S::Ws>,
+        ws: &mut PathScratch<'a, S::Ws>,
         mom: &PathGenome<'a>,
         dad: &PathGenome<'a>,
         kid1: &mut PathGenome<'a>,
@@ -321,7 +321,7 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     /// §3.2.1 mutation (incremental and quantum), or deletion of an intermediate point.
     pub(crate) fn mutate(
         &self,
-        ws: &mut PathWorkspace<'a, S::Ws>,
+        ws: &mut PathScratch<'a, S::Ws>,
         g: &mut PathGenome<'a>,
         rng: &mut GaRng,
     ) -> bool {
@@ -406,7 +406,7 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
 impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     fn finish_mutation(
         &self,
-        ws: &mut PathWorkspace<'a, S::Ws>,
+        ws: &mut PathScratch<'a, S::Ws>,
         g: &mut PathGenome<'a>,
         mut tmp: PathGenome<'a>,
         ok: bool,
@@ -419,20 +419,20 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
     }
 }
 
-impl<'a> Problem for PathProblem<'a, '_> {
+impl<'a> GaProblem for PathGaProblem<'a, '_> {
     type Genome = PathGenome<'a>;
-    type Workspace = PathWorkspace<'a>;
+    type Scratch = PathScratch<'a>;
 
-    fn workspace(&self) -> PathWorkspace<'a> {
-        PathWorkspace::new(self.adj.grid().len(), self.adj.workspace())
+    fn scratch(&self) -> PathScratch<'a> {
+        PathScratch::new(self.adj.grid().len(), self.adj.scratch())
     }
 
     /// Random ramification without repetition, biased toward the goal, with backtracking.
-    fn create(&self, ws: &mut PathWorkspace<'a>, rng: &mut GaRng) -> Option<PathGenome<'a>> {
+    fn create(&self, ws: &mut PathScratch<'a>, rng: &mut GaRng) -> Option<PathGenome<'a>> {
         self.ops().create(ws, rng)
     }
 
-    fn evaluate(&self, _ws: &mut PathWorkspace<'a>, g: &PathGenome<'a>) -> f64 {
+    fn evaluate(&self, _ws: &mut PathScratch<'a>, g: &PathGenome<'a>) -> f64 {
         if g.len() < 2 || g.cells.last() != Some(&self.adj.grid().goal_id()) {
             return f64::INFINITY;
         }
@@ -441,7 +441,7 @@ impl<'a> Problem for PathProblem<'a, '_> {
 
     fn crossover(
         &self,
-        ws: &mut PathWorkspace<'a>,
+        ws: &mut PathScratch<'a>,
         mom: &PathGenome<'a>,
         dad: &PathGenome<'a>,
         kid1: &mut PathGenome<'a>,
@@ -452,7 +452,7 @@ impl<'a> Problem for PathProblem<'a, '_> {
     }
 
     /// §3.2.1 mutation (incremental and quantum), or deletion of an intermediate point.
-    fn mutate(&self, ws: &mut PathWorkspace<'a>, g: &mut PathGenome<'a>, rng: &mut GaRng) -> bool {
+    fn mutate(&self, ws: &mut PathScratch<'a>, g: &mut PathGenome<'a>, rng: &mut GaRng) -> bool {
         self.ops().mutate(ws, g, rng)
     }
 

@@ -24,7 +24,7 @@ pub fn refine_path(
 ) {
     let problem = adj.problem();
     let model = &problem.model;
-    let mut ws = adj.workspace();
+    let mut ws = adj.scratch();
     let len = |c: &[Vec<f64>]| path_lengths(model, c, METRIC_RESOLUTION).0;
     let stop = || control.should_stop();
     // Shortcuts.

@@ -8,7 +8,7 @@
 //! depend on the thread count. The sweeps stop after two quiet sweeps in a row (summed gain
 //! below 1e-6) or when the caller's stop test, made after every sweep, says so.
 
-use crate::grid::{AdjWorkspace, Adjacency};
+use crate::grid::{Adjacency, AdjacencyScratch};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use rayon::prelude::*;
@@ -32,7 +32,7 @@ const EPS: f64 = 1e-7;
 /// Buffers of the moves one thread runs.
 struct RelaxWs {
     d: Data,
-    adj: AdjWorkspace,
+    adj: AdjacencyScratch,
     qm: Vec<f64>,
     pm: Vec<Point3<f64>>,
     q: Vec<f64>,
@@ -45,7 +45,7 @@ impl RelaxWs {
         let (n, m) = (model.dof(), model.significant_points.len());
         RelaxWs {
             d: Data::new(model),
-            adj: adj.workspace(),
+            adj: adj.scratch(),
             qm: vec![0.0; n],
             pm: vec![Point3::origin(); m],
             q: vec![0.0; n],
@@ -372,7 +372,7 @@ mod tests {
         let p = adj.problem();
         let mid = deg([10.0, -120.0, 20.0, 0.0, 30.0, 0.0]);
         let path = vec![p.start.clone(), mid, p.goal.clone()];
-        let mut ws = adj.workspace();
+        let mut ws = adj.scratch();
         assert!(path
             .windows(2)
             .all(|w| adj.motion_free(&mut ws, &w[0], &w[1])));
@@ -424,7 +424,7 @@ mod tests {
                         "nothing moved"
                     );
                 }
-                let mut ws = adj.workspace();
+                let mut ws = adj.scratch();
                 assert!(want
                     .windows(2)
                     .all(|w| adj.motion_free(&mut ws, &w[0], &w[1])));

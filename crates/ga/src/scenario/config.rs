@@ -5,7 +5,7 @@
 use super::schema::ConfigSpec;
 use super::units::{fmt_num, point, Units};
 use pumaga_core::error::check_vector;
-use pumaga_core::ik::{self, IkWorkspace, NumIkOptions, PumaIk};
+use pumaga_core::ik::{self, IkScratch, NumIkOptions, PumaIk};
 use pumaga_core::nalgebra::{Translation3, Vector3};
 use pumaga_core::robot_file::rotation_from_rpy;
 use pumaga_core::{Error, Model, Pose, Result};
@@ -73,7 +73,7 @@ pub(super) fn config(key: &str, c: &ConfigSpec, model: &Model, u: &Units) -> Res
             let solved = if let Ok(pik) = PumaIk::new(model) {
                 pik.solve(&target, &q_ref).map(|s| s.best().to_vec())
             } else {
-                let mut ws = IkWorkspace::new(model);
+                let mut ws = IkScratch::new(model);
                 ik::solve_pose(model, &mut ws, &target, &q_ref, &NumIkOptions::default())
                     .map(|q| q.to_vec())
             };

@@ -55,7 +55,7 @@ pub struct LimitCheck {
 }
 
 /// Evaluates limits on a [`ClampedSpline`] and computes its minimal feasible time scale.
-/// Immutable and shareable; scratch memory lives in a [`LimitWorkspace`].
+/// Immutable and shareable; scratch memory lives in a [`LimitScratch`].
 #[derive(Debug, Clone)]
 pub struct LimitEvaluator<'m> {
     model: Option<&'m Model>,
@@ -64,11 +64,11 @@ pub struct LimitEvaluator<'m> {
     samples_per_segment: usize,
 }
 
-/// Scratch memory of a [`LimitEvaluator`]: a dynamics workspace and the per-sample inertial
+/// Scratch memory of a [`LimitEvaluator`]: dynamics `Data` and the per-sample inertial
 /// torques `τ(1) − g`, gravity torques `g` and velocities `q̇(1)`. Buffers grow on first use
 /// and are then reused (no allocation for splines of the same size).
 #[derive(Debug, Clone)]
-pub struct LimitWorkspace {
+pub struct LimitScratch {
     data: Option<Data>,
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -179,10 +179,10 @@ impl<'m> LimitEvaluator<'m> {
         e
     }
 
-    /// A workspace for this evaluator.
-    pub fn workspace(&self) -> LimitWorkspace {
+    /// Scratch memory for this evaluator.
+    pub fn scratch(&self) -> LimitScratch {
         let n = self.dof;
-        LimitWorkspace {
+        LimitScratch {
             data: self.model.map(Data::new),
             q: vec![0.0; n],
             qd: vec![0.0; n],
@@ -199,7 +199,7 @@ impl<'m> LimitEvaluator<'m> {
 
     /// Samples the inverse dynamics of `spline` on the time grid into `ws` (2 RNEA calls per
     /// sample: full torque and gravity torque).
-    fn sample_dynamics(&self, spline: &ClampedSpline, ws: &mut LimitWorkspace) {
+    fn sample_dynamics(&self, spline: &ClampedSpline, ws: &mut LimitScratch) {
         let Some(model) = self.model else { return };
         let dof = self.dof;
         let s = self.samples_per_segment;
@@ -212,7 +212,7 @@ impl<'m> LimitEvaluator<'m> {
         let data = ws
             .data
             .as_mut()
-            .expect("dynamic evaluator has a dynamics workspace");
+            .expect("dynamic evaluator has dynamics data");
         for k in 0..count {
             let (j, r) = (k / s, k % s);
             let tk = if j == spline.segments() {
@@ -238,7 +238,7 @@ impl<'m> LimitEvaluator<'m> {
     /// scaled by `λ` meets term `k` iff `λ ≥ λ_k`. Returns `log λ*` over those terms
     /// (`+∞` if some term can never be met, `−∞` if there is no term). Power and energy are
     /// not included (see [`LimitEvaluator::min_scale`]).
-    pub fn log_scale_terms(&self, spline: &ClampedSpline, ws: &mut LimitWorkspace) -> f64 {
+    pub fn log_scale_terms(&self, spline: &ClampedSpline, ws: &mut LimitScratch) -> f64 {
         let dof = self.dof;
         ws.terms.clear();
         let lim = &self.limits;
@@ -276,7 +276,7 @@ impl<'m> LimitEvaluator<'m> {
     /// limit (on the grid, for the dynamic ones). Closed form for velocity, acceleration,
     /// jerk and torque; bisection for power and energy. `+∞` when no scale is feasible
     /// (e.g. gravity alone exceeds a torque limit).
-    pub fn min_scale(&self, spline: &ClampedSpline, ws: &mut LimitWorkspace) -> f64 {
+    pub fn min_scale(&self, spline: &ClampedSpline, ws: &mut LimitScratch) -> f64 {
         let lt = self.log_scale_terms(spline, ws);
         let mut lam = lt.exp();
         if !lam.is_finite() && lt > 0.0 {
@@ -289,7 +289,7 @@ impl<'m> LimitEvaluator<'m> {
     }
 
     /// Power and energy at scale `lam` from the samples in `ws` (returns the largest ratio).
-    fn power_energy_ratio(&self, ws: &LimitWorkspace, lam: f64) -> f64 {
+    fn power_energy_ratio(&self, ws: &LimitScratch, lam: f64) -> f64 {
         let dof = self.dof;
         let w = 1.0 / (lam * lam);
         let mut ratio: f64 = 0.0;
@@ -320,7 +320,7 @@ impl<'m> LimitEvaluator<'m> {
 
     /// Smallest `λ ≥ lo` meeting the power and energy limits (bisection, assumes that
     /// feasibility persists for larger λ). `ws` must hold the samples of `spline`.
-    fn power_energy_scale(&self, spline: &ClampedSpline, ws: &mut LimitWorkspace, lo: f64) -> f64 {
+    fn power_energy_scale(&self, spline: &ClampedSpline, ws: &mut LimitScratch, lo: f64) -> f64 {
         if self.model.is_none() {
             return lo;
         }
@@ -357,7 +357,7 @@ impl<'m> LimitEvaluator<'m> {
 
     /// Peak ratios of every limit for the spline as timed (λ = 1): exact for the kinematic
     /// limits, on this evaluator's grid for the dynamic ones.
-    pub fn check(&self, spline: &ClampedSpline, ws: &mut LimitWorkspace) -> Vec<LimitCheck> {
+    pub fn check(&self, spline: &ClampedSpline, ws: &mut LimitScratch) -> Vec<LimitCheck> {
         let mut out = Vec::new();
         let dof = self.dof;
         let lim = &self.limits;

@@ -38,10 +38,10 @@ pub mod spline;
 pub mod topp;
 pub mod verification;
 
-pub use limits::{verify_timing, LimitCheck, LimitEvaluator, LimitWorkspace};
+pub use limits::{verify_timing, LimitCheck, LimitEvaluator, LimitScratch};
 pub use optimizer::{
-    optimize_timing, EndConditions, Interpolation, TimeOptimizer, TimeOptimizerParams,
-    TimeWorkspace, TimingResult,
+    optimize_timing, EndConditions, Interpolation, TimeOptimizer, TimeOptimizerParams, TimeScratch,
+    TimingResult,
 };
 pub use robot::{
     topp_time, verify_topp, PathParameter, SplinePath, ToppOptions, ToppProfile, ToppTiming,

@@ -41,9 +41,9 @@
 //! refinement is sequential).
 
 use crate::control::RunControl;
-use crate::engine::{GaParams, GaRng, Offspring, Problem};
+use crate::engine::{GaParams, GaProblem, GaRng, Offspring};
 use crate::problem::Limits;
-use crate::timing::limits::{verify_timing, LimitCheck, LimitEvaluator, LimitWorkspace};
+use crate::timing::limits::{verify_timing, LimitCheck, LimitEvaluator, LimitScratch};
 use crate::timing::robot::{topp_time, ToppOptions};
 use crate::timing::{ClampedSpline, SplineEnds};
 use pumaga_core::{Error, Model, Result};
@@ -307,7 +307,7 @@ impl TimingResult {
     }
 }
 
-/// The time-optimisation problem as an engine [`Problem`] (genes = normalised intervals).
+/// The time-optimisation problem as an engine [`GaProblem`] (genes = normalised intervals).
 pub struct TimeOptimizer<'m> {
     knots: Vec<f64>,
     dof: usize,
@@ -357,10 +357,10 @@ pub fn spline_within_range(spline: &ClampedSpline, range: &[(f64, f64)]) -> bool
     true
 }
 
-/// Per-island workspace of [`TimeOptimizer`].
-pub struct TimeWorkspace {
+/// Per-island scratch of [`TimeOptimizer`].
+pub struct TimeScratch {
     spline: ClampedSpline,
-    limits: LimitWorkspace,
+    limits: LimitScratch,
     buf: Vec<f64>,
     mom: Vec<f64>,
     dad: Vec<f64>,
@@ -456,7 +456,7 @@ impl<'m> TimeOptimizer<'m> {
 
     /// Minimal feasible scale `λ*` of the intervals `h` (`+∞` if infeasible at any scale,
     /// e.g. when the spline leaves a joint's position range).
-    pub fn scale(&self, ws: &mut TimeWorkspace, h: &[f64]) -> f64 {
+    pub fn scale(&self, ws: &mut TimeScratch, h: &[f64]) -> f64 {
         if ws.spline.refit(h).is_err() {
             return f64::INFINITY;
         }
@@ -469,7 +469,7 @@ impl<'m> TimeOptimizer<'m> {
     }
 
     /// Scaled total time `λ*(h) Σ h`.
-    pub fn scaled_time(&self, ws: &mut TimeWorkspace, h: &[f64]) -> f64 {
+    pub fn scaled_time(&self, ws: &mut TimeScratch, h: &[f64]) -> f64 {
         let lam = self.scale(ws, h);
         let t = lam * h.iter().sum::<f64>();
         if t.is_finite() {
@@ -495,7 +495,7 @@ impl<'m> TimeOptimizer<'m> {
     }
 
     /// Smoothed log-objective for the refinement (module docs); `y` = log-intervals.
-    fn smooth(&self, ws: &mut TimeWorkspace, y: &[f64], mu: f64) -> f64 {
+    fn smooth(&self, ws: &mut TimeScratch, y: &[f64], mu: f64) -> f64 {
         for (b, &v) in ws.buf.iter_mut().zip(y) {
             *b = v.exp();
         }
@@ -522,7 +522,7 @@ impl<'m> TimeOptimizer<'m> {
     /// scaled time found and writes its intervals into `best`.
     fn refine_from(
         &self,
-        ws: &mut TimeWorkspace,
+        ws: &mut TimeScratch,
         h0: &[f64],
         best: &mut Vec<f64>,
         evals: &mut u64,
@@ -548,7 +548,7 @@ impl<'m> TimeOptimizer<'m> {
         let (mut sv, mut dv, mut hd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let mut h = vec![0.0; n];
         let eps = 1e-7;
-        let grad = |this: &Self, ws: &mut TimeWorkspace, y: &mut [f64], mu: f64, g: &mut [f64]| {
+        let grad = |this: &Self, ws: &mut TimeScratch, y: &mut [f64], mu: f64, g: &mut [f64]| {
             for k in 0..n {
                 let y0 = y[k];
                 y[k] = y0 + eps;
@@ -665,17 +665,17 @@ impl<'m> TimeOptimizer<'m> {
     }
 }
 
-impl Problem for TimeOptimizer<'_> {
+impl GaProblem for TimeOptimizer<'_> {
     type Genome = Vec<f64>;
-    type Workspace = TimeWorkspace;
+    type Scratch = TimeScratch;
 
-    fn workspace(&self) -> TimeWorkspace {
+    fn scratch(&self) -> TimeScratch {
         let spline =
             ClampedSpline::from_flat(&self.knots, self.dof, &vec![1.0; self.segments], self.ends)
                 .expect("knots validated in TimeOptimizer::new");
-        TimeWorkspace {
+        TimeScratch {
             spline,
-            limits: self.evaluator.workspace(),
+            limits: self.evaluator.scratch(),
             buf: vec![0.0; self.segments],
             mom: vec![0.0; self.segments],
             dad: vec![0.0; self.segments],
@@ -683,7 +683,7 @@ impl Problem for TimeOptimizer<'_> {
     }
 
     /// Genes drawn uniformly in `(0, t_j,max]` (§3.4.2 "Chromosome"), then normalised.
-    fn create(&self, _ws: &mut TimeWorkspace, rng: &mut GaRng) -> Option<Vec<f64>> {
+    fn create(&self, _ws: &mut TimeScratch, rng: &mut GaRng) -> Option<Vec<f64>> {
         let mut g: Vec<f64> = self
             .tmax
             .iter()
@@ -693,14 +693,14 @@ impl Problem for TimeOptimizer<'_> {
         Some(g)
     }
 
-    fn evaluate(&self, ws: &mut TimeWorkspace, genome: &Vec<f64>) -> f64 {
+    fn evaluate(&self, ws: &mut TimeScratch, genome: &Vec<f64>) -> f64 {
         self.scaled_time(ws, genome)
     }
 
     /// Eq. 3.37–3.39.
     fn crossover(
         &self,
-        ws: &mut TimeWorkspace,
+        ws: &mut TimeScratch,
         mom: &Vec<f64>,
         dad: &Vec<f64>,
         kid1: &mut Vec<f64>,
@@ -727,7 +727,7 @@ impl Problem for TimeOptimizer<'_> {
     }
 
     /// §3.4.2 mutation of one random gene.
-    fn mutate(&self, _ws: &mut TimeWorkspace, genome: &mut Vec<f64>, rng: &mut GaRng) -> bool {
+    fn mutate(&self, _ws: &mut TimeScratch, genome: &mut Vec<f64>, rng: &mut GaRng) -> bool {
         let j = rng.random_range(0..genome.len());
         let m = self.params.mutation_spread * self.tmax[j];
         let step = rng.random_range(0.0..m) * (rng.random_range(0.0..m) - rng.random_range(0.0..m));
@@ -757,7 +757,7 @@ pub fn optimize_timing(
     let prm = &problem.params;
     let res = control.island_ga(&problem, prm.ga, "timing", false).run()?;
     let interrupted = res.termination == crate::engine::Termination::Cancelled;
-    let mut ws = problem.workspace();
+    let mut ws = problem.scratch();
     let mut evaluations = res.evaluations;
     let mut best_h = res.best.clone();
     let mut best_t = res.best_objective;
@@ -795,7 +795,7 @@ pub fn optimize_timing(
         .evaluator
         .refined(prm.verify_factor)
         .with_dynamic_margin(DYNAMIC_LIMIT_MARGIN);
-    let mut fws = fine.workspace();
+    let mut fws = fine.scratch();
     ws.spline.refit(&best_h)?;
     let lam = fine.min_scale(&ws.spline, &mut fws);
     if !lam.is_finite() || lam <= 0.0 {

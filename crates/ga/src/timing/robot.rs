@@ -426,7 +426,7 @@ pub fn verify_topp(
 /// Time-optimal parameterisation (TOPP-RA) of the geometric path of the clamped spline through
 /// `knots` with interval shape `intervals`, under the velocity, acceleration and (with `model`)
 /// torque limits of `limits` (symmetric, `|τ_i| ≤ τ_max,i`, torques from
-/// `dynamics::rnea_with_gravity` with a per-call dynamics workspace). Jerk, power and energy
+/// `dynamics::rnea_with_gravity` with a per-call dynamics `Data`). Jerk, power and energy
 /// limits are ignored (see the module docs). Fails when no limit TOPP handles is set, or when
 /// the path cannot be followed (e.g. gravity exceeds a torque limit).
 pub fn topp_time(

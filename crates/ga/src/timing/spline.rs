@@ -65,7 +65,7 @@ pub struct ClampedSpline {
     m: Vec<f64>,
     /// Polynomial coefficients (a, b, c, d) of eq. 3.20, row-major n×dof.
     coef: Vec<[f64; 4]>,
-    // Thomas workspace (length n+1): sub, diag, super diagonals and modified super diagonal.
+    // Thomas scratch (length n+1): sub, diag, super diagonals and modified super diagonal.
     sub: Vec<f64>,
     diag: Vec<f64>,
     sup: Vec<f64>,

@@ -438,7 +438,7 @@ const TOL: f64 = 1e-9;
 /// A normalised `u` coefficient below this is treated as zero.
 const EPS_A: f64 = 1e-12;
 
-/// TOPP-RA problem and workspace: a [`PathGrid`] plus constraints; [`Topp::solve_into`]
+/// TOPP-RA problem and scratch: a [`PathGrid`] plus constraints; [`Topp::solve_into`]
 /// reuses all buffers.
 #[derive(Debug, Clone)]
 pub struct Topp {

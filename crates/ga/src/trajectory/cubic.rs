@@ -56,7 +56,7 @@ impl Default for MinTimeOptions {
 
 /// Scratch memory of [`min_time`] (no allocation once sized).
 #[derive(Debug, Clone)]
-pub struct CubicWorkspace {
+pub struct CubicScratch {
     data: Data,
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -69,11 +69,11 @@ pub struct CubicWorkspace {
     sv: Vec<f64>,
 }
 
-impl CubicWorkspace {
-    /// A workspace for `model`.
+impl CubicScratch {
+    /// Scratch memory for `model`.
     pub fn new(model: &Model) -> Self {
         let n = model.dof();
-        CubicWorkspace {
+        CubicScratch {
             data: Data::new(model),
             q: vec![0.0; n],
             qd: vec![0.0; n],
@@ -98,7 +98,7 @@ pub fn shape(s: f64) -> (f64, f64, f64) {
 }
 
 /// Fills `ws.tau` with a(s) (no gravity, T = 1) and `ws.grav` with g(q(s)); `ws.qd` = v(s).
-fn split_dynamics(model: &Model, ws: &mut CubicWorkspace, q0: &[f64], q1: &[f64], s: f64) {
+fn split_dynamics(model: &Model, ws: &mut CubicScratch, q0: &[f64], q1: &[f64], s: f64) {
     let (p, v, a) = shape(s);
     for i in 0..q0.len() {
         let d = q1[i] - q0[i];
@@ -147,7 +147,7 @@ fn torque_t2(a: f64, g: f64, lim: f64) -> f64 {
 pub fn min_time(
     model: &Model,
     limits: &Limits,
-    ws: &mut CubicWorkspace,
+    ws: &mut CubicScratch,
     q0: &[f64],
     q1: &[f64],
     opts: &MinTimeOptions,
@@ -211,7 +211,7 @@ pub fn min_time(
         if t <= 0.0 {
             t = 1e-6;
         }
-        let ok = |t: f64, ws: &CubicWorkspace| -> bool {
+        let ok = |t: f64, ws: &CubicScratch| -> bool {
             (0..count).all(|k| {
                 (0..n).all(|i| {
                     let j = k * n + i;
@@ -253,7 +253,7 @@ pub fn min_time(
 #[allow(clippy::too_many_arguments)]
 fn refine_joint(
     model: &Model,
-    ws: &mut CubicWorkspace,
+    ws: &mut CubicScratch,
     q0: &[f64],
     q1: &[f64],
     i: usize,
@@ -264,7 +264,7 @@ fn refine_joint(
     let h = 1.0 / m as f64;
     let mut lo = (at as f64 * h - h).max(0.0);
     let mut hi = (at as f64 * h + h).min(1.0);
-    let f = |s: f64, ws: &mut CubicWorkspace| {
+    let f = |s: f64, ws: &mut CubicScratch| {
         split_dynamics(model, ws, q0, q1, s);
         torque_t2(ws.tau[i], ws.grav[i], lim)
     };

@@ -1,4 +1,4 @@
-//! The trajectory GA of thesis §4.2 as an engine [`Problem`].
+//! The trajectory GA of thesis §4.2 as an engine [`GaProblem`].
 //!
 //! - **Individual** (Figure 4.3): a sequence of genes (grid point, configuration C, time
 //!   t_pk to reach C from the previous gene), C^i first, C^f last; variable length. The
@@ -18,12 +18,12 @@
 //!   included).
 //! - Islands with stepping-stone migration ([`crate::engine::IslandGa`]).
 
-use super::adjacency::{TrajWorkspace, TrajectoryAdjacency};
-use crate::engine::{GaRng, Offspring, Problem};
-use crate::path::{GridOps, PathGenome, PathParams, PathWorkspace, StepSolver};
+use super::adjacency::{TrajectoryAdjacency, TrajectoryScratch};
+use crate::engine::{GaProblem, GaRng, Offspring};
+use crate::path::{GridOps, PathGenome, PathParams, PathScratch, StepSolver};
 
 /// The trajectory GA of §4.2.
-pub struct TrajectoryProblem<'a, 'p> {
+pub struct TrajectoryGaProblem<'a, 'p> {
     /// The adjacent-configuration solver of §4.1 (grid and caches).
     pub adj: &'a TrajectoryAdjacency<'p>,
     /// Ramification, crossover and mutation parameters (those of the path GA; only
@@ -31,7 +31,7 @@ pub struct TrajectoryProblem<'a, 'p> {
     pub params: PathParams,
 }
 
-impl<'a, 'p> TrajectoryProblem<'a, 'p> {
+impl<'a, 'p> TrajectoryGaProblem<'a, 'p> {
     fn ops(&self) -> GridOps<'a, '_, TrajectoryAdjacency<'p>> {
         GridOps {
             adj: self.adj,
@@ -42,7 +42,7 @@ impl<'a, 'p> TrajectoryProblem<'a, 'p> {
     /// The step times t_pk of `g` (one per motion).
     pub fn step_times(
         &self,
-        ws: &mut PathWorkspace<'a, TrajWorkspace>,
+        ws: &mut PathScratch<'a, TrajectoryScratch>,
         g: &PathGenome<'a>,
     ) -> Vec<f64> {
         g.nodes
@@ -52,25 +52,25 @@ impl<'a, 'p> TrajectoryProblem<'a, 'p> {
     }
 }
 
-impl<'a> Problem for TrajectoryProblem<'a, '_> {
+impl<'a> GaProblem for TrajectoryGaProblem<'a, '_> {
     type Genome = PathGenome<'a>;
-    type Workspace = PathWorkspace<'a, TrajWorkspace>;
+    type Scratch = PathScratch<'a, TrajectoryScratch>;
 
-    fn workspace(&self) -> PathWorkspace<'a, TrajWorkspace> {
-        PathWorkspace::new(self.adj.grid().len(), self.adj.workspace())
+    fn scratch(&self) -> PathScratch<'a, TrajectoryScratch> {
+        PathScratch::new(self.adj.grid().len(), self.adj.scratch())
     }
 
     /// Ramification without repetition with backtracking (§4.2.1.1).
     fn create(
         &self,
-        ws: &mut PathWorkspace<'a, TrajWorkspace>,
+        ws: &mut PathScratch<'a, TrajectoryScratch>,
         rng: &mut GaRng,
     ) -> Option<PathGenome<'a>> {
         self.ops().create(ws, rng)
     }
 
     /// Eq. 4.15: Σ t_pk; +∞ for a sequence that does not reach C^f.
-    fn evaluate(&self, ws: &mut PathWorkspace<'a, TrajWorkspace>, g: &PathGenome<'a>) -> f64 {
+    fn evaluate(&self, ws: &mut PathScratch<'a, TrajectoryScratch>, g: &PathGenome<'a>) -> f64 {
         if g.len() < 2 || g.cells.last() != Some(&self.adj.grid().goal_id()) {
             return f64::INFINITY;
         }
@@ -83,7 +83,7 @@ impl<'a> Problem for TrajectoryProblem<'a, '_> {
 
     fn crossover(
         &self,
-        ws: &mut PathWorkspace<'a, TrajWorkspace>,
+        ws: &mut PathScratch<'a, TrajectoryScratch>,
         mom: &PathGenome<'a>,
         dad: &PathGenome<'a>,
         kid1: &mut PathGenome<'a>,
@@ -95,7 +95,7 @@ impl<'a> Problem for TrajectoryProblem<'a, '_> {
 
     fn mutate(
         &self,
-        ws: &mut PathWorkspace<'a, TrajWorkspace>,
+        ws: &mut PathScratch<'a, TrajectoryScratch>,
         g: &mut PathGenome<'a>,
         rng: &mut GaRng,
     ) -> bool {

@@ -22,11 +22,12 @@
 pub mod adjacency;
 pub mod cubic;
 pub mod ga;
-pub mod sqp;
 
-pub use adjacency::{TrajWorkspace, TrajectoryAdjacency, TrajectoryAdjacencyParams};
-pub use cubic::{min_time, CubicSequence, CubicWorkspace, MinTimeOptions};
-pub use ga::TrajectoryProblem;
+pub use adjacency::sqp;
+
+pub use adjacency::{TrajectoryAdjacency, TrajectoryAdjacencyParams, TrajectoryScratch};
+pub use cubic::{min_time, CubicScratch, CubicSequence, MinTimeOptions};
+pub use ga::TrajectoryGaProblem;
 pub use sqp::{sqp_adjacent, AdjacencySolver, SqpOptions, SqpOutcome, SqpStart, SqpStatus};
 
 use crate::control::RunControl;
@@ -202,10 +203,10 @@ pub fn plan_trajectory_detailed(
     let mut last_reason = String::new();
     if grid.start_id() == grid.goal_id() {
         let adj = TrajectoryAdjacency::new(problem, grid.clone(), params.adjacency)?;
-        let mut ws = adj.workspace();
-        let free =
-            adj.base()
-                .motion_free(&mut adj.base().workspace(), &problem.start, &problem.goal);
+        let mut ws = adj.scratch();
+        let free = adj
+            .base()
+            .motion_free(&mut adj.base().scratch(), &problem.start, &problem.goal);
         if free
             && adj
                 .step_time(&mut ws, &problem.start, &problem.goal)
@@ -233,7 +234,7 @@ pub fn plan_trajectory_detailed(
                 )?;
             }
             let adj = TrajectoryAdjacency::new(problem, grid.clone(), params.adjacency)?;
-            let tp = TrajectoryProblem {
+            let tp = TrajectoryGaProblem {
                 adj: &adj,
                 params: pp,
             };
@@ -371,8 +372,8 @@ pub fn shortcut(
     configs: &[Vec<f64>],
     control: &RunControl,
 ) -> Vec<Vec<f64>> {
-    let mut ws = adj.workspace();
-    let mut mws = adj.base().workspace();
+    let mut ws = adj.scratch();
+    let mut mws = adj.base().scratch();
     let n = configs.len();
     let step: Vec<f64> = configs
         .windows(2)
@@ -437,7 +438,7 @@ pub fn cubic_result(
 ) -> Result<PlanResult> {
     let t0 = Instant::now();
     let model = &problem.model;
-    let mut ws = CubicWorkspace::new(model);
+    let mut ws = CubicScratch::new(model);
     let opts = MinTimeOptions {
         samples,
         refine: true,

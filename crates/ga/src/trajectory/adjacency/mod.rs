@@ -26,23 +26,25 @@
 //! times t_pk by the pair of configuration hashes: results do not depend on which island
 //! asked first (see [`crate::grid::adjacency`]).
 
-use super::cubic::{min_time, CubicWorkspace, MinTimeOptions};
-use super::sqp::{self, AdjacencySolver, SqpWorkspace};
-use crate::engine::{GaParams, GaRng, Offspring, Problem, SteadyState};
+pub mod sqp;
+
+use super::cubic::{min_time, CubicScratch, MinTimeOptions};
+use crate::engine::{GaParams, GaProblem, GaRng, Offspring, SteadyState};
 use crate::grid::adjacency::{
-    config_hash, genes_in_interval, mutate_gene, shard, single_point_crossover, AdjWorkspace,
-    Adjacency, AdjacencyParams, Key, Node, NodeCache, SHARDS,
+    config_hash, genes_in_interval, mutate_gene, shard, single_point_crossover, Adjacency,
+    AdjacencyParams, AdjacencyScratch, Key, Node, NodeCache, SHARDS,
 };
 use crate::grid::Grid;
 use crate::path::StepSolver;
 use crate::problem::PlanningProblem;
 use pumaga_core::collision;
-use pumaga_core::ik::{self, IkWorkspace, NumIkOptions, PumaIk};
+use pumaga_core::ik::{self, IkScratch, NumIkOptions, PumaIk};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::{Error, Result};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
+use sqp::{AdjacencySolver, SqpScratch};
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
 use std::sync::RwLock;
@@ -158,19 +160,19 @@ impl TrajectoryAdjacencyParams {
 }
 
 /// Per-island scratch memory of [`TrajectoryAdjacency`].
-pub struct TrajWorkspace {
-    adj: AdjWorkspace,
-    ik: IkWorkspace,
-    ga: StepGaWorkspace,
+pub struct TrajectoryScratch {
+    adj: AdjacencyScratch,
+    ik: IkScratch,
+    ga: StepGaScratch,
     ssga: SteadyState<Vec<f64>>,
     q: Vec<f64>,
-    pub(crate) sqp: SqpWorkspace,
+    pub(crate) sqp: SqpScratch,
 }
 
 /// Workspace of the fallback GA's evaluation.
-pub struct StepGaWorkspace {
+pub struct StepGaScratch {
     data: Data,
-    cubic: CubicWorkspace,
+    cubic: CubicScratch,
 }
 
 /// Solver of adjacent configurations for trajectory planning on a grid (§4.1), with
@@ -226,24 +228,24 @@ impl<'p> TrajectoryAdjacency<'p> {
         self.cache.len()
     }
 
-    /// A workspace for [`TrajectoryAdjacency::solve`].
-    pub fn workspace(&self) -> TrajWorkspace {
+    /// Scratch memory for [`TrajectoryAdjacency::solve`].
+    pub fn scratch(&self) -> TrajectoryScratch {
         let m = &self.problem().model;
-        TrajWorkspace {
-            adj: self.base.workspace(),
-            ik: IkWorkspace::new(m),
-            ga: StepGaWorkspace {
+        TrajectoryScratch {
+            adj: self.base.scratch(),
+            ik: IkScratch::new(m),
+            ga: StepGaScratch {
                 data: Data::new(m),
-                cubic: CubicWorkspace::new(m),
+                cubic: CubicScratch::new(m),
             },
             ssga: SteadyState::new(),
             q: vec![0.0; m.dof()],
-            sqp: SqpWorkspace::new(m),
+            sqp: SqpScratch::new(m),
         }
     }
 
     /// t_pk of the rest-to-rest cubic `a → b` (cached; +∞ when infeasible).
-    pub fn step_time(&self, ws: &mut TrajWorkspace, a: &[f64], b: &[f64]) -> f64 {
+    pub fn step_time(&self, ws: &mut TrajectoryScratch, a: &[f64], b: &[f64]) -> f64 {
         let key = (config_hash(a), config_hash(b));
         let sh = &self.times[shard(key.0 ^ key.1.rotate_left(17))];
         if let Some(t) = sh.read().ok().and_then(|c| c.get(&key).copied()) {
@@ -277,7 +279,7 @@ impl<'p> TrajectoryAdjacency<'p> {
     }
 
     /// Conditions 2 (geometric and dynamic) for `q` after `prev`: the node and its t_pk.
-    pub fn check(&self, ws: &mut TrajWorkspace, prev: &Node, q: &[f64]) -> Option<(Node, f64)> {
+    pub fn check(&self, ws: &mut TrajectoryScratch, prev: &Node, q: &[f64]) -> Option<(Node, f64)> {
         let node = self.base.check(&mut ws.adj, prev, q)?;
         let t = self.step_time(ws, &prev.q, q);
         t.is_finite().then_some((node, t))
@@ -287,7 +289,7 @@ impl<'p> TrajectoryAdjacency<'p> {
     /// or `None` (cached).
     pub fn solve(
         &self,
-        ws: &mut TrajWorkspace,
+        ws: &mut TrajectoryScratch,
         prev_cell: u32,
         prev: &Node,
         cell: u32,
@@ -306,7 +308,7 @@ impl<'p> TrajectoryAdjacency<'p> {
 
     fn consider(
         &self,
-        ws: &mut TrajWorkspace,
+        ws: &mut TrajectoryScratch,
         prev: &Node,
         q: &[f64],
         best: &mut Option<(f64, Node)>,
@@ -321,7 +323,7 @@ impl<'p> TrajectoryAdjacency<'p> {
 
     fn solve_uncached(
         &self,
-        ws: &mut TrajWorkspace,
+        ws: &mut TrajectoryScratch,
         prev: &Node,
         cell: u32,
         key: Key,
@@ -385,7 +387,7 @@ impl<'p> TrajectoryAdjacency<'p> {
     /// numerical point IK.
     fn solve_ga(
         &self,
-        ws: &mut TrajWorkspace,
+        ws: &mut TrajectoryScratch,
         prev: &Node,
         target: Point3<f64>,
         key: Key,
@@ -448,7 +450,7 @@ impl<'p> TrajectoryAdjacency<'p> {
 }
 
 impl StepSolver for TrajectoryAdjacency<'_> {
-    type Ws = TrajWorkspace;
+    type Ws = TrajectoryScratch;
     fn grid(&self) -> &Grid {
         self.base.grid()
     }
@@ -457,14 +459,14 @@ impl StepSolver for TrajectoryAdjacency<'_> {
     }
     fn solve_step(
         &self,
-        ws: &mut TrajWorkspace,
+        ws: &mut TrajectoryScratch,
         prev_cell: u32,
         prev: &Node,
         cell: u32,
     ) -> Option<&Node> {
         self.solve(ws, prev_cell, prev, cell)
     }
-    fn joins(&self, ws: &mut TrajWorkspace, prev: &Node, q: &[f64]) -> bool {
+    fn joins(&self, ws: &mut TrajectoryScratch, prev: &Node, q: &[f64]) -> bool {
         self.check(ws, prev, q).is_some()
     }
 }
@@ -478,26 +480,26 @@ struct StepGa<'a, 'p> {
     hi: Vec<f64>,
 }
 
-impl Problem for StepGa<'_, '_> {
+impl GaProblem for StepGa<'_, '_> {
     type Genome = Vec<f64>;
-    type Workspace = StepGaWorkspace;
+    type Scratch = StepGaScratch;
 
-    fn workspace(&self) -> StepGaWorkspace {
+    fn scratch(&self) -> StepGaScratch {
         let m = &self.adj.problem().model;
-        StepGaWorkspace {
+        StepGaScratch {
             data: Data::new(m),
-            cubic: CubicWorkspace::new(m),
+            cubic: CubicScratch::new(m),
         }
     }
 
-    fn create(&self, _ws: &mut StepGaWorkspace, rng: &mut GaRng) -> Option<Vec<f64>> {
+    fn create(&self, _ws: &mut StepGaScratch, rng: &mut GaRng) -> Option<Vec<f64>> {
         Some(genes_in_interval(&self.lo, &self.hi, rng))
     }
 
     /// Eq. 4.2 at the minimum time t_pk, plus a penalty on the tool's distance to the grid
     /// point beyond the tolerance; +∞ in collision, beyond eq. 4.1's point step or when no
     /// duration is dynamically feasible.
-    fn evaluate(&self, ws: &mut StepGaWorkspace, g: &Vec<f64>) -> f64 {
+    fn evaluate(&self, ws: &mut StepGaScratch, g: &Vec<f64>) -> f64 {
         let a = self.adj;
         let problem = a.problem();
         let model = &problem.model;
@@ -542,7 +544,7 @@ impl Problem for StepGa<'_, '_> {
 
     fn crossover(
         &self,
-        _ws: &mut StepGaWorkspace,
+        _ws: &mut StepGaScratch,
         mom: &Vec<f64>,
         dad: &Vec<f64>,
         kid1: &mut Vec<f64>,
@@ -552,7 +554,7 @@ impl Problem for StepGa<'_, '_> {
         single_point_crossover(mom, dad, kid1, kid2, rng)
     }
 
-    fn mutate(&self, _ws: &mut StepGaWorkspace, g: &mut Vec<f64>, rng: &mut GaRng) -> bool {
+    fn mutate(&self, _ws: &mut StepGaScratch, g: &mut Vec<f64>, rng: &mut GaRng) -> bool {
         mutate_gene(g, &self.lo, &self.hi, rng)
     }
 

@@ -56,11 +56,11 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the per-joint formulas
 
-use super::adjacency::{TrajWorkspace, TrajectoryAdjacency};
-use super::cubic::{min_time, CubicWorkspace, MinTimeOptions};
+use super::{TrajectoryAdjacency, TrajectoryScratch};
 use crate::grid::Node;
+use crate::trajectory::cubic::{min_time, CubicScratch, MinTimeOptions};
 use pumaga_core::geometry::{closest_segment_segment, distance_gradient};
-use pumaga_core::ik::{self, IkWorkspace, NumIkOptions};
+use pumaga_core::ik::{self, IkScratch, NumIkOptions};
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::{Matrix6, Point3, Vector3, Vector6};
 use pumaga_core::{Error, Model, Result};
@@ -192,11 +192,11 @@ pub struct SqpOutcome {
 }
 
 /// Scratch memory of the SQP (sized once; no allocation per iteration).
-pub struct SqpWorkspace {
+pub struct SqpScratch {
     data: Data,
     mid: Data,
-    cubic: CubicWorkspace,
-    ik: IkWorkspace,
+    cubic: CubicScratch,
+    ik: IkScratch,
     /// Point Jacobians at C^k and at the midpoint (points × dof, row-major).
     jac: Vec<Vector3<f64>>,
     jac_mid: Vec<Vector3<f64>>,
@@ -216,16 +216,16 @@ pub struct SqpWorkspace {
     u: Vec<f64>,
 }
 
-impl SqpWorkspace {
-    /// A workspace for `model`.
+impl SqpScratch {
+    /// Scratch memory for `model`.
     pub fn new(model: &Model) -> Self {
         let n = model.dof();
         let np = model.points.len();
-        SqpWorkspace {
+        SqpScratch {
             data: Data::new(model),
             mid: Data::new(model),
-            cubic: CubicWorkspace::new(model),
-            ik: IkWorkspace::new(model),
+            cubic: CubicScratch::new(model),
+            ik: IkScratch::new(model),
             jac: vec![Vector3::zeros(); np * n],
             jac_mid: vec![Vector3::zeros(); np * n],
             tool_jac: vec![Vector6::zeros(); n],
@@ -264,7 +264,7 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn t2(&self, ws: &mut SqpWorkspace, q: &[f64]) -> f64 {
+    fn t2(&self, ws: &mut SqpScratch, q: &[f64]) -> f64 {
         let p = self.adj.problem();
         let t = min_time(
             &p.model,
@@ -278,7 +278,7 @@ impl Ctx<'_> {
     }
 
     /// Objective and constraint values at `ws.qt` into `ws.tv`; returns (f, t_pk²).
-    fn values(&self, ws: &mut SqpWorkspace) -> (f64, f64) {
+    fn values(&self, ws: &mut SqpScratch) -> (f64, f64) {
         let (a, b, c) = self.weights;
         let qt = std::mem::take(&mut ws.qt);
         let t2 = self.t2(ws, &qt);
@@ -374,7 +374,7 @@ impl Ctx<'_> {
 
     /// Objective, its gradient, constraint values and gradients at `ws.q` (into `ws.cv`,
     /// `ws.cg`); returns (f, ∇f, t_pk).
-    fn full(&self, ws: &mut SqpWorkspace) -> (f64, V6, f64) {
+    fn full(&self, ws: &mut SqpScratch) -> (f64, V6, f64) {
         let model = self.model;
         let n = self.n;
         let (a, b, c) = self.weights;
@@ -464,7 +464,7 @@ fn violation(c: &[f64]) -> f64 {
 /// value the GA solver minimises); +∞ when t_pk is infinite.
 pub fn objective_4_2(
     adj: &TrajectoryAdjacency,
-    ws: &mut TrajWorkspace,
+    ws: &mut TrajectoryScratch,
     prev: &Node,
     q: &[f64],
 ) -> f64 {
@@ -488,10 +488,10 @@ pub fn objective_4_2(
 }
 
 /// Solves the §4.1 sub-problem (C^p = `prev`, grid point `target`) by SQP (see the module
-/// doc). `ws` is the adjacency's workspace (the SQP uses its own part of it).
+/// doc). `ws` is the adjacency's scratch (the SQP uses its own part of it).
 pub fn sqp_adjacent(
     adj: &TrajectoryAdjacency,
-    ws: &mut TrajWorkspace,
+    ws: &mut TrajectoryScratch,
     prev: &Node,
     target: &Point3<f64>,
     opts: &SqpOptions,
@@ -707,7 +707,7 @@ pub fn sqp_adjacent(
 /// capsule's radius admits nothing, otherwise [`sqp_adjacent`] with default options.
 pub(crate) fn solve_step(
     adj: &TrajectoryAdjacency,
-    ws: &mut TrajWorkspace,
+    ws: &mut TrajectoryScratch,
     prev: &Node,
     cell: u32,
 ) -> Option<Node> {
