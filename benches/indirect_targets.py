@@ -6,7 +6,9 @@ Puma's torque limits; issue #4, item 6) on Example 1 with 0-3 spheres and on Exa
 and the peak resident memory of the `plan` process, against the thesis' Tables 3.3 and 3.6.
 
 Usage: cargo build --release --bin plan && python3 benches/indirect_targets.py [--seeds N]
-       [--interpolation clamped_cubic,topp] [--cases example1_none,example3]
+       [--interpolation clamped_cubic,topp] [--cases example1_none,example3] [--no-readme]
+Prints a Markdown table and rewrites the `indirect_targets` section of benches/README.md with
+it, the command and the machine facts (`--no-readme`: print only).
 """
 
 import argparse
@@ -17,6 +19,8 @@ import statistics
 import subprocess
 import sys
 import tempfile
+
+from readme_section import command_line, write_section
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLAN = ROOT / "target" / "release" / "plan"
@@ -49,11 +53,20 @@ def main():
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--interpolation", default="clamped_cubic,topp")
     ap.add_argument("--cases", default=",".join(c for c, _ in CASES))
+    ap.add_argument("--no-readme", action="store_true",
+                    help="do not rewrite the indirect_targets section of benches/README.md")
     args = ap.parse_args()
     wanted = args.cases.split(",")
-    print("| environment | interpolation | thesis t_e s | t_e median (worst) s | t_e / t_TOPP median (worst) "
-          "| t_c median (worst) s | peak RSS max MB | verified |")
-    print("|---|---|---|---|---|---|---|---|")
+    rows = []
+
+    def out(line):
+        print(line)
+        sys.stdout.flush()
+        rows.append(line)
+
+    out("| environment | interpolation | thesis t_e s | t_e median (worst) s | t_e / t_TOPP median (worst) "
+        "| t_c median (worst) s | peak RSS max MB | verified |")
+    out("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for name, thesis in CASES:
             if name not in wanted:
@@ -68,11 +81,14 @@ def main():
                 rss = max(m for _, m in rs)
                 ok = sum(r["solved"] and r["verification"]["collision_free"]
                          and all(v for _, v in r["verification"]["limits"]) for r in res)
-                print(f"| {name} | {interp} | {thesis} | {statistics.median(te):.4f} ({max(te):.4f}) "
-                      f"| {statistics.median(ratio):.3f} ({max(ratio):.3f}) "
-                      f"| {statistics.median(tc):.2f} ({max(tc):.2f}) | {rss:.0f} | {ok}/{len(res)} |")
+                out(f"| {name} | {interp} | {thesis} | {statistics.median(te):.4f} ({max(te):.4f}) "
+                    f"| {statistics.median(ratio):.3f} ({max(ratio):.3f}) "
+                    f"| {statistics.median(tc):.2f} ({max(tc):.2f}) | {rss:.0f} | {ok}/{len(res)} |")
                 print("  per seed t_e: " + ", ".join(f"{t:.4f}" for t in te), file=sys.stderr)
-                sys.stdout.flush()
+    if not args.no_readme:
+        write_section("indirect_targets", "cargo build --release --bin plan && " + command_line(__file__),
+                      f"Seeds 0-{args.seeds - 1}; torque limits of the Puma (140, 180, 140, 80, 80, 40 N·m); "
+                      "t_c is the whole plan, path included.\n\n" + "\n".join(rows))
 
 
 if __name__ == "__main__":

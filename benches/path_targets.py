@@ -4,8 +4,10 @@ environment and seeds 0-4, d_s, d_e, wall time and peak resident memory of one `
 with 1 and with 2 threads, and checks that both thread counts give the identical path.
 
 Usage: cargo build --release --bin plan && python3 benches/path_targets.py [--seeds N] [--repeat R]
-       [--cases a,b] [--profile]
-Prints a Markdown table (median and worst over the seeds) for the README.
+       [--cases a,b] [--profile] [--no-readme]
+Prints a Markdown table (median and worst over the seeds) and rewrites the `path_targets`
+section of benches/README.md with it, the command and the machine facts (`--no-readme`:
+print only).
 
 How the 2-thread / 1-thread ratio is measured: the column `2thr/1thr` is the summed wall time
 of the five 2-thread processes over the summed wall time of the five 1-thread processes, each
@@ -49,6 +51,8 @@ import subprocess
 import sys
 import tempfile
 import time
+
+from readme_section import command_line, write_section
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLAN = ROOT / "target" / "release" / "plan"
@@ -195,13 +199,22 @@ def main():
     ap.add_argument("--repeat", type=int, default=5,
                     help="runs per seed and thread count; their median wall time counts")
     ap.add_argument("--cases", help="comma-separated environments (default: all)")
+    ap.add_argument("--no-readme", action="store_true",
+                    help="do not rewrite the path_targets section of benches/README.md")
     args = ap.parse_args()
     cases = [c for c in CASES if not args.cases or c[0] in args.cases.split(",")]
     if args.profile_only:
         profile_table(cases, args.seeds)
         return
-    print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | machine bound | steal % | peak RSS MB | same result 1/2 thr |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    rows = []
+
+    def out(line):
+        print(line)
+        sys.stdout.flush()
+        rows.append(line)
+
+    out("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s | wall 1 thr median s | 2thr/1thr | machine bound | steal % | peak RSS MB | same result 1/2 thr |")
+    out("|---|---|---|---|---|---|---|---|---|---|---|")
     # Untimed warm-up: the first processes after a build page the binary and the font in.
     for t in (2, 1):
         run(ROOT / "scenarios" / "thesis" / f"{cases[0][0]}.toml", 0, t)
@@ -222,11 +235,14 @@ def main():
         w11 = [r["wall"] for r in both]
         same = all(a["q"] == b["q"] == c["q"] for a, b, c in zip(one, two, both))
         solved = all(r["solved"] for r in two + one)
-        print(f"| {name} | {med:.4f} ({max(ds):.4f}) | {bar} | {'yes' if med <= bar and solved else 'NO'} "
-              f"| {statistics.median(w2):.3f} ({max(w2):.3f}) | {statistics.median(w1):.3f} "
-              f"| {sum(w2) / sum(w1):.3f} | {0.5 * sum(w11) / sum(w1):.3f} | {steal:.1f} "
-              f"| {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
-        sys.stdout.flush()
+        out(f"| {name} | {med:.4f} ({max(ds):.4f}) | {bar} | {'yes' if med <= bar and solved else 'NO'} "
+            f"| {statistics.median(w2):.3f} ({max(w2):.3f}) | {statistics.median(w1):.3f} "
+            f"| {sum(w2) / sum(w1):.3f} | {0.5 * sum(w11) / sum(w1):.3f} | {steal:.1f} "
+            f"| {max(r['rss_mb'] for r in two + one):.0f} | {'yes' if same else 'NO'} |")
+    if not args.no_readme:
+        write_section("path_targets", "cargo build --release --bin plan && " + command_line(__file__),
+                      f"Seeds 0-{args.seeds - 1}, {args.repeat} repeats per seed and thread count.\n\n"
+                      + "\n".join(rows))
     if args.profile:
         profile_table(cases, args.seeds)
 

@@ -14,7 +14,11 @@ With `--no-shortcut` the scenarios get `[planner.trajectory] shortcut = false` (
 copies): the thesis-faithful pipeline, the spline through the GA's grid sequence itself.
 
 Usage: cargo build --release --bin plan && python3 benches/trajectory_targets.py
-           [--seeds N] [--cases a,b,...] [--indirect] [--no-shortcut]
+           [--seeds N] [--cases a,b,...] [--indirect] [--no-shortcut] [--no-readme]
+
+Prints Markdown tables and rewrites the `trajectory_targets` section of benches/README.md
+(`trajectory_targets_no_shortcut` with `--no-shortcut`) with them, the command and the
+machine facts (`--no-readme`: print only).
 """
 
 import argparse
@@ -25,6 +29,8 @@ import statistics
 import subprocess
 import sys
 import tempfile
+
+from readme_section import command_line, write_section
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLAN = ROOT / "target" / "release" / "plan"
@@ -86,15 +92,27 @@ def main():
                     help="also run the indirect method on Example 1 with 0-3 spheres (Table 4.3)")
     ap.add_argument("--no-shortcut", action="store_true",
                     help="thesis-faithful: no off-grid shortcuts before the spline stage")
+    ap.add_argument("--no-readme", action="store_true",
+                    help="do not rewrite this script's section of benches/README.md")
     args = ap.parse_args()
     global NO_SHORTCUT
     NO_SHORTCUT = args.no_shortcut
     wanted = set(args.cases.split(",")) if args.cases else None
-    print("Direct method (--method trajectory%s); t_c measured on this (shared) machine.\n"
-          % (", shortcut = false" if NO_SHORTCUT else ""))
-    print("| scenario | thesis t_e s | t_e median (worst) s | t_e/t_TOPP median (worst) | interpolation "
-          "| t_c median (worst) s | peak RSS MB | all verified | targets |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    rows = []
+
+    def out(line):
+        print(line)
+        sys.stdout.flush()
+        rows.append(line)
+
+    out("Direct method (--method trajectory%s), seeds 0-%d; torque limits 140, 180, 140, 80, 80, 40 N·m. "
+        "Targets: every seed verified, t_e within the thesis' figure, t_c <= %g s, peak RSS <= %g MB, "
+        "t_e <= %g t_TOPP.\n"
+        % (", shortcut = false" if NO_SHORTCUT else "", args.seeds - 1, TC_TARGET, RSS_TARGET_MB,
+           TOPP_RATIO_TARGET))
+    out("| scenario | thesis t_e s | t_e median (worst) s | t_e/t_TOPP median (worst) | interpolation "
+        "| t_c median (worst) s | peak RSS MB | all verified | targets |")
+    out("|---|---|---|---|---|---|---|---|---|")
     direct = {}
     for name, thesis in CASES:
         if wanted and name not in wanted:
@@ -114,18 +132,17 @@ def main():
             hit = hit and max(te) <= thesis
         if ratio and len(ratio) == len(solved):
             hit = hit and max(ratio) <= TOPP_RATIO_TARGET
-        print(f"| {name} | {fmt(thesis)} | "
-              f"{fmt(statistics.median(te)) if te else '-'} ({fmt(max(te)) if te else '-'}) | "
-              f"{fmt(statistics.median(ratio), '{:.3f}') if ratio else '-'} "
-              f"({fmt(max(ratio), '{:.3f}') if ratio else '-'}) | {'/'.join(interp)} | "
-              f"{statistics.median(tc):.1f} ({max(tc):.1f}) | {rss:.0f} | "
-              f"{'yes' if all_ok else f'{len(solved)}/{len(rs)}'} | {'met' if hit else 'NOT met'} |")
-        sys.stdout.flush()
+        out(f"| {name} | {fmt(thesis)} | "
+            f"{fmt(statistics.median(te)) if te else '-'} ({fmt(max(te)) if te else '-'}) | "
+            f"{fmt(statistics.median(ratio), '{:.3f}') if ratio else '-'} "
+            f"({fmt(max(ratio), '{:.3f}') if ratio else '-'}) | {'/'.join(interp)} | "
+            f"{statistics.median(tc):.1f} ({max(tc):.1f}) | {rss:.0f} | "
+            f"{'yes' if all_ok else f'{len(solved)}/{len(rs)}'} | {'met' if hit else 'NOT met'} |")
     if args.indirect:
-        print("\nDirect vs indirect (Table 4.3), Example 1, medians over the seeds:\n")
-        print("| obstacles | indirect t_e s | indirect d_s m | indirect t_c s | direct t_e s "
-              "| direct d_s m | direct t_c s | thesis indirect / direct t_e s |")
-        print("|---|---|---|---|---|---|---|---|")
+        out("\nDirect vs indirect (Table 4.3), Example 1, medians over the seeds:\n")
+        out("| obstacles | indirect t_e s | indirect d_s m | indirect t_c s | direct t_e s "
+            "| direct d_s m | direct t_c s | thesis indirect / direct t_e s |")
+        out("|---|---|---|---|---|---|---|---|")
         thesis = {"example1_none": (2.00408, 1.68652), "example1_sphere1": (2.11442, 1.80759),
                   "example1_sphere2": (2.37418, 1.96055), "example1_sphere3": (3.36064, 2.67079)}
         for name, (ti, td) in thesis.items():
@@ -140,10 +157,13 @@ def main():
                 xs = [r["metrics"][key] for r in rs if ok(r) and r["metrics"][key] is not None]
                 return statistics.median(xs) if xs else None
 
-            print(f"| {name} | {fmt(med(ind, 't_e'))} | {fmt(med(ind, 'd_s'))} | "
-                  f"{fmt(med(ind, 't_c'), '{:.1f}')} | {fmt(med(dr, 't_e'))} | {fmt(med(dr, 'd_s'))} | "
-                  f"{fmt(med(dr, 't_c'), '{:.1f}')} | {ti} / {td} |")
-            sys.stdout.flush()
+            out(f"| {name} | {fmt(med(ind, 't_e'))} | {fmt(med(ind, 'd_s'))} | "
+                f"{fmt(med(ind, 't_c'), '{:.1f}')} | {fmt(med(dr, 't_e'))} | {fmt(med(dr, 'd_s'))} | "
+                f"{fmt(med(dr, 't_c'), '{:.1f}')} | {ti} / {td} |")
+    if not args.no_readme:
+        section = "trajectory_targets_no_shortcut" if NO_SHORTCUT else "trajectory_targets"
+        write_section(section, "cargo build --release --bin plan && " + command_line(__file__),
+                      "\n".join(rows))
 
 
 if __name__ == "__main__":

@@ -4,6 +4,10 @@ BIT*) and TOPP-RA timing, on the same robot model, obstacles and collision check
 
     python3 benches/compare/run.py --seeds 0-4 --out benches/compare/results.md
 
+The table goes to standard output, to --out, and into the section `compare` of
+benches/README.md (`--section NAME` for another section, `--no-readme` for none), with the
+exact command and the machine facts.
+
 Run with Python 3.11 (the tested ompl wheels) from a fresh clone: the script first sets up its own virtual
 environment (benches/compare/.venv; `--venv` to use another, e.g. the repo's .venv made by
 scripts/test.sh), installs benches/compare/requirements.txt and the pumaga wheel (built by
@@ -128,6 +132,9 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 import pumaga  # noqa: E402
+
+sys.path.insert(0, str(ROOT / "benches"))
+from readme_section import command_line, write_section  # noqa: E402
 
 RESOLUTION = 0.005  # m: the metric resolution of pumaga (DESIGN.md, result::METRIC_RESOLUTION)
 
@@ -557,6 +564,9 @@ def main() -> int:
     ap.add_argument("--out", default=None, help="write the markdown table here")
     ap.add_argument("--json", default=None, help="write every run's figures here (default: OUT with .json)")
     ap.add_argument("--venv", default=str(DEFAULT_VENV), help="virtual environment to set up and run in")
+    ap.add_argument("--section", default="compare",
+                    help="section of benches/README.md to rewrite with the table (default: compare)")
+    ap.add_argument("--no-readme", action="store_true", help="do not rewrite benches/README.md")
     a = ap.parse_args()
 
     seeds = parse_seeds(a.seeds)
@@ -629,6 +639,8 @@ def main() -> int:
     print(header + table)
     if a.out:
         Path(a.out).write_text(header + table + "\n")
+    if not a.no_readme:
+        write_section(a.section, command_line(__file__), header + table)
     jpath = a.json or (str(Path(a.out).with_suffix(".json")) if a.out else None)
     if jpath:
         Path(jpath).write_text(json.dumps(runs, indent=1, default=float))

@@ -1,4 +1,9 @@
-"""The README's Python quick start runs as written."""
+"""The README's Python code runs as written.
+
+Every block fenced as ```python in README.md is run, each in a fresh namespace; a block
+fenced as ```python fragment is an excerpt and is skipped. (The TOML and Rust blocks are
+checked by crates/ga/tests/readme.rs.)
+"""
 
 import pathlib
 import re
@@ -6,14 +11,13 @@ import re
 README = pathlib.Path(__file__).resolve().parents[2] / "README.md"
 
 
-def quick_start_blocks():
+def python_blocks():
     text = README.read_text(encoding="utf-8")
-    section = text.split("## Python quick start", 1)[1].split("\n## ", 1)[0]
-    return re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    return re.findall(r"^```python\n(.*?)^```", text, flags=re.S | re.M)
 
 
-def test_readme_python_quick_start_runs():
-    blocks = quick_start_blocks()
-    assert blocks, "README has no Python quick start"
+def test_readme_python_blocks_run():
+    blocks = python_blocks()
+    assert len(blocks) >= 2, "README has no Python quick start"
     for code in blocks:
         exec(compile(code, str(README), "exec"), {})

@@ -712,7 +712,11 @@ fn readme_example_parses() {
         );
     }
     let s = parse(&readme[start..end]).unwrap();
-    assert_eq!(s.planner["population_size"].as_integer(), Some(30));
+    assert_eq!(
+        s.planner["path"]["ga"]["population_size"].as_integer(),
+        Some(30)
+    );
+    assert_eq!(s.planner_params().unwrap().path.ga.population_size, 30);
     let mut d2 = Data::new(m);
     forward(m, &mut d2, &s.problem.goal).unwrap();
     assert!((d2.tool.translation.vector - d.tool.translation.vector).norm() < 1e-4);
