@@ -2,14 +2,15 @@
 """Wall time and path length of the GA path planner on the thesis path table: the Example 1
 environments and Example 3 (scenarios/thesis), seeds 0-4, 1 and 2 threads.
 
-Usage: cargo build --release --bin plan
+Usage: cargo build --release --bin plan   (--no-readme: print only)
        python3 benches/path_targets.py [--plan BIN] [--seeds N] [--repeat R] [--cases a,b]
        python3 benches/path_targets.py --ab OLD NEW [--seeds N] [--repeat R] [--cases a,b]
 
 Every run is one whole `plan` process (start, scenario loading, planning, verification,
 result.json and the PNG plots), timed with perf_counter around it; each (environment, seed,
 thread count) runs `--repeat` times (default 5) and the median wall time counts. All runs of
-one seed must give the identical path. The table is printed as Markdown on stdout.
+one seed must give the identical path. The table is printed as Markdown on stdout and
+written to its section of benches/README.md (`path_targets`, or `path_targets_ab` for `--ab`).
 
 One binary (default target/release/plan): per environment d_s (median and worst over the
 seeds) against its bar (the lower of the thesis figure and OMPL BIT*), the 2- and 1-thread
@@ -28,6 +29,7 @@ alike. Per environment: the median over the seeds of OLD's and NEW's wall times 
 """
 
 import argparse
+import builtins
 import json
 import os
 import pathlib
@@ -36,6 +38,8 @@ import subprocess
 import sys
 import tempfile
 import time
+
+from readme_section import command_line, write_section
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLAN = ROOT / "target" / "release" / "plan"
@@ -127,7 +131,7 @@ def warm_up(plans, name):
             run(plan, scenario(name), 0, t)
 
 
-def one_binary(plan, cases, seeds, repeat):
+def one_binary(plan, cases, seeds, repeat, print=print):
     print("| environment | d_s median (worst) m | bar | met | wall 2 thr median (worst) s "
           "| wall 1 thr median s | 2thr/1thr | machine bound | steal % | peak RSS MB "
           "| same result 1/2 thr |")
@@ -161,7 +165,7 @@ def one_binary(plan, cases, seeds, repeat):
         sys.stdout.flush()
 
 
-def ab(old, new, cases, seeds, repeat):
+def ab(old, new, cases, seeds, repeat, print=print):
     print(f"A/B: old = `{old}`, new = `{new}`; seeds 0-{seeds - 1}, {repeat} runs each, "
           "interleaved; wall times in s (median over the seeds), new/old from the summed "
           "per-seed medians.")
@@ -214,14 +218,28 @@ def main():
     ap.add_argument("--repeat", type=int, default=5,
                     help="runs per seed and thread count; their median wall time counts")
     ap.add_argument("--cases", help="comma-separated environments (default: all)")
+    ap.add_argument("--no-readme", action="store_true",
+                    help="print only; do not rewrite the table's section of benches/README.md")
     args = ap.parse_args()
     cases = [c for c in CASES if not args.cases or c[0] in args.cases.split(",")]
     if not cases:
         sys.exit(f"--cases: none of {', '.join(c[0] for c in CASES)}")
+    rows = []
+
+    def out(line=""):
+        builtins.print(line, flush=True)
+        rows.append(line)
+
     if args.ab:
-        ab(*args.ab, cases, args.seeds, args.repeat)
+        ab(*args.ab, cases, args.seeds, args.repeat, print=out)
+        section = "path_targets_ab"
     else:
-        one_binary(args.plan, cases, args.seeds, args.repeat)
+        one_binary(args.plan, cases, args.seeds, args.repeat, print=out)
+        section = "path_targets"
+    if not args.no_readme:
+        write_section(section, "cargo build --release --bin plan && " + command_line(__file__),
+                      f"Seeds 0-{args.seeds - 1}, {args.repeat} runs per seed and thread count.\n\n"
+                      + "\n".join(rows))
 
 
 if __name__ == "__main__":
