@@ -412,6 +412,6 @@ pub fn time_kinematic(
         verification,
         history: tr.history,
         topp: None,
-        ends: Some(params.ends.into()),
+        ends: Some(params.ends),
     })
 }
