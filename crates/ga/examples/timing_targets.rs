@@ -1,4 +1,4 @@
-//! Targets of issue #4 for the time optimizer (run with `--release`):
+//! Targets for the time optimizer (run with `--release`):
 //!
 //! 1. Tse & Wang data (thesis Tables 3.7, 3.8): the clamped spline (zero end velocities)
 //!    through all ten rows of Table 3.7 under the velocity, acceleration and jerk limits of
