@@ -399,7 +399,7 @@ fn malformed_scenarios_exit_2_naming_file_key_and_value() {
             }
             .text(),
             vec![],
-            vec!["planner.path.ga", "time_budget"],
+            vec!["[planner]", "time_budget"],
         ),
         (
             "zero_time_budget_option",
