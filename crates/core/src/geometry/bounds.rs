@@ -4,7 +4,7 @@
 use super::lanes::{
     csub_l, dot_cl, dot_l, sub_cscaled_l, sub_l, sub_scaled_l, SegmentLanes, A3, LANES, V,
 };
-use super::shapes::{BoundingSphere, Obstacle};
+use super::shapes::{BoundingSphere, Capsule, Obstacle};
 use nalgebra::Point3;
 
 type P3 = Point3<f64>;
@@ -90,6 +90,43 @@ fn ball_bound(s: &SegmentLanes, bs: &BoundingSphere) -> V {
     dot_l(&w, &w).sqrt() - s.h - bs.radius
 }
 
+/// The capsule bounds (`Axis`, `AxisAligned` or `Point`) of the core segment [a, b] grown by
+/// `radius`.
+fn capsule_bound(c: &Capsule) -> LowerBound {
+    let w = c.b - c.a;
+    let len = w.norm();
+    // Exactly along a world axis: the other two coordinates of a and b agree.
+    let along: Vec<usize> = (0..3).filter(|&j| w[j] != 0.0).collect();
+    if along.len() == 1 {
+        let k = along[0];
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        return LowerBound::AxisAligned {
+            ijk: [i, j, k],
+            p0: [c.a[i], c.a[j]],
+            z0: c.a[k].min(c.b[k]),
+            z1: c.a[k].max(c.b[k]),
+            radius: c.radius,
+        };
+    }
+    if len > 1e-100 {
+        let u = w / len;
+        let z0 = u.dot(&c.a.coords);
+        let z1 = u.dot(&c.b.coords);
+        LowerBound::Axis {
+            u: u.into(),
+            p0: (c.a.coords - u * z0).into(),
+            z0: z0.min(z1),
+            z1: z0.max(z1),
+            radius: c.radius,
+        }
+    } else {
+        LowerBound::Point {
+            c: nalgebra::center(&c.a, &c.b).coords.into(),
+            radius: c.radius + 0.5 * len,
+        }
+    }
+}
+
 impl LowerBound {
     pub(super) fn of(o: &Obstacle, bs: &BoundingSphere) -> LowerBound {
         if !(bs.center.coords.amax() < 1e100 && bs.radius < 1e100) {
@@ -100,40 +137,9 @@ impl LowerBound {
                 c: s.center.coords.into(),
                 radius: s.radius,
             },
-            Obstacle::Capsule(c) => {
-                let w = c.b - c.a;
-                let len = w.norm();
-                // Exactly along a world axis: the other two coordinates of a and b agree.
-                let along: Vec<usize> = (0..3).filter(|&j| w[j] != 0.0).collect();
-                if along.len() == 1 {
-                    let k = along[0];
-                    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-                    return LowerBound::AxisAligned {
-                        ijk: [i, j, k],
-                        p0: [c.a[i], c.a[j]],
-                        z0: c.a[k].min(c.b[k]),
-                        z1: c.a[k].max(c.b[k]),
-                        radius: c.radius,
-                    };
-                }
-                if len > 1e-100 {
-                    let u = w / len;
-                    let z0 = u.dot(&c.a.coords);
-                    let z1 = u.dot(&c.b.coords);
-                    LowerBound::Axis {
-                        u: u.into(),
-                        p0: (c.a.coords - u * z0).into(),
-                        z0: z0.min(z1),
-                        z1: z0.max(z1),
-                        radius: c.radius,
-                    }
-                } else {
-                    LowerBound::Point {
-                        c: nalgebra::center(&c.a, &c.b).coords.into(),
-                        radius: c.radius + 0.5 * len,
-                    }
-                }
-            }
+            Obstacle::Capsule(c) => capsule_bound(c),
+            // The cylinder lies inside its capsule.
+            Obstacle::Cylinder(c) => capsule_bound(&c.capsule()),
             Obstacle::Plate(p)
                 if [p.u, p.v]
                     .iter()

@@ -1,6 +1,7 @@
 //! Closest approach between a segment [A, B] (a robot capsule axis, thesis §2.5) and an
-//! obstacle: closed form for spheres, cylispheres and plates (eq. 2.42–2.84), one parry query
-//! for boxes (when apart), convex hulls and meshes; none of them allocates.
+//! obstacle: closed form for spheres, cylispheres and plates (eq. 2.42–2.84), closed form or
+//! a bisection to round-off for exact cylinders, the separating-axis depth and an edge search
+//! for boxes, one parry query for convex hulls and meshes; none of them allocates.
 //!
 //! [`Proximity::distance`] is the distance from the segment to the core minus the obstacle's
 //! radius: the clearance between the robot *axis* and the obstacle surface, negative when the
@@ -15,7 +16,7 @@
 //! falls inside, or the distance between the segment and one of the four edges.
 
 use super::bounds::PRUNE_SLACK;
-use super::shapes::{BoxObstacle, Capsule, ConvexHull, Mesh, Obstacle, Plate, Sphere};
+use super::shapes::{BoxObstacle, Capsule, ConvexHull, Cylinder, Mesh, Obstacle, Plate, Sphere};
 use crate::model::Pose;
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::query;
@@ -102,6 +103,14 @@ impl Obstacle {
                     return None;
                 }
             }
+            Obstacle::Cylinder(c) => {
+                // The cylinder lies inside its capsule.
+                let (ea, eb) = c.ends();
+                let (_, q) = closest_on_segment(&ea, &eb, m);
+                if (q - m).norm() - h - c.radius >= cutoff + PRUNE_SLACK {
+                    return None;
+                }
+            }
             _ => {}
         }
         let prox = self.proximity(a, b);
@@ -115,6 +124,7 @@ impl Obstacle {
             Obstacle::Sphere(s) => segment_sphere(a, b, s),
             Obstacle::Capsule(c) => segment_capsule(a, b, c),
             Obstacle::Plate(p) => segment_plate(a, b, p),
+            Obstacle::Cylinder(c) => segment_cylinder(a, b, c),
             Obstacle::Box(x) => segment_box(a, b, x),
             Obstacle::ConvexHull(h) => segment_convex_hull(a, b, h),
             Obstacle::Mesh(m) => segment_mesh(a, b, m),
@@ -310,6 +320,154 @@ pub fn segment_plate(a: &P3, b: &P3, p: &Plate) -> Proximity {
         }
     }
     grown(best.2, best.1, best.3, p.half_thickness)
+}
+
+/// Which part of a cylinder's surface is nearest to a point.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum CylinderPart {
+    /// The lateral surface: the signed distance is the radial gap ρ − r.
+    Side,
+    /// A cap plane: the signed distance is the axial gap |z| − L/2.
+    Cap,
+    /// A rim circle (outside only).
+    Rim,
+}
+
+/// Signed distance from `p` to the solid cylinder, its unit gradient (the outward normal at
+/// the nearest surface point; zero on the axis when the lateral surface is nearest), the
+/// nearest surface point and which part of the surface it lies on.
+#[inline]
+fn point_cylinder(p: &P3, c: &Cylinder) -> (f64, V3, P3, CylinderPart) {
+    let u = c.axis;
+    let w = p - c.center;
+    let z = w.dot(&u);
+    let rv = w - u * z;
+    // Once more orthogonal to the axis: near the axis round-off dominates rv.
+    let rv = rv - u * rv.dot(&u);
+    let rho = rv.norm();
+    let dr = rho - c.radius;
+    let dz = z.abs() - 0.5 * c.length;
+    let er = if rho > 0.0 { rv / rho } else { V3::zeros() };
+    let uz = if z >= 0.0 { u } else { -u };
+    let (d, n, part) = if dr <= 0.0 && dz <= 0.0 {
+        // Inside: the nearer of the lateral surface and the cap plane.
+        if dr >= dz {
+            (dr, er, CylinderPart::Side)
+        } else {
+            (dz, uz, CylinderPart::Cap)
+        }
+    } else if dz <= 0.0 {
+        (dr, er, CylinderPart::Side)
+    } else if dr <= 0.0 {
+        (dz, uz, CylinderPart::Cap)
+    } else {
+        let d = dr.hypot(dz);
+        (d, (er * dr + uz * dz) / d, CylinderPart::Rim)
+    };
+    let q = if part == CylinderPart::Side && !(rho > 0.0) {
+        // On the axis, nearest to the lateral surface: any radial direction.
+        let any = if u.x.abs() < 0.9 { V3::x() } else { V3::y() };
+        let e = (any - u * any.dot(&u)).normalize();
+        p + e * c.radius
+    } else {
+        p - n * d
+    };
+    (d, n, q, part)
+}
+
+/// Signed distance from the point `p` to the cylinder (as [`segment_cylinder`] of a
+/// zero-length segment).
+#[inline]
+pub(crate) fn point_cylinder_distance(p: &P3, c: &Cylinder) -> f64 {
+    point_cylinder(p, c).0
+}
+
+/// Segment–cylinder signed distance (exact cylinder, flat caps). The signed distance to a
+/// convex solid is convex along the segment, bounded below by the radial gap ρ − r and by the
+/// axial gap |z| − L/2: where the least radial gap (a quadratic in t) or the least axial gap
+/// (at an endpoint or where the segment crosses the mid-plane) is attained with the distance
+/// equal to that gap, it is the minimum (closed form). Otherwise (the rim is nearest, or
+/// inside where both gaps matter) the minimum is found by bisection on the sign of a
+/// subgradient to the resolution of f64 (at most 64 halvings).
+pub fn segment_cylinder(a: &P3, b: &P3, c: &Cylinder) -> Proximity {
+    let d = b - a;
+    let at = |t: f64| if t >= 1.0 { *b } else { a + d * t };
+    let prox = |t: f64| {
+        let p = at(t);
+        let (dist, n, q, part) = point_cylinder(&p, c);
+        (
+            Proximity {
+                distance: dist,
+                on_segment: p,
+                on_obstacle: q,
+                t,
+                normal: n,
+            },
+            part,
+        )
+    };
+    let dd = d.norm_squared();
+    if !(dd > 0.0) {
+        return prox(0.0).0;
+    }
+    let u = c.axis;
+    let wa = a - c.center;
+    let (za, dz) = (wa.dot(&u), d.dot(&u));
+    let ra = wa - u * za;
+    let rd = d - u * dz;
+    // Least radial gap: the minimiser of |ra + t rd|².
+    let rr = rd.norm_squared();
+    let tr = if rr > 0.0 {
+        (-ra.dot(&rd) / rr).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (p, part) = prox(tr);
+    if part == CylinderPart::Side {
+        return p;
+    }
+    // Least axial gap.
+    let zb = za + dz;
+    let tz = if za * zb <= 0.0 && dz != 0.0 {
+        (-za / dz).clamp(0.0, 1.0)
+    } else if za.abs() <= zb.abs() {
+        0.0
+    } else {
+        1.0
+    };
+    let (q, part) = prox(tz);
+    if part == CylinderPart::Cap {
+        return q;
+    }
+    // Bisection on the sign of the directional subgradient n · d.
+    let slope = |t: f64| point_cylinder(&at(t), c).1.dot(&d);
+    if slope(0.0) >= 0.0 {
+        return prox(0.0).0;
+    }
+    if slope(1.0) <= 0.0 {
+        return prox(1.0).0;
+    }
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..64 {
+        let mid = 0.5 * (lo + hi);
+        if !(mid > lo && mid < hi) {
+            break;
+        }
+        let s = slope(mid);
+        if s > 0.0 {
+            hi = mid;
+        } else if s < 0.0 {
+            lo = mid;
+        } else {
+            return prox(mid).0;
+        }
+    }
+    let (pl, ph) = (prox(lo).0, prox(hi).0);
+    let best = if pl.distance <= ph.distance { pl } else { ph };
+    // The closed-form candidates are points of the segment too.
+    [p, q]
+        .into_iter()
+        .fold(best, |x, y| if y.distance < x.distance { y } else { x })
 }
 
 fn parry_proximity(

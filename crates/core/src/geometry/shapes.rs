@@ -5,6 +5,7 @@
 //! |---|---|---|
 //! | [`Sphere`] | centre point | `radius` |
 //! | [`Capsule`] (the thesis' cylisphere) | segment [a, b] | `radius` |
+//! | [`Cylinder`] (flat end caps) | the solid itself | 0 |
 //! | [`Plate`] (quadrilateral plane, §2.5.3) | parallelogram P1 P2 P4 P3 | `half_thickness` e_p |
 //! | [`BoxObstacle`], [`ConvexHull`] | the solid itself | 0 |
 //! | [`Mesh`] | the triangle surface | 0 |
@@ -35,6 +36,19 @@ pub struct Capsule {
     pub a: P3,
     pub b: P3,
     pub radius: f64,
+}
+
+/// An exact cylinder obstacle with flat end caps: the points within `radius` of its axis
+/// whose coordinate along the axis lies within ±`length`/2 of `center`. Its capsule
+/// ([`Cylinder::capsule`]) is the cylisphere of §2.5.2 that contains it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cylinder {
+    pub center: P3,
+    /// Unit vector along the axis.
+    pub axis: V3,
+    pub radius: f64,
+    /// Full length along the axis, metres.
+    pub length: f64,
 }
 
 /// A quadrilateral plane obstacle (thesis §2.5.3): a parallelogram grown by its half thickness
@@ -88,6 +102,7 @@ pub enum Obstacle {
     Sphere(Sphere),
     Capsule(Capsule),
     Plate(Plate),
+    Cylinder(Cylinder),
     Box(BoxObstacle),
     ConvexHull(ConvexHull),
     Mesh(Mesh),
@@ -153,6 +168,72 @@ impl Capsule {
         check_point(&format!("{field}.a"), &self.a)?;
         check_point(&format!("{field}.b"), &self.b)?;
         check_positive(&format!("{field}.radius"), self.radius)
+    }
+}
+
+impl Cylinder {
+    /// A validated cylinder: finite centre, `axis` a finite non-zero vector (normalised
+    /// here), radius and length > 0.
+    pub fn new(center: P3, axis: V3, radius: f64, length: f64) -> Result<Cylinder> {
+        let n = axis.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return Err(Error::invalid(
+                "cylinder.axis",
+                format!("({}, {}, {})", axis.x, axis.y, axis.z),
+                "must be a finite non-zero vector",
+            ));
+        }
+        let c = Cylinder {
+            center,
+            axis: axis / n,
+            radius,
+            length,
+        };
+        c.validate("cylinder")?;
+        Ok(c)
+    }
+
+    /// The cylinder whose axis is the local z axis of `pose` (centred at its origin).
+    pub fn from_pose(pose: &Pose, radius: f64, length: f64) -> Result<Cylinder> {
+        Cylinder::new(
+            P3::from(pose.translation.vector),
+            pose.rotation * V3::z(),
+            radius,
+            length,
+        )
+    }
+
+    /// Checks the fields; errors name `field.center[k]`, `field.axis` (a unit vector within
+    /// 1e-9), `field.radius` or `field.length`.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        check_point(&format!("{field}.center"), &self.center)?;
+        let n = self.axis.norm();
+        if !((n - 1.0).abs() <= 1e-9) {
+            return Err(Error::invalid(
+                format!("{field}.axis"),
+                format!("({}, {}, {})", self.axis.x, self.axis.y, self.axis.z),
+                "must be a unit vector",
+            ));
+        }
+        check_positive(&format!("{field}.radius"), self.radius)?;
+        check_positive(&format!("{field}.length"), self.length)
+    }
+
+    /// The two ends of the axis, `center ∓ axis · length / 2`.
+    pub fn ends(&self) -> (P3, P3) {
+        let h = self.axis * (0.5 * self.length);
+        (self.center - h, self.center + h)
+    }
+
+    /// The smallest capsule containing the cylinder (its axis grown by its radius); VAMP and
+    /// the thesis' cylisphere model cylinders that way.
+    pub fn capsule(&self) -> Capsule {
+        let (a, b) = self.ends();
+        Capsule {
+            a,
+            b,
+            radius: self.radius,
+        }
     }
 }
 
@@ -445,6 +526,11 @@ impl Obstacle {
     pub fn capsule(a: P3, b: P3, radius: f64) -> Result<Obstacle> {
         Capsule::new(a, b, radius).map(Obstacle::Capsule)
     }
+    /// A validated exact cylinder (flat caps): centre, axis direction (normalised), radius,
+    /// full length.
+    pub fn cylinder(center: P3, axis: V3, radius: f64, length: f64) -> Result<Obstacle> {
+        Cylinder::new(center, axis, radius, length).map(Obstacle::Cylinder)
+    }
     /// A plate from three points (P4 = P2 + P3 − P1).
     pub fn plate_from_three_points(
         p1: P3,
@@ -477,6 +563,7 @@ impl Obstacle {
         match self {
             Obstacle::Sphere(s) => s.validate(field),
             Obstacle::Capsule(c) => c.validate(field),
+            Obstacle::Cylinder(c) => c.validate(field),
             Obstacle::Box(b) => b.validate(field),
             // Private fields: validated at construction.
             Obstacle::Plate(_) | Obstacle::ConvexHull(_) | Obstacle::Mesh(_) => Ok(()),
@@ -493,6 +580,10 @@ impl Obstacle {
             Obstacle::Capsule(c) => BoundingSphere {
                 center: nalgebra::center(&c.a, &c.b),
                 radius: 0.5 * (c.b - c.a).norm() + c.radius,
+            },
+            Obstacle::Cylinder(c) => BoundingSphere {
+                center: c.center,
+                radius: (0.5 * c.length).hypot(c.radius) * (1.0 + 1e-12),
             },
             Obstacle::Plate(p) => {
                 let cs = p.corners_exact();
