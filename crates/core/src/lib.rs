@@ -18,6 +18,7 @@ pub mod kinematics;
 pub mod model;
 pub mod robot_file;
 pub mod robots;
+pub mod srdf;
 pub mod urdf;
 
 pub use error::{Error, Result};

@@ -205,6 +205,10 @@ pub struct Model {
     pub segments: Vec<Segment>,
     /// Pairs of segment indices checked for self-collision (non-adjacent segments).
     pub self_collision_pairs: Vec<(usize, usize)>,
+    /// Per segment, the name of the link (URDF link, SRDF name) whose collision geometry it
+    /// models; empty when the model does not say (the built-in Puma). A link folded into
+    /// another by a fixed joint keeps its own name.
+    pub segment_links: Vec<String>,
     /// World ← frame 0.
     pub base: Pose,
     /// Frame dof ← tool frame. The tool point is the origin of the tool frame.
@@ -220,6 +224,11 @@ impl Model {
     /// Number of joints.
     pub fn dof(&self) -> usize {
         self.joints.len()
+    }
+
+    /// The link name of segment `i` ([`Model::segment_links`]), if the model names links.
+    pub fn segment_link(&self, i: usize) -> Option<&str> {
+        self.segment_links.get(i).map(String::as_str)
     }
 
     /// Index of the point called `name`.
@@ -347,6 +356,22 @@ impl Model {
             }
         }
         let ns = self.segments.len();
+        if !self.segment_links.is_empty() {
+            if self.segment_links.len() != ns {
+                return Err(Error::WrongLength {
+                    field: "segment_links (one per segment, or none)".into(),
+                    expected: ns,
+                    got: self.segment_links.len(),
+                });
+            }
+            if let Some(i) = self.segment_links.iter().position(|l| l.is_empty()) {
+                return Err(Error::invalid(
+                    format!("segment_links[{i}]"),
+                    "\"\"",
+                    "a link name must not be empty",
+                ));
+            }
+        }
         for (i, &(a, b)) in self.self_collision_pairs.iter().enumerate() {
             if a >= ns || b >= ns || a == b {
                 return Err(Error::invalid(

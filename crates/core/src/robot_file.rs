@@ -47,7 +47,9 @@
 //! * `[[points]]` — named points `{ name, frame, local }`: `frame` 0 is the base frame,
 //!   i = 1..=n the frame of link i; `local` is the position in that frame.
 //! * `[[segments]]` — collision capsules `{ a, b, radius }` between two points named by
-//!   `a` and `b` (the "wired model" of thesis §2.1; `a = b` makes a sphere).
+//!   `a` and `b` (the "wired model" of thesis §2.1; `a = b` makes a sphere), with an optional
+//!   `link`: the name of the link the capsule belongs to (as in a URDF or SRDF), given for
+//!   every segment or for none.
 //!
 //! # Example
 //!
@@ -269,6 +271,8 @@ pub struct SegmentSpec {
     pub a: String,
     pub b: String,
     pub radius: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<String>,
 }
 
 /// The whole robot file as written (before unit conversion and validation).
@@ -587,6 +591,29 @@ impl RobotFile {
                 radius: c.length(radius),
             });
         }
+        let named = self.segments.iter().filter(|s| s.link.is_some()).count();
+        let segment_links = if named == 0 {
+            Vec::new()
+        } else {
+            let mut names = Vec::with_capacity(self.segments.len());
+            for (i, s) in self.segments.iter().enumerate() {
+                match &s.link {
+                    Some(l) => names.push(l.clone()),
+                    None => {
+                        return Err(Error::invalid(
+                            format!("segments[{i}].link"),
+                            "(absent)",
+                            format!(
+                                "{named} of {} segments name their link: name it for every \
+                                 segment or for none",
+                                self.segments.len()
+                            ),
+                        ))
+                    }
+                }
+            }
+            names
+        };
         let mut self_collision_pairs = Vec::with_capacity(self.self_collision.len());
         for (i, p) in self.self_collision.iter().enumerate() {
             if p.len() != 2 {
@@ -627,6 +654,7 @@ impl RobotFile {
             points,
             segments,
             self_collision_pairs,
+            segment_links,
             base,
             tool,
             gravity,
@@ -740,10 +768,12 @@ pub fn to_robot_file(model: &Model) -> RobotFile {
     let segments = model
         .segments
         .iter()
-        .map(|s| SegmentSpec {
+        .enumerate()
+        .map(|(i, s)| SegmentSpec {
             a: pname(s.a),
             b: pname(s.b),
             radius: s.radius,
+            link: model.segment_link(i).map(str::to_string),
         })
         .collect();
     RobotFile {

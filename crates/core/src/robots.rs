@@ -118,6 +118,7 @@ pub fn puma560() -> Model {
         points,
         segments,
         self_collision_pairs,
+        segment_links: Vec::new(),
         base: Pose::identity(),
         tool: Pose::from_parts(
             Translation3::new(0.0, 0.0, 0.267),

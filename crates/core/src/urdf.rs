@@ -4,8 +4,12 @@
 //! # What is imported
 //!
 //! * **Chain.** `base_link` defaults to the URDF's root link; `tip_link` defaults to the
-//!   unique leaf below the base. A tree with several leaves and no tip given is an error that
-//!   names the leaves; an unknown link name is an error naming it.
+//!   unique leaf below the base. When there are several leaves but the moving (non-fixed)
+//!   joints below the base form one chain (fingers and tools attached by fixed joints, as in
+//!   VAMP's spherized Panda and UR5), the tip defaults to the child link of the last moving
+//!   joint, and everything fixed below it is folded into that link. Otherwise several leaves
+//!   and no tip given is an error that names the leaves; an unknown link name is an error
+//!   naming it.
 //! * **Joints.** `revolute`, `continuous` and `prismatic` joints become pumaga joints;
 //!   `floating`, `planar` and `spherical` joints on the chain are errors. pumaga joints move
 //!   about (along) their local z axis, so a URDF joint with origin `O` and unit axis `u`
@@ -49,7 +53,15 @@
 //!   moving link's origin it is a point named after the tip link. The significant points
 //!   (those the path metric d_s sums, eq. 3.6) are these link origins followed by the tool
 //!   point, which is last (the end-effector of d_e).
-//! * **Other data.** No self-collision pairs; gravity (0, 0, −9.81) m/s² in the world frame,
+//! * **Links.** [`Model::segment_links`] names, per segment, the URDF link of its
+//!   `<collision>` element (a link folded into another keeps its own name).
+//! * **Self-collision pairs.** With an SRDF ([`load_urdf_with_srdf`]): every pair of
+//!   segments of different links, minus the link pairs its `<disable_collisions>` elements
+//!   name (by link name, as MoveIt does). Without one: none, unless
+//!   [`UrdfOptions::default_self_collision`] is set; then the segment pairs of bodies (model
+//!   frames, after folding) that are neither the same nor parent and child, and of which no
+//!   two segments overlap at the zero configuration clamped into the joint ranges.
+//! * **Other data.** Gravity (0, 0, −9.81) m/s² in the world frame,
 //!   which is the base link's frame (`Model::base` = identity); the model is named after the
 //!   URDF robot. The model is checked with [`Model::validate`].
 
@@ -68,6 +80,10 @@ pub struct UrdfOptions {
     /// Position range ±`continuous_range` (rad) given to continuous joints and to revolute
     /// joints without a finite limit (default 2π).
     pub continuous_range: f64,
+    /// Without an SRDF, give the model the default self-collision pairs (non-adjacent bodies
+    /// that do not overlap at the zero configuration, see the module documentation); default
+    /// false: no pairs, as before. An SRDF, when given, decides alone.
+    pub default_self_collision: bool,
 }
 
 impl Default for UrdfOptions {
@@ -75,6 +91,7 @@ impl Default for UrdfOptions {
         UrdfOptions {
             skip_meshes: false,
             continuous_range: 2.0 * std::f64::consts::PI,
+            default_self_collision: false,
         }
     }
 }
@@ -106,6 +123,66 @@ pub fn load_urdf(
         },
         other => other,
     })
+}
+
+/// Loads the chain `base_link` → `tip_link` of the URDF at `urdf` with the self-collision
+/// pairs of the SRDF at `srdf` ([`crate::srdf::Srdf::self_collision_pairs`]; the SRDF decides
+/// alone, [`UrdfOptions::default_self_collision`] is not used). An SRDF naming a link that
+/// the URDF does not define is an error naming the SRDF file, the element and the link.
+pub fn load_urdf_with_srdf(
+    urdf: impl AsRef<Path>,
+    srdf: impl AsRef<Path>,
+    base_link: Option<&str>,
+    tip_link: Option<&str>,
+    options: &UrdfOptions,
+) -> Result<Model> {
+    let path = urdf.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let srdf_path = srdf.as_ref();
+    let srdf_text = std::fs::read_to_string(srdf_path).map_err(|e| Error::Io {
+        path: srdf_path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    parse_urdf_with_srdf(
+        &text,
+        &srdf_text,
+        &srdf_path.display().to_string(),
+        base_link,
+        tip_link,
+        options,
+    )
+    .map_err(|e| match e {
+        Error::Urdf { element, message } => Error::Urdf {
+            element: format!("{}: {element}", path.display()),
+            message,
+        },
+        other => other,
+    })
+}
+
+/// As [`load_urdf_with_srdf`] from URDF and SRDF text; `srdf_file` labels SRDF errors.
+pub fn parse_urdf_with_srdf(
+    urdf: &str,
+    srdf: &str,
+    srdf_file: &str,
+    base_link: Option<&str>,
+    tip_link: Option<&str>,
+    options: &UrdfOptions,
+) -> Result<Model> {
+    check_nesting(urdf)?;
+    let robot = urdf_rs::read_from_string(urdf).map_err(|e| urdf_err("robot", e.to_string()))?;
+    let srdf = crate::srdf::parse_srdf(srdf, srdf_file)?;
+    let plain = UrdfOptions {
+        default_self_collision: false,
+        ..*options
+    };
+    let mut model = from_urdf_robot(&robot, base_link, tip_link, &plain)?;
+    let known: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    model.self_collision_pairs = srdf.self_collision_pairs(&model, &known, srdf_file)?;
+    Ok(model)
 }
 
 /// Parses URDF text and imports the chain `base_link` → `tip_link`.
@@ -236,6 +313,7 @@ struct Builder<'a> {
     links: Vec<Link>,
     points: Vec<NamedPoint>,
     segments: Vec<Segment>,
+    segment_links: Vec<String>,
 }
 
 impl Builder<'_> {
@@ -341,6 +419,7 @@ impl Builder<'_> {
                 b: ia + 1,
                 radius,
             });
+            self.segment_links.push(name.to_string());
         }
         // Side branches rigidly attached to this link.
         for &ji in &self.children[li].clone() {
@@ -354,6 +433,45 @@ impl Builder<'_> {
             self.attach(ci, &child_acc, frame)?;
         }
         Ok(())
+    }
+}
+
+/// The child link of the deepest moving (non-fixed) joint below `base`, if the moving joints
+/// below `base` all lie on the path from `base` to it (they form one chain); `None` if there
+/// are no moving joints or they branch.
+fn last_moving_link(
+    robot: &urdf_rs::Robot,
+    children: &[Vec<usize>],
+    link_index: &HashMap<&str, usize>,
+    base: usize,
+) -> Option<usize> {
+    // Depth-first over the tree, counting moving joints on the path from the base.
+    let mut total = 0usize;
+    let mut deepest: Option<(usize, usize)> = None; // (moving joints on the path, link)
+    let mut stack = vec![(base, 0usize)];
+    let mut seen = vec![false; robot.links.len()];
+    while let Some((l, depth)) = stack.pop() {
+        if std::mem::replace(&mut seen[l], true) {
+            continue;
+        }
+        for &ji in &children[l] {
+            let j = &robot.joints[ji];
+            let c = link_index[j.child.link.as_str()];
+            let moving = j.joint_type != urdf_rs::JointType::Fixed;
+            let d = depth + usize::from(moving);
+            if moving {
+                total += 1;
+                match deepest {
+                    Some((best, _)) if best >= d => {}
+                    _ => deepest = Some((d, c)),
+                }
+            }
+            stack.push((c, d));
+        }
+    }
+    match deepest {
+        Some((d, link)) if d == total => Some(link),
+        _ => None,
     }
 }
 
@@ -453,6 +571,8 @@ pub fn from_urdf_robot(
             }
             if leaves.len() == 1 {
                 leaves[0]
+            } else if let Some(l) = last_moving_link(robot, &children, &link_index, base) {
+                l
             } else {
                 let mut names: Vec<String> = leaves
                     .iter()
@@ -503,6 +623,7 @@ pub fn from_urdf_robot(
         links: Vec::new(),
         points: Vec::new(),
         segments: Vec::new(),
+        segment_links: Vec::new(),
     };
     let mut joints = Vec::new();
     let mut significant = Vec::new();
@@ -629,18 +750,73 @@ pub fn from_urdf_robot(
             local: acc.translation.vector,
         });
     }
-    let model = Model {
+    let mut model = Model {
         name: robot.name.clone(),
         joints,
         links: b.links,
         points: b.points,
         segments: b.segments,
         self_collision_pairs: Vec::new(),
+        segment_links: b.segment_links,
         base: Pose::identity(),
         tool: acc,
         gravity: Vector3::new(0.0, 0.0, -9.81),
         significant_points: significant,
     };
     model.validate()?;
+    if options.default_self_collision {
+        model.self_collision_pairs = default_self_collision_pairs(&model);
+    }
     Ok(model)
+}
+
+/// The default self-collision pairs of a model (the URDF import without an SRDF, see the
+/// module documentation): segment pairs (i < j) of bodies f, g (the frames of their endpoints)
+/// with |f − g| ≥ 2, unless some segment pair of those two bodies overlaps (distance ≤ 0) at
+/// the zero configuration clamped into the joint ranges. Segments whose endpoints lie in
+/// different frames take the lower one.
+pub fn default_self_collision_pairs(model: &Model) -> Vec<(usize, usize)> {
+    let q: Vec<f64> = model
+        .joints
+        .iter()
+        .map(|j| 0.0f64.clamp(j.limits.min, j.limits.max))
+        .collect();
+    let mut kd = crate::kinematics::Data::new(model);
+    crate::kinematics::forward_unchecked(model, &mut kd, &q);
+    let body = |i: usize| {
+        let s = &model.segments[i];
+        model.points[s.a].frame.min(model.points[s.b].frame)
+    };
+    let n = model.dof() + 1;
+    let mut overlap = vec![false; n * n];
+    let ns = model.segments.len();
+    for i in 0..ns {
+        for j in i + 1..ns {
+            let (f, g) = (body(i), body(j));
+            if f.abs_diff(g) < 2 {
+                continue;
+            }
+            let (s1, s2) = (&model.segments[i], &model.segments[j]);
+            let (_, _, p1, p2) = crate::geometry::closest_segment_segment(
+                &kd.points[s1.a],
+                &kd.points[s1.b],
+                &kd.points[s2.a],
+                &kd.points[s2.b],
+            );
+            if !((p1 - p2).norm() - s1.radius - s2.radius > 0.0) {
+                overlap[f * n + g] = true;
+                overlap[g * n + f] = true;
+            }
+        }
+    }
+    let mut pairs = Vec::new();
+    for i in 0..ns {
+        for j in i + 1..ns {
+            let (f, g) = (body(i), body(j));
+            if f.abs_diff(g) >= 2 && !overlap[f * n + g] {
+                pairs.push((i, j));
+            }
+        }
+    }
+    pairs
 }

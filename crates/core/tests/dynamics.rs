@@ -92,6 +92,7 @@ fn bare_model(name: &str, joints: Vec<Joint>, links: Vec<Link>, base: Pose) -> M
         points: vec![],
         segments: vec![],
         self_collision_pairs: vec![],
+        segment_links: vec![],
         base,
         tool: Pose::identity(),
         gravity: Vector3::new(0.0, 0.0, -9.81),

@@ -425,25 +425,28 @@ proptest! {
     }
 }
 
+/// Several leaves without a tip: when the moving joints form one chain (the UR5's `base`,
+/// `ee_link` and `tool0` hang off by fixed joints), the tip is the last moving joint's child
+/// and the rest is folded into it; when they branch (the Panda's prismatic fingers), an error
+/// naming the leaves.
 #[test]
-fn several_leaves_without_tip_is_an_error_naming_them() {
-    let e = load_urdf(
+fn several_leaves_without_tip() {
+    let m = load_urdf(
         data("ur5_primitives.urdf"),
         None,
         None,
         &UrdfOptions::default(),
     )
-    .unwrap_err()
-    .to_string();
-    for leaf in [
-        "`base`",
-        "`ee_link`",
-        "`tool0`",
-        "give the tip link",
-        "ur5_primitives.urdf",
-    ] {
-        assert!(e.contains(leaf), "{e}");
-    }
+    .unwrap();
+    assert_eq!(m.dof(), 6);
+    // The tool frame is the wrist_3_link frame (pumaga's frame 6 is turned to its y axis).
+    assert_eq!(m.tool.translation.vector.norm(), 0.0);
+    let last = &m.points[*m.significant_points.last().unwrap()];
+    assert_eq!((last.name.as_str(), last.frame), ("wrist_3_link", 6));
+    // The same capsules as with tip tool0 (ee_link is folded into wrist_3_link either way).
+    let with_tip = ur5();
+    assert_eq!(m.segments.len(), with_tip.segments.len());
+    assert_eq!(m.segment_links, with_tip.segment_links);
     let e = load_urdf(
         data("panda_collision.urdf"),
         None,
@@ -456,6 +459,8 @@ fn several_leaves_without_tip_is_an_error_naming_them() {
         "`panda_hand_tcp`",
         "`panda_leftfinger`",
         "`panda_rightfinger`",
+        "give the tip link",
+        "panda_collision.urdf",
     ] {
         assert!(e.contains(leaf), "{e}");
     }
