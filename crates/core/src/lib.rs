@@ -15,11 +15,13 @@ pub mod error;
 pub mod geometry;
 pub mod ik;
 pub mod kinematics;
+pub mod mbm;
 pub mod model;
 pub mod robot_file;
 pub mod robots;
 pub mod srdf;
 pub mod urdf;
+pub mod validity;
 
 pub use error::{Error, Result};
 pub use model::{Joint, JointKind, JointLimits, Link, Mdh, Model, NamedPoint, Pose, Segment};

@@ -13,23 +13,14 @@ use pumaga_core::{Error, Model};
 use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
-/// The MotionBenchMaker data directory: `PUMAGA_MBM_DIR`, else `../../../shared/external/mbm`
-/// from this crate; `None` (and a message) when it is absent.
+/// The MotionBenchMaker data directory ([`pumaga_core::mbm::data_dir`]); `None` (and a
+/// message) when it is absent.
 fn mbm_dir() -> Option<PathBuf> {
-    let dir = std::env::var_os("PUMAGA_MBM_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/external/mbm")
-        });
-    if dir.join("robots").is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "skipped: no MotionBenchMaker data at {} (set PUMAGA_MBM_DIR)",
-            dir.display()
-        );
-        None
+    let dir = pumaga_core::mbm::data_dir().filter(|d| d.join("robots").is_dir());
+    if dir.is_none() {
+        eprintln!("skipped: no MotionBenchMaker data (set PUMAGA_MBM_DIR)");
     }
+    dir
 }
 
 fn data(name: &str) -> PathBuf {

@@ -361,7 +361,7 @@ fn point_cylinder(p: &P3, c: &Cylinder) -> (f64, V3, P3, CylinderPart) {
     } else if dr <= 0.0 {
         (dz, uz, CylinderPart::Cap)
     } else {
-        let d = dr.hypot(dz);
+        let d = (dr * dr + dz * dz).sqrt();
         (d, (er * dr + uz * dz) / d, CylinderPart::Rim)
     };
     let q = if part == CylinderPart::Side && !(rho > 0.0) {

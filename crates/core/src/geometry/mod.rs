@@ -19,6 +19,7 @@ pub use distance::{
     segment_convex_hull, segment_cylinder, segment_mesh, segment_plate, segment_sphere, Proximity,
 };
 pub use scene::Scene;
+pub(crate) use scene::SegmentQuery;
 pub use shapes::{
     BoundingSphere, BoxObstacle, Capsule, ConvexHull, Cylinder, Mesh, Obstacle, Plate, Sphere,
     PLATE_TOLERANCE,

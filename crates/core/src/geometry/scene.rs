@@ -120,6 +120,40 @@ impl Scene {
     }
 }
 
+/// Up to [`SegmentQuery::LANES`] segments prepared for repeated lower-bound queries
+/// ([`Scene::lower_bounds_of`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SegmentQuery {
+    lanes: SegmentLanes,
+    bounded: [bool; LANES],
+}
+
+impl SegmentQuery {
+    pub(crate) const LANES: usize = LANES;
+
+    /// The segments `ends` (repeat one to fill the lanes).
+    #[inline]
+    pub(crate) fn new(ends: &[(P3, P3); LANES]) -> SegmentQuery {
+        let (lanes, bounded) = SegmentLanes::of(ends);
+        SegmentQuery { lanes, bounded }
+    }
+}
+
+impl Scene {
+    /// [`Scene::lower_bound`] of obstacle `k` for each prepared segment.
+    #[inline]
+    pub(crate) fn lower_bounds_of(&self, k: usize, q: &SegmentQuery) -> [f64; LANES] {
+        let v = self.lower[k].eval(&q.lanes, &self.bounds[k]).0;
+        std::array::from_fn(|l| {
+            if q.bounded[l] {
+                v[l]
+            } else {
+                f64::NEG_INFINITY
+            }
+        })
+    }
+}
+
 const MAX_STACK_SEGMENTS: usize = 16;
 /// Rows (group of LANES segments, obstacle) kept on the stack.
 const MAX_STACK_ROWS: usize = 64;

@@ -1,0 +1,197 @@
+//! MotionBenchMaker problems (Chamzas et al., RA-L 2022) as VAMP ships them, in the
+//! `mbm-json/1` export: per problem set, problems with a start, joint-space goals and
+//! obstacles (boxes and cylinders) in the planning frame, the URDF's root link (Panda:
+//! `panda_link0`; UR5: `offset_link`).
+//!
+//! The data is not part of pumaga: [`data_dir`] finds it (`PUMAGA_MBM_DIR`, or
+//! `shared/external/mbm` one or two levels above the workspace root).
+
+use crate::error::{Error, Result};
+use crate::geometry::{Cylinder, Obstacle, Scene};
+use crate::model::Pose;
+use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A whole `mbm_<robot>.json` file.
+#[derive(Debug, Clone, Deserialize)]
+pub struct MbmFile {
+    /// `"mbm-json/1"`.
+    pub format: String,
+    /// `"panda"` or `"ur5"`.
+    pub robot: String,
+    /// Joint names, in the order of every configuration.
+    pub joints: Vec<String>,
+    /// Problem sets by name (`bookshelf_small`, `table_pick`, ...).
+    pub problems: BTreeMap<String, Vec<MbmProblem>>,
+}
+
+/// One planning problem.
+#[derive(Debug, Clone, Deserialize)]
+pub struct MbmProblem {
+    pub index: usize,
+    /// Start configuration, rad.
+    pub start: Vec<f64>,
+    /// Goal configurations (any one of them), rad.
+    pub goals: Vec<Vec<f64>>,
+    pub obstacles: Vec<MbmObstacle>,
+    /// Whether VAMP's own checker finds start and goal valid.
+    #[serde(default)]
+    pub vamp_valid: Option<bool>,
+}
+
+/// An obstacle of a problem: its pose is `position` and the unit quaternion `quat_xyzw`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase")]
+pub enum MbmObstacle {
+    Box {
+        #[serde(default)]
+        name: String,
+        position: [f64; 3],
+        quat_xyzw: [f64; 4],
+        half_extents: [f64; 3],
+    },
+    /// Axis along the local z axis, `length` the full length.
+    Cylinder {
+        #[serde(default)]
+        name: String,
+        position: [f64; 3],
+        quat_xyzw: [f64; 4],
+        radius: f64,
+        length: f64,
+    },
+}
+
+/// How cylinders become pumaga obstacles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CylinderModel {
+    /// The exact cylinder ([`Cylinder`], flat caps).
+    #[default]
+    Exact,
+    /// The capsule around it, as VAMP checks them.
+    Capsule,
+}
+
+impl MbmObstacle {
+    /// The obstacle's name (may be empty).
+    pub fn name(&self) -> &str {
+        match self {
+            MbmObstacle::Box { name, .. } | MbmObstacle::Cylinder { name, .. } => name,
+        }
+    }
+
+    fn pose(&self, field: &str) -> Result<Pose> {
+        let (p, q) = match self {
+            MbmObstacle::Box {
+                position,
+                quat_xyzw,
+                ..
+            }
+            | MbmObstacle::Cylinder {
+                position,
+                quat_xyzw,
+                ..
+            } => (position, quat_xyzw),
+        };
+        crate::error::check_vector(&format!("{field}.position"), p, 3)?;
+        let quat = Quaternion::new(q[3], q[0], q[1], q[2]);
+        let n = quat.norm();
+        if !(n.is_finite() && (n - 1.0).abs() <= 1e-6) {
+            return Err(Error::invalid(
+                format!("{field}.quat_xyzw"),
+                format!("{q:?}"),
+                "must be a unit quaternion (x, y, z, w)",
+            ));
+        }
+        let rot = UnitQuaternion::from_quaternion(quat).to_rotation_matrix();
+        Ok(Pose::from_parts(Translation3::new(p[0], p[1], p[2]), rot))
+    }
+
+    /// The pumaga obstacle; errors name `field` (for example `obstacles[3] (Can1)`) and the
+    /// key.
+    pub fn to_obstacle(&self, cylinders: CylinderModel, field: &str) -> Result<Obstacle> {
+        let pose = self.pose(field)?;
+        let renamed = |e: Error| match e {
+            Error::InvalidInput {
+                field: f,
+                value,
+                reason,
+            } => {
+                let key = f.split_once('.').map_or(f.as_str(), |(_, k)| k).to_string();
+                Error::InvalidInput {
+                    field: format!("{field}.{key}"),
+                    value,
+                    reason,
+                }
+            }
+            other => other,
+        };
+        match self {
+            MbmObstacle::Box { half_extents, .. } => {
+                Obstacle::cuboid(pose, Vector3::from(*half_extents)).map_err(renamed)
+            }
+            MbmObstacle::Cylinder { radius, length, .. } => {
+                let c = Cylinder::from_pose(&pose, *radius, *length).map_err(renamed)?;
+                Ok(match cylinders {
+                    CylinderModel::Exact => Obstacle::Cylinder(c),
+                    CylinderModel::Capsule => Obstacle::Capsule(c.capsule()),
+                })
+            }
+        }
+    }
+}
+
+impl MbmProblem {
+    /// The problem's obstacles as a [`Scene`].
+    pub fn scene(&self, cylinders: CylinderModel) -> Result<Scene> {
+        let obstacles = self
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(k, o)| o.to_obstacle(cylinders, &format!("obstacles[{k}] ({})", o.name())))
+            .collect::<Result<Vec<_>>>()?;
+        Scene::new(obstacles)
+    }
+}
+
+/// Parses an `mbm-json/1` file's text; `file` labels errors.
+pub fn parse_mbm(text: &str, file: &str) -> Result<MbmFile> {
+    let f: MbmFile = serde_json::from_str(text).map_err(|e| Error::Parse {
+        file: file.to_string(),
+        message: e.to_string(),
+    })?;
+    if f.format != "mbm-json/1" {
+        return Err(Error::Parse {
+            file: file.to_string(),
+            message: format!("format `{}`, expected `mbm-json/1`", f.format),
+        });
+    }
+    Ok(f)
+}
+
+/// Reads an `mbm-json/1` file ([`parse_mbm`]).
+pub fn load_mbm(path: impl AsRef<Path>) -> Result<MbmFile> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    parse_mbm(&text, &path.display().to_string())
+}
+
+/// The MotionBenchMaker data directory (holding `mbm_panda.json`, `mbm_ur5.json` and
+/// `robots/`): `$PUMAGA_MBM_DIR` if set, else the first of `../shared/external/mbm` and
+/// `../../shared/external/mbm` beside the workspace root (resolved when pumaga-core was
+/// compiled) that exists; `None` when none does.
+pub fn data_dir() -> Option<PathBuf> {
+    if let Some(d) = std::env::var_os("PUMAGA_MBM_DIR") {
+        let dir = PathBuf::from(d);
+        return dir.is_dir().then_some(dir);
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    ["../shared/external/mbm", "../../shared/external/mbm"]
+        .iter()
+        .map(|rel| root.join(rel))
+        .find(|dir| dir.is_dir())
+}
