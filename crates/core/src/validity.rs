@@ -399,9 +399,9 @@ impl ValidityChecker {
         }
         let mut rates = vec![0.0; groups.len() * n];
         for (g, gr) in groups.iter().enumerate() {
-            for k in gr.first..gr.end {
+            for &i in &seg_index[gr.first..gr.end] {
                 for j in 0..n {
-                    let r = bound.rate(seg_index[k], j);
+                    let r = bound.rate(i, j);
                     if r > rates[g * n + j] {
                         rates[g * n + j] = r;
                     }
@@ -755,8 +755,8 @@ impl ValidityChecker {
     /// Frames at `qa + s (qb − qa)` (`data.dq` holds qb − qa).
     #[inline]
     fn forward_at(&self, data: &mut ValidityData, qa: &[f64], s: f64) {
-        for j in 0..self.dof {
-            data.q[j] = qa[j] + s * data.dq[j];
+        for ((q, a), d) in data.q.iter_mut().zip(qa).zip(&data.dq) {
+            *q = a + s * d;
         }
         let q = std::mem::take(&mut data.q);
         self.forward(data, &q);

@@ -332,7 +332,7 @@ fn check_motion(
         tally.rejected += 1;
         tally.stricter += usize::from(theirs.free);
     }
-    if !(sampled > checker.margin()) {
+    if sampled.is_nan() || sampled <= checker.margin() {
         assert!(!ours);
     }
 }
