@@ -84,8 +84,10 @@ class Robot:
         base_link: Optional[str] = None,
         tip_link: Optional[str] = None,
         skip_meshes: bool = False,
+        srdf: Optional[_PathLike] = None,
     ) -> "Robot":
-        """Imports the serial chain base_link → tip_link of a URDF file."""
+        """Imports the serial chain base_link → tip_link of a URDF file; ``srdf``: a MoveIt
+        SRDF whose disable_collisions decide the self-collision pairs."""
     @staticmethod
     def from_file(path: _PathLike) -> "Robot":
         """Loads a pumaga robot file (TOML or JSON)."""

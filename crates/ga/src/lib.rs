@@ -8,6 +8,7 @@
 //! - [`timing`]: clamped cubic splines, the GA time optimizer, TOPP-RA and the verification
 //!   of timed motions (§3.4).
 //! - [`trajectory`]: the direct trajectory planner (chapter 4).
+//! - [`rrt`]: RRT-Connect in joint space, the front end for problems the grid cannot serve.
 //! - [`search`]: A*, uniform-cost and greedy searches over adjacent configurations (the
 //!   comparison procedures of Rubio et al. in §3.5.1).
 //! - [`problem`], [`control`], [`method`], [`planner`], [`result`], [`sampling`]: the
@@ -24,6 +25,7 @@ pub mod path;
 pub mod planner;
 pub mod problem;
 pub mod result;
+pub mod rrt;
 pub mod sampling;
 pub mod scenario;
 pub mod search;

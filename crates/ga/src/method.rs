@@ -26,6 +26,8 @@ pub enum Method {
     UniformCost,
     /// Greedy best-first search over the same lattice.
     Greedy,
+    /// RRT-Connect in joint space with path shortening ([`crate::rrt`]); untimed.
+    RrtConnect,
 }
 
 impl Method {
@@ -38,6 +40,7 @@ impl Method {
         Method::AStar,
         Method::UniformCost,
         Method::Greedy,
+        Method::RrtConnect,
     ];
 
     /// The name used in scenarios, on the command line and in `result.json`.
@@ -50,6 +53,7 @@ impl Method {
             Method::AStar => "astar",
             Method::UniformCost => "uniform_cost",
             Method::Greedy => "greedy",
+            Method::RrtConnect => "rrt_connect",
         }
     }
 

@@ -30,6 +30,7 @@ pub struct PlannerParams {
     pub timing: crate::timing::TimeOptimizerParams,
     pub trajectory: crate::trajectory::TrajectoryParams,
     pub search: crate::search::SearchParams,
+    pub rrt: crate::rrt::RrtParams,
 }
 
 /// Plans `problem` with `method`. `knots` is the configuration sequence the `timing` method
@@ -52,6 +53,7 @@ pub fn plan(
             let knots = knots.unwrap_or(&default);
             time_path(problem, knots, &params.timing, control)
         }
+        Method::RrtConnect => crate::rrt::plan_rrt_connect(problem, &params.rrt, control),
         Method::AStar | Method::UniformCost | Method::Greedy => {
             let kind = match method {
                 Method::AStar => SearchKind::AStar,

@@ -1,10 +1,11 @@
 //! A planning problem (OMPL style): robot + scene + start + goal + limits, apart from the
 //! planner that solves it and its termination condition.
 
-use pumaga_core::collision::{self, MotionBound};
+use pumaga_core::collision::{self, MotionBound, MotionOptions};
 use pumaga_core::error::check_vector;
 use pumaga_core::geometry::Scene;
 use pumaga_core::kinematics::{self, Data};
+use pumaga_core::validity::{ValidityChecker, ValidityData, DEFAULT_MARGIN};
 use pumaga_core::{Error, Model, Result};
 use serde::{Deserialize, Serialize};
 
@@ -144,6 +145,58 @@ impl PlanningProblem {
     /// Number of joints.
     pub fn dof(&self) -> usize {
         self.model.dof()
+    }
+
+    /// The joint position ranges, (min, max) per joint.
+    pub fn joint_ranges(&self) -> Vec<(f64, f64)> {
+        self.model
+            .joints
+            .iter()
+            .map(|j| (j.limits.min, j.limits.max))
+            .collect()
+    }
+
+    /// The fast validity checker of this problem for search ([`ValidityChecker`]): the
+    /// robot among the obstacles, its self-collision pairs when the problem checks them,
+    /// with [`DEFAULT_MARGIN`]; when the start or the goal is closer than that to an
+    /// obstacle, half their clearance (the checker must accept both). Errors: start or goal
+    /// within 2 µm of a collision (too close for a margin above the verification's
+    /// tolerance).
+    pub fn validity_checker(&self) -> Result<ValidityChecker> {
+        let stripped;
+        let model = if self.self_collision {
+            &self.model
+        } else {
+            let mut m = self.model.clone();
+            m.self_collision_pairs.clear();
+            stripped = m;
+            &stripped
+        };
+        let checker = ValidityChecker::new(model, &self.scene, DEFAULT_MARGIN)?;
+        let mut data = ValidityData::new(&checker);
+        if checker.config_valid(&mut data, &self.start)
+            && checker.config_valid(&mut data, &self.goal)
+        {
+            return Ok(checker);
+        }
+        let mut d = Data::new(&self.model);
+        let mut least = f64::INFINITY;
+        for q in [&self.start, &self.goal] {
+            kinematics::forward_unchecked(&self.model, &mut d, q);
+            least = least.min(collision::clearance(&self.model, &d, &self.scene).distance);
+            if self.self_collision {
+                least = least.min(collision::self_clearance(&self.model, &d).distance);
+            }
+        }
+        let margin = 0.5 * least;
+        if !(margin > 2.0 * MotionOptions::default().tolerance) {
+            return Err(Error::invalid(
+                "start",
+                format!("clearance {least:.2e} m"),
+                "start or goal is too close to a collision to search from",
+            ));
+        }
+        ValidityChecker::new(model, &self.scene, margin)
     }
 
     /// Checks that `q` (named `field` in errors) has the right length, finite values, lies

@@ -34,6 +34,10 @@ pub struct Metrics {
     pub te_over_ttopp: Option<f64>,
     /// Number of configurations in the returned sequence.
     pub n_configs: usize,
+    /// Seconds from the start of the plan to its first feasible path (planners with a
+    /// sampling front end).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_first: Option<f64>,
 }
 
 /// What was checked before the result was returned.

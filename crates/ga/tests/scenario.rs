@@ -725,3 +725,76 @@ fn readme_example_parses() {
         assert!((x - y).abs() < 1e-3, "{:?}", s.problem.goal);
     }
 }
+
+#[test]
+fn urdf_with_srdf_and_exact_cylinders() {
+    let ur5 = |extra: &str| {
+        parse(&format!(
+            r#"
+name = "ur5"
+units = {{ angle = "deg", length = "m" }}
+[robot]
+urdf = "../robots/urdf/ur5_primitives.urdf"
+base_link = "base_link"
+tip_link = "tool0"
+{extra}
+[start]
+q = [-45.0, -60.0, 100.0, -130.0, -90.0, 0.0]
+[goal]
+q = [45.0, -60.0, 100.0, -130.0, -90.0, 0.0]
+[[obstacles]]
+type = "cylinder"
+a = [0.5, 0.0, -0.1]
+b = [0.5, 0.0, 0.6]
+radius = 0.05
+"#
+        ))
+    };
+    let plain = ur5("").unwrap();
+    let s = ur5("srdf = \"../robots/urdf/ur5_primitives.srdf\"").unwrap();
+    let m = &s.problem.model;
+    assert!(plain.problem.model.self_collision_pairs.is_empty());
+    assert!(!m.self_collision_pairs.is_empty());
+    // No pair the SRDF disables is checked.
+    for &(i, j) in &m.self_collision_pairs {
+        let (a, b) = (&m.segment_links[i], &m.segment_links[j]);
+        assert_ne!(a, b);
+        let adjacent = [
+            ("base_link", "shoulder_link"),
+            ("shoulder_link", "upper_arm_link"),
+            ("upper_arm_link", "forearm_link"),
+            ("forearm_link", "wrist_1_link"),
+            ("wrist_1_link", "wrist_2_link"),
+            ("wrist_2_link", "wrist_3_link"),
+        ];
+        assert!(
+            !adjacent.contains(&(a.as_str(), b.as_str()))
+                && !adjacent.contains(&(b.as_str(), a.as_str())),
+            "{a} {b}"
+        );
+    }
+    match &s.problem.scene.obstacles()[0] {
+        Obstacle::Cylinder(c) => {
+            assert!((c.radius - 0.05).abs() < 1e-15);
+            assert!((c.length - 0.7).abs() < 1e-12);
+        }
+        o => panic!("{o:?}"),
+    }
+    // A missing SRDF names the key and the file; an SRDF without a URDF is refused.
+    let e = ur5("srdf = \"no_such.srdf\"").unwrap_err().to_string();
+    assert!(e.contains("no_such.srdf"), "{e}");
+    let e = parse(&BASE.replace(
+        "builtin = \"puma560\"",
+        "builtin = \"puma560\"\nsrdf = \"x.srdf\"",
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("robot.srdf"), "{e}");
+    // A cylinder whose end faces coincide is an error naming the key.
+    let e = parse(&format!(
+        "{BASE}\n[[obstacles]]\ntype = \"cylinder\"\na = [0, 0, 1]\nb = [0, 0, 1]\nradius = 0.1\n"
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("obstacles[1].b"), "{e}");
+}

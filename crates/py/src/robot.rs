@@ -115,22 +115,28 @@ impl Robot {
     }
 
     /// Imports the serial chain `base_link` → `tip_link` of a URDF file (defaults: the root
-    /// link and the single leaf). `skip_meshes=True` ignores mesh collision geometry.
+    /// link and the single leaf). `srdf=` a MoveIt SRDF whose `disable_collisions` decide the
+    /// self-collision pairs. `skip_meshes=True` ignores mesh collision geometry.
     #[staticmethod]
-    #[pyo3(signature = (path, base_link=None, tip_link=None, skip_meshes=false))]
+    #[pyo3(signature = (path, base_link=None, tip_link=None, skip_meshes=false, srdf=None))]
     fn from_urdf(
         path: PathBuf,
         base_link: Option<String>,
         tip_link: Option<String>,
         skip_meshes: bool,
+        srdf: Option<PathBuf>,
     ) -> PyResult<Self> {
         guard(|| {
             let opts = UrdfOptions {
                 skip_meshes,
                 ..UrdfOptions::default()
             };
-            let m = urdf::load_urdf(&path, base_link.as_deref(), tip_link.as_deref(), &opts)
-                .map_err(to_py_err)?;
+            let (base, tip) = (base_link.as_deref(), tip_link.as_deref());
+            let m = match &srdf {
+                None => urdf::load_urdf(&path, base, tip, &opts),
+                Some(s) => urdf::load_urdf_with_srdf(&path, s, base, tip, &opts),
+            }
+            .map_err(to_py_err)?;
             Robot::new(m).map_err(to_py_err)
         })
     }

@@ -306,6 +306,7 @@ impl Scenario {
         // These name their fields `trajectory.*` and `search.*` themselves.
         p.trajectory.validate().map_err(at("planner."))?;
         p.search.validate().map_err(at("planner."))?;
+        p.rrt.validate().map_err(at("planner.rrt."))?;
         Ok(p)
     }
 }

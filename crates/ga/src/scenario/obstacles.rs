@@ -17,6 +17,28 @@ pub(super) fn obstacle(key: &str, o: &ObstacleSpec, u: &Units) -> Result<Obstacl
             point(&k("center"), center, u)?,
             positive_length(&k("radius"), *radius, u)?,
         ),
+        ObstacleSpec::Cylinder { a, b, radius } => {
+            let (a, b) = (point(&k("a"), a, u)?, point(&k("b"), b, u)?);
+            let axis = b - a;
+            let length = axis.norm();
+            if !(length > 0.0) {
+                return Err(Error::Parse {
+                    file: String::new(),
+                    message: format!(
+                        "{key} (cylinder): {} = {} equals {}: the end faces must differ",
+                        k("b"),
+                        fmt_point(&b),
+                        k("a")
+                    ),
+                });
+            }
+            Obstacle::cylinder(
+                pumaga_core::nalgebra::center(&a, &b),
+                axis / length,
+                positive_length(&k("radius"), *radius, u)?,
+                length,
+            )
+        }
         ObstacleSpec::Cylisphere { a, b, radius } => Obstacle::capsule(
             point(&k("a"), a, u)?,
             point(&k("b"), b, u)?,
@@ -111,6 +133,10 @@ pub(super) fn obstacle(key: &str, o: &ObstacleSpec, u: &Units) -> Result<Obstacl
     })
 }
 
+fn fmt_point(p: &pumaga_core::nalgebra::Point3<f64>) -> String {
+    format!("[{}, {}, {}]", p.x, p.y, p.z)
+}
+
 /// The scenario key of a field named by the geometry constructors (`plate.p2`,
 /// `plate.corners[1]`, `capsule.radius`, ...): `obstacles[i].points[1]`,
 /// `obstacles[i].corners[1]`, ...
@@ -129,6 +155,7 @@ impl ObstacleSpec {
     fn kind(&self) -> &'static str {
         match self {
             ObstacleSpec::Sphere { .. } => "sphere",
+            ObstacleSpec::Cylinder { .. } => "cylinder",
             ObstacleSpec::Cylisphere { .. } => "cylisphere",
             ObstacleSpec::Plate { .. } => "plate",
             ObstacleSpec::Box { .. } => "box",

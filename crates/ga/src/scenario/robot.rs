@@ -21,6 +21,7 @@ pub(super) fn load_robot(r: &RobotSpec, base_dir: &Path) -> Result<Model> {
         for (k, present) in [
             ("robot.base_link", r.base_link.is_some()),
             ("robot.tip_link", r.tip_link.is_some()),
+            ("robot.srdf", r.srdf.is_some()),
             ("robot.skip_meshes", r.skip_meshes.is_some()),
         ] {
             if present {
@@ -57,11 +58,15 @@ pub(super) fn load_robot(r: &RobotSpec, base_dir: &Path) -> Result<Model> {
             skip_meshes: r.skip_meshes.unwrap_or(false),
             ..UrdfOptions::default()
         };
-        pumaga_core::urdf::load_urdf(&p, r.base_link.as_deref(), r.tip_link.as_deref(), &opts)
-            .map_err(|e| Error::Parse {
-                file: String::new(),
-                message: format!("robot.urdf = {f:?}: {e}"),
-            })?
+        let (base, tip) = (r.base_link.as_deref(), r.tip_link.as_deref());
+        match &r.srdf {
+            None => pumaga_core::urdf::load_urdf(&p, base, tip, &opts),
+            Some(s) => pumaga_core::urdf::load_urdf_with_srdf(&p, resolve(s), base, tip, &opts),
+        }
+        .map_err(|e| Error::Parse {
+            file: String::new(),
+            message: format!("robot.urdf = {f:?}: {e}"),
+        })?
     };
     let mut model = model;
     if r.self_collision == Some(false) {

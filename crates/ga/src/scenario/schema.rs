@@ -38,6 +38,7 @@ pub(super) struct RobotSpec {
     pub(super) urdf: Option<String>,
     pub(super) base_link: Option<String>,
     pub(super) tip_link: Option<String>,
+    pub(super) srdf: Option<String>,
     pub(super) skip_meshes: Option<bool>,
     pub(super) self_collision: Option<bool>,
 }
@@ -56,6 +57,12 @@ pub(super) struct ConfigSpec {
 pub(super) enum ObstacleSpec {
     Sphere {
         center: Vec<f64>,
+        radius: f64,
+    },
+    /// An exact cylinder (flat caps) between the centres `a` and `b` of its end faces.
+    Cylinder {
+        a: Vec<f64>,
+        b: Vec<f64>,
         radius: f64,
     },
     #[serde(alias = "capsule")]

@@ -1,0 +1,198 @@
+//! MotionBenchMaker problems (VAMP's export, read in place from the data directory of
+//! `pumaga_core::mbm::data_dir`) planned with RRT-Connect on the spherized robot: one JSON
+//! line per problem on stdout (solved, seconds to the first path, to the shortened path and
+//! for the final verification, joint-space length before and after shortening), read by
+//! `benches/mbm.py`.
+//!
+//! Usage: cargo run --release -p pumaga-bench --bin mbm -- ROBOT [--budget S] [--threads N]
+//!        [--seed K] [--per-set N] [--sets a,b]
+//! ROBOT is `panda` or `ur5`. Problems whose start or goal VAMP itself finds invalid are
+//! skipped, as in VAMP's own benchmark; the cylinders are capsules, as VAMP checks them.
+
+use pumaga_core::mbm::{data_dir, load_mbm, CylinderModel};
+use pumaga_core::urdf::{load_urdf, load_urdf_with_srdf, UrdfOptions};
+use pumaga_ga::control::RunControl;
+use pumaga_ga::result::verify_path;
+use pumaga_ga::rrt::{joint_length, search, RrtParams};
+use pumaga_ga::{Limits, PlanningProblem};
+use std::process::ExitCode;
+use std::time::Instant;
+
+struct Args {
+    robot: String,
+    budget: f64,
+    threads: usize,
+    seed: u64,
+    per_set: usize,
+    sets: Option<Vec<String>>,
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut a = Args {
+        robot: String::new(),
+        budget: 1.0,
+        threads: 1,
+        seed: 0,
+        per_set: usize::MAX,
+        sets: None,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value"));
+        match arg.as_str() {
+            "--budget" => {
+                a.budget = value("--budget")?
+                    .parse()
+                    .map_err(|e| format!("--budget: {e}"))?
+            }
+            "--threads" => {
+                a.threads = value("--threads")?
+                    .parse()
+                    .map_err(|e| format!("--threads: {e}"))?
+            }
+            "--seed" => {
+                a.seed = value("--seed")?
+                    .parse()
+                    .map_err(|e| format!("--seed: {e}"))?
+            }
+            "--per-set" => {
+                a.per_set = value("--per-set")?
+                    .parse()
+                    .map_err(|e| format!("--per-set: {e}"))?
+            }
+            "--sets" => a.sets = Some(value("--sets")?.split(',').map(String::from).collect()),
+            r if !r.starts_with('-') && a.robot.is_empty() => a.robot = r.to_string(),
+            other => return Err(format!("unknown argument `{other}`")),
+        }
+    }
+    if a.robot != "panda" && a.robot != "ur5" {
+        return Err("give the robot: panda or ur5".into());
+    }
+    Ok(a)
+}
+
+fn run(a: &Args) -> Result<(), String> {
+    let dir = data_dir().ok_or("no MotionBenchMaker data: set PUMAGA_MBM_DIR")?;
+    let robots = dir.join("robots");
+    let urdf = robots.join(format!("{}_spherized.urdf", a.robot));
+    let model = if a.robot == "panda" {
+        load_urdf_with_srdf(
+            urdf,
+            robots.join("panda.srdf"),
+            None,
+            None,
+            &UrdfOptions::default(),
+        )
+        .map_err(|e| e.to_string())?
+    } else {
+        // ur5.srdf disables no pair of the force-torque sensor link, which overlaps
+        // wrist_2_link in every configuration: VAMP's list of checked link pairs is used.
+        let mut m =
+            load_urdf(urdf, None, None, &UrdfOptions::default()).map_err(|e| e.to_string())?;
+        let text = std::fs::read_to_string(robots.join("selfpairs_ur5.json"))
+            .map_err(|e| format!("selfpairs_ur5.json: {e}"))?;
+        let pairs: Vec<(String, String)> =
+            serde_json::from_str(&text).map_err(|e| format!("selfpairs_ur5.json: {e}"))?;
+        let links = &m.segment_links;
+        let n = m.segments.len();
+        m.self_collision_pairs = (0..n)
+            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| {
+                pairs.contains(&(links[i].clone(), links[j].clone()))
+                    || pairs.contains(&(links[j].clone(), links[i].clone()))
+            })
+            .collect();
+        m
+    };
+    let file = load_mbm(dir.join(format!("mbm_{}.json", a.robot))).map_err(|e| e.to_string())?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let params = RrtParams::default();
+    for (set, problems) in &file.problems {
+        if a.sets.as_ref().is_some_and(|s| !s.contains(set)) {
+            continue;
+        }
+        for p in problems
+            .iter()
+            .filter(|p| p.vamp_valid != Some(false))
+            .take(a.per_set)
+        {
+            let scene = p.scene(CylinderModel::Capsule).map_err(|e| e.to_string())?;
+            let line = match PlanningProblem::new(
+                model.clone(),
+                scene,
+                p.start.clone(),
+                p.goals[0].clone(),
+                Limits::default(),
+            ) {
+                Err(e) => format!(
+                    r#"{{"set":"{set}","index":{},"usable":false,"reason":{:?}}}"#,
+                    p.index,
+                    e.to_string()
+                ),
+                Ok(problem) => pool.install(|| {
+                    let t0 = Instant::now();
+                    let control = RunControl::seed(a.seed)
+                        .with_time_budget(a.budget)
+                        .expect("positive budget");
+                    let checker = match problem.validity_checker() {
+                        Ok(c) => c,
+                        Err(e) => {
+                            return format!(
+                                r#"{{"set":"{set}","index":{},"usable":false,"reason":{:?}}}"#,
+                                p.index,
+                                e.to_string()
+                            )
+                        }
+                    };
+                    let report = search(
+                        &checker,
+                        &problem.joint_ranges(),
+                        &problem.start,
+                        &problem.goal,
+                        &params,
+                        &control,
+                    );
+                    let t_plan = t0.elapsed().as_secs_f64();
+                    match report {
+                        Ok(r) if r.best.is_some() => {
+                            let best = r.best.unwrap();
+                            let t1 = Instant::now();
+                            let ok = verify_path(&problem, &best.q)
+                                .map(|(v, _)| v.passed())
+                                .unwrap_or(false);
+                            let t_verify = t1.elapsed().as_secs_f64();
+                            format!(
+                                r#"{{"set":"{set}","index":{},"usable":true,"solved":{ok},"t_first":{},"t_plan":{t_plan},"t_verify":{t_verify},"raw_length":{},"length":{},"waypoints":{},"samples":{}}}"#,
+                                p.index,
+                                r.t_first.unwrap_or(t_plan),
+                                joint_length(&best.raw),
+                                joint_length(&best.q),
+                                best.q.len(),
+                                r.samples
+                            )
+                        }
+                        _ => format!(
+                            r#"{{"set":"{set}","index":{},"usable":true,"solved":false,"t_plan":{t_plan}}}"#,
+                            p.index
+                        ),
+                    }
+                }),
+            };
+            println!("{line}");
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match parse_args().and_then(|a| run(&a)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("mbm: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
