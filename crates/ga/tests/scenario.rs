@@ -732,6 +732,7 @@ fn urdf_with_srdf_and_exact_cylinders() {
         parse(&format!(
             r#"
 name = "ur5"
+method = "path"
 units = {{ angle = "deg", length = "m" }}
 [robot]
 urdf = "../robots/urdf/ur5_primitives.urdf"
