@@ -576,3 +576,20 @@ def test_time_optimal_topp_on_example1_line():
     np.testing.assert_allclose(s["q"][-1], goal, atol=1e-9)
     ga = pumaga.time_optimal(knots, robot=robot, method="spline-ga")
     assert ga.metrics["t_e"] >= r.metrics["t_e"] * (1 - 1e-3)
+
+
+def test_rrt_connect_any_start_and_goal():
+    robot = pumaga.Robot.puma560()
+    start = np.radians([59.09, -145.38, 13.03, 1.13, 31.68, 0.0])
+    goal = np.radians([-34.65, -169.14, 58.56, 0.0, 15.78, 0.0])
+    scene = pumaga.Scene(spheres=[[-0.85, -0.40, 0.50, 0.15]])
+    r = pumaga.plan(robot, start, goal, scene, method="rrt_connect", seed=3, rrt={"attempts": 3})
+    assert r.solved and r.method == "rrt_connect"
+    assert r.verification["collision_free"]
+    assert np.allclose(r.q[0], start) and np.allclose(r.q[-1], goal)
+    assert 0.0 <= r.metrics["t_first"] <= r.metrics["t_c"]
+    again = pumaga.plan(robot, start, goal, scene, method="rrt_connect", seed=3, rrt={"attempts": 3},
+                        threads=1)
+    assert np.array_equal(r.q, again.q)
+    with pytest.raises(ValueError, match="rrt.attempts"):
+        pumaga.plan(robot, start, goal, scene, method="rrt_connect", rrt={"attempts": 0})

@@ -1,5 +1,6 @@
 """A URDF robot (UR5 with primitive collision shapes) against numpy FK read from the XML."""
 
+import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -124,3 +125,14 @@ def test_mesh_urdf_needs_skip_meshes(repo):
         pumaga.Robot.from_urdf(path, tip_link="tool0")
     r = pumaga.Robot.from_urdf(path, tip_link="tool0", skip_meshes=True)
     assert r.dof == 6
+
+
+def test_ur5_srdf_pairs(repo):
+    plain = pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0")
+    srdf = pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0",
+                                  srdf=repo / "robots/urdf/ur5_primitives.srdf")
+    q = np.radians([0.0, -90.0, 170.0, 0.0, 0.0, 0.0])   # the wrist folded onto the upper arm
+    assert plain.self_clearance(q) == math.inf           # a URDF alone has no pairs
+    assert math.isfinite(srdf.self_clearance(q))         # its SRDF leaves the far pairs on
+    with pytest.raises(Exception, match="no_such.srdf"):
+        pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0", srdf=repo / "no_such.srdf")

@@ -157,6 +157,7 @@ pub(crate) fn planner_params(table: toml::Table) -> PyResult<PlannerParams> {
     };
     p.path.validate().map_err(|e| in_table("path", e))?;
     p.timing.resolved().map_err(|e| in_table("timing", e))?;
+    p.rrt.validate().map_err(|e| in_table("rrt", e))?;
     Ok(p)
 }
 

@@ -171,6 +171,7 @@ impl PlanResultPy {
         d.set_item("d_s", if ko { None } else { finite(m.d_s) })?;
         d.set_item("d_e", if ko { None } else { finite(m.d_e) })?;
         d.set_item("t_c", m.t_c)?;
+        d.set_item("t_first", m.t_first)?;
         d.set_item("t_e", m.t_e)?;
         d.set_item(
             "min_clearance",
