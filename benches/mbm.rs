@@ -5,7 +5,7 @@
 //! `benches/mbm.py`.
 //!
 //! Usage: cargo run --release -p pumaga-bench --bin mbm -- ROBOT [--budget S] [--threads N]
-//!        [--seed K] [--per-set N] [--sets a,b]
+//!        [--seed K] [--per-set N] [--sets a,b] [--attempts N] [--shortcut-trials N]
 //! ROBOT is `panda` or `ur5`. Problems whose start or goal VAMP itself finds invalid are
 //! skipped, as in VAMP's own benchmark; the cylinders are capsules, as VAMP checks them.
 
@@ -25,6 +25,7 @@ struct Args {
     seed: u64,
     per_set: usize,
     sets: Option<Vec<String>>,
+    rrt: RrtParams,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -35,6 +36,7 @@ fn parse_args() -> Result<Args, String> {
         seed: 0,
         per_set: usize::MAX,
         sets: None,
+        rrt: RrtParams::default(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -59,6 +61,16 @@ fn parse_args() -> Result<Args, String> {
                 a.per_set = value("--per-set")?
                     .parse()
                     .map_err(|e| format!("--per-set: {e}"))?
+            }
+            "--attempts" => {
+                a.rrt.attempts = value("--attempts")?
+                    .parse()
+                    .map_err(|e| format!("--attempts: {e}"))?
+            }
+            "--shortcut-trials" => {
+                a.rrt.shortcut_trials = value("--shortcut-trials")?
+                    .parse()
+                    .map_err(|e| format!("--shortcut-trials: {e}"))?
             }
             "--sets" => a.sets = Some(value("--sets")?.split(',').map(String::from).collect()),
             r if !r.starts_with('-') && a.robot.is_empty() => a.robot = r.to_string(),
@@ -109,7 +121,7 @@ fn run(a: &Args) -> Result<(), String> {
         .num_threads(a.threads)
         .build()
         .map_err(|e| e.to_string())?;
-    let params = RrtParams::default();
+    let params = a.rrt;
     for (set, problems) in &file.problems {
         if a.sets.as_ref().is_some_and(|s| !s.contains(set)) {
             continue;

@@ -764,6 +764,27 @@ fn obstacle_wireframe(o: &Obstacle, strokes: &mut Vec<Stroke>, fills: &mut Vec<F
                 });
             }
         }
+        Obstacle::Cylinder(cyl) => {
+            // Rings along the axis (the end faces bold) and eight generators.
+            let (a, b) = cyl.ends();
+            let d = b - a;
+            let (u, v) = perpendiculars(&cyl.axis);
+            for k in 0..=4 {
+                let c = a + d * (k as f64 / 4.0);
+                strokes.push(Stroke {
+                    pts: arc(&c, &u, &v, cyl.radius, 0.0, TAU, 40),
+                    style: if k == 0 || k == 4 { bold } else { style },
+                });
+            }
+            for k in 0..8 {
+                let t = TAU * k as f64 / 8.0;
+                let dir = t.cos() * u + t.sin() * v;
+                strokes.push(Stroke {
+                    pts: vec![a + cyl.radius * dir, b + cyl.radius * dir],
+                    style,
+                });
+            }
+        }
         Obstacle::Capsule(cap) => {
             let d = cap.b - cap.a;
             let len = d.norm();

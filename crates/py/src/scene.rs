@@ -245,6 +245,13 @@ pub fn obstacle_dict<'py>(py: Python<'py>, o: &Obstacle) -> PyResult<Bound<'py, 
             d.set_item("b", array1(py, c.b.coords.as_slice()))?;
             d.set_item("radius", c.radius)?;
         }
+        Obstacle::Cylinder(c) => {
+            let (a, b) = c.ends();
+            d.set_item("type", "cylinder")?;
+            d.set_item("a", array1(py, a.coords.as_slice()))?;
+            d.set_item("b", array1(py, b.coords.as_slice()))?;
+            d.set_item("radius", c.radius)?;
+        }
         Obstacle::Plate(p) => {
             d.set_item("type", "plate")?;
             d.set_item("corners", pts(&p.corners()))?;
@@ -444,6 +451,7 @@ impl Scene {
             let k = match o {
                 Obstacle::Sphere(_) => "spheres",
                 Obstacle::Capsule(_) => "capsules",
+                Obstacle::Cylinder(_) => "cylinders",
                 Obstacle::Plate(_) => "plates",
                 Obstacle::Box(_) => "boxes",
                 Obstacle::Mesh(_) => "meshes",
