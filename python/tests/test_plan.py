@@ -406,7 +406,7 @@ def test_progress_exception_stops_the_run(e1):
 def test_progress_true_prints_to_stderr(e1, capsys):
     pumaga.plan(e1, progress=True)
     err = capsys.readouterr().err
-    assert re.search(r"pumaga: generation +0 +best \d", err)
+    assert re.search(r"pumaga: path +generation +0 +best \d", err)
 
 
 def test_gil_released_while_planning(e1):
@@ -447,7 +447,7 @@ def test_ctrl_c_raises_keyboard_interrupt(repo, tmp_path):
     )
     try:
         line = proc.stderr.readline()  # the first progress line: the GA is running
-        assert "pumaga: generation" in line, line
+        assert re.match(r"pumaga: \w+ +generation", line), line
         time.sleep(0.3)
         t0 = time.perf_counter()
         proc.send_signal(signal.SIGINT)

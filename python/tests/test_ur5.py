@@ -114,9 +114,14 @@ def test_ur5_dynamics_consistent(ur5):
     np.testing.assert_allclose(tau - bias, m @ qdd, atol=1e-10)
 
 
-def test_ur5_default_tip_needs_choice(repo):
-    with pytest.raises(ValueError, match="tip"):
-        pumaga.Robot.from_urdf(repo / URDF)
+def test_ur5_default_tip_is_the_last_moving_link(repo, ur5):
+    # Several leaves (ee_link, tool0) hang off wrist_3_link by fixed joints: the tip defaults
+    # to wrist_3_link, 0.0823 m (the UR5's d6) before tool0.
+    r = pumaga.Robot.from_urdf(repo / URDF)
+    assert r.dof == 6
+    for q in (np.zeros(6), np.radians([10, -80, 70, -30, 40, 50])):
+        d = ur5.fk(q)[:3, 3] - r.fk(q)[:3, 3]
+        assert abs(np.linalg.norm(d) - 0.0823) < 1e-9
 
 
 def test_mesh_urdf_needs_skip_meshes(repo):

@@ -320,7 +320,8 @@ impl PlanResultPy {
         };
         let mut s = format!(
             "Result(method={:?}, {status}, n_configs={}",
-            r.method, m.n_configs
+            r.method.name(),
+            m.n_configs
         );
         if !self.kinematic_only() && m.n_configs > 0 {
             s += &format!(", d_s={:.4} m", m.d_s);
