@@ -34,7 +34,7 @@ VAMP = {
 
 
 def run(robot, args):
-    cmd = [str(BIN), robot, "--budget", str(args.budget), "--threads", str(args.threads)]
+    cmd = [args.bin, robot, "--budget", str(args.budget), "--threads", str(args.threads)]
     if args.per_set:
         cmd += ["--per-set", str(args.per_set)]
     p = subprocess.run(cmd, capture_output=True, text=True)
@@ -53,6 +53,7 @@ def main():
     ap.add_argument("--budget", type=float, default=1.0, help="seconds per problem")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--per-set", type=int, default=0, help="first N problems of each set")
+    ap.add_argument("--bin", default=str(BIN), help="the mbm binary")
     ap.add_argument("--no-readme", action="store_true")
     args = ap.parse_args()
     rows = []

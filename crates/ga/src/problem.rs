@@ -189,7 +189,7 @@ impl PlanningProblem {
             }
         }
         let margin = 0.5 * least;
-        if !(margin > 2.0 * MotionOptions::default().tolerance) {
+        if margin.is_nan() || margin <= 2.0 * MotionOptions::default().tolerance {
             return Err(Error::invalid(
                 "start",
                 format!("clearance {least:.2e} m"),

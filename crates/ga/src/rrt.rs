@@ -319,7 +319,7 @@ pub fn shorten(
         }
         let seg: Vec<f64> = path.windows(2).map(|w| dist(&w[0], &w[1])).collect();
         let total: f64 = seg.iter().sum();
-        if !(total > 0.0) {
+        if total.is_nan() || total <= 0.0 {
             break;
         }
         let locate = |s: f64| -> (usize, f64) {

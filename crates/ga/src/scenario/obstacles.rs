@@ -21,7 +21,7 @@ pub(super) fn obstacle(key: &str, o: &ObstacleSpec, u: &Units) -> Result<Obstacl
             let (a, b) = (point(&k("a"), a, u)?, point(&k("b"), b, u)?);
             let axis = b - a;
             let length = axis.norm();
-            if !(length > 0.0) {
+            if length.is_nan() || length <= 0.0 {
                 return Err(Error::Parse {
                     file: String::new(),
                     message: format!(
