@@ -38,6 +38,39 @@ pub fn forward(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// One joint of the chain (eq. 2.1 of the Modified-DH convention, general origins): the frame
+/// `(rot, pos)` of the previous link moves to the next one, through the joint's fixed origin
+/// `(o_rot, o_trans)` and its value `v` (a rotation about, or a translation along, local z).
+#[inline(always)]
+pub(crate) fn joint_step(
+    rot: &mut Matrix3<f64>,
+    pos: &mut Vector3<f64>,
+    o_rot: &Matrix3<f64>,
+    o_trans: &Vector3<f64>,
+    kind: JointKind,
+    v: f64,
+) {
+    *pos += *rot * o_trans;
+    let r = *rot * o_rot;
+    match kind {
+        JointKind::Revolute => {
+            // r · RotZ(v): only the first two columns mix.
+            let (s, c) = v.sin_cos();
+            let c0 = r.column(0).into_owned();
+            let c1 = r.column(1).into_owned();
+            *rot = Matrix3::from_columns(&[
+                c0 * c + c1 * s,
+                c1 * c - c0 * s,
+                r.column(2).into_owned(),
+            ]);
+        }
+        JointKind::Prismatic => {
+            *rot = r;
+            *pos += rot.column(2) * v;
+        }
+    }
+}
+
 /// Forward kinematics: world frames of every link (the product of the eq. 2.1 transforms),
 /// every named point (eq. 2.4) and the tool pose. `q.len()` must equal the model's dof.
 #[inline]
@@ -47,27 +80,14 @@ pub fn forward_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     let mut pos: Vector3<f64> = model.base.translation.vector;
     data.frames[0] = model.base;
     for (i, joint) in model.joints.iter().enumerate() {
-        let v = q[i] + joint.offset;
-        let o_rot = joint.origin.rotation.matrix();
-        pos += rot * joint.origin.translation.vector;
-        let r = rot * o_rot;
-        match joint.kind {
-            JointKind::Revolute => {
-                // r · RotZ(v): only the first two columns mix.
-                let (s, c) = v.sin_cos();
-                let c0 = r.column(0).into_owned();
-                let c1 = r.column(1).into_owned();
-                rot = Matrix3::from_columns(&[
-                    c0 * c + c1 * s,
-                    c1 * c - c0 * s,
-                    r.column(2).into_owned(),
-                ]);
-            }
-            JointKind::Prismatic => {
-                rot = r;
-                pos += rot.column(2) * v;
-            }
-        }
+        joint_step(
+            &mut rot,
+            &mut pos,
+            joint.origin.rotation.matrix(),
+            &joint.origin.translation.vector,
+            joint.kind,
+            q[i] + joint.offset,
+        );
         data.frames[i + 1] =
             Pose::from_parts(pos.into(), nalgebra::Rotation3::from_matrix_unchecked(rot));
     }

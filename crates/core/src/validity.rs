@@ -51,6 +51,7 @@ use crate::geometry::distance::point_cylinder_distance;
 use crate::geometry::{
     closest_on_segment, closest_segment_segment, Cylinder, Obstacle, Scene, SegmentQuery,
 };
+use crate::kinematics::joint_step;
 use crate::model::{JointKind, Model};
 use nalgebra::{Matrix3, Point3, Vector3};
 
@@ -763,31 +764,20 @@ impl ValidityChecker {
         data.q = q;
     }
 
-    /// World frames (the arithmetic of [`crate::kinematics::forward_unchecked`]).
+    /// World frames ([`crate::kinematics::joint_step`], as `forward_unchecked`).
     #[inline]
     fn forward(&self, data: &mut ValidityData, q: &[f64]) {
         let mut rot = self.base_rot;
         let mut pos = self.base_pos;
         for (i, joint) in self.joints.iter().enumerate() {
-            let v = q[i] + joint.offset;
-            pos += rot * joint.trans;
-            let r = rot * joint.rot;
-            match joint.kind {
-                JointKind::Revolute => {
-                    let (s, c) = v.sin_cos();
-                    let c0 = r.column(0).into_owned();
-                    let c1 = r.column(1).into_owned();
-                    rot = Matrix3::from_columns(&[
-                        c0 * c + c1 * s,
-                        c1 * c - c0 * s,
-                        r.column(2).into_owned(),
-                    ]);
-                }
-                JointKind::Prismatic => {
-                    rot = r;
-                    pos += rot.column(2) * v;
-                }
-            }
+            joint_step(
+                &mut rot,
+                &mut pos,
+                &joint.rot,
+                &joint.trans,
+                joint.kind,
+                q[i] + joint.offset,
+            );
             data.rot[i + 1] = rot;
             data.pos[i + 1] = pos;
         }
