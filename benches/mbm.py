@@ -3,8 +3,11 @@
 ../shared/external/mbm or $PUMAGA_MBM_DIR) planned with pumaga's RRT-Connect on the
 spherized Panda and UR5, one thread, a 1 s budget per problem: problems solved (path found
 and verified by the conservative motion check), median seconds to the first path, to the
-shortened path, and with the final verification, and the median joint-space length, beside
-VAMP's RRT-Connect figures on the same problems.
+shortened path, and with the final verification, the median joint-space length, and the
+minimum-time trajectory along the shortened path (TOPP-RA through pumaga's timing under the
+URDF velocity limits and the acceleration limits stated in benches/mbm.rs, verified): its
+t_e and the whole planning time, path and trajectory; beside VAMP's RRT-Connect figures on
+the same problems. A table per set gives medians and 95th percentiles.
 
 Usage: cargo build --release -p pumaga-bench --bin mbm
        python3 benches/mbm.py [--budget S] [--threads N] [--per-set N] [--no-readme]
@@ -43,9 +46,22 @@ def run(robot, args):
     return [json.loads(line) for line in p.stdout.splitlines() if line.strip()]
 
 
-def med_ms(rows, key):
-    v = [r[key] for r in rows if key in r]
-    return f"{1e3 * statistics.median(v):.3f}" if v else "-"
+def quantile(v, q):
+    v = sorted(v)
+    return v[min(len(v) - 1, int(q * len(v)))] if v else float("nan")
+
+
+def med_ms(rows, key, q=None):
+    v = [r[key] for r in rows if r.get(key) is not None]
+    if not v:
+        return "-"
+    m = f"{1e3 * statistics.median(v):.1f}"
+    return m if q is None else f"{m} / {1e3 * quantile(v, q):.1f}"
+
+
+def with_totals(rows):
+    return [dict(r, t_total=r["t_plan"] + r["t_verify"],
+                 t_all=r["t_plan"] + r["t_verify"] + r.get("t_time", 0.0)) for r in rows]
 
 
 def main():
@@ -63,26 +79,27 @@ def main():
         rows.append(line)
 
     out("| robot | problems | usable | solved | first path ms | shortened ms | with verification ms "
-        "| length rad (raw) | VAMP solved | VAMP plan ms | VAMP total ms | VAMP length rad |")
-    out("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        "| length rad (raw) | timed | t_e s | path + trajectory ms | VAMP solved | VAMP plan ms "
+        "| VAMP total ms | VAMP length rad |")
+    out("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     per_set = {}
     for robot in ("panda", "ur5"):
         res = run(robot, args)
         usable = [r for r in res if r["usable"]]
         solved = [r for r in usable if r["solved"]]
-        total = [dict(r, t_total=r["t_plan"] + r["t_verify"]) for r in solved]
+        total = with_totals(solved)
+        timed = [r for r in total if r.get("timed")]
         length = statistics.median(r["length"] for r in solved) if solved else float("nan")
         raw = statistics.median(r["raw_length"] for r in solved) if solved else float("nan")
         v = VAMP[robot]
         out(f"| {robot} | {len(res)} | {len(usable)} | {len(solved)} ({100 * len(solved) / max(1, len(usable)):.1f} %) "
             f"| {med_ms(solved, 't_first')} | {med_ms(solved, 't_plan')} | {med_ms(total, 't_total')} "
-            f"| {length:.2f} ({raw:.2f}) | {v['solved']} | {v['plan_ms']:.3f} | {v['total_ms']:.3f} "
+            f"| {length:.2f} ({raw:.2f}) | {len(timed)} "
+            f"| {statistics.median(r['t_e'] for r in timed) if timed else float('nan'):.2f} "
+            f"| {med_ms(timed, 't_all')} | {v['solved']} | {v['plan_ms']:.3f} | {v['total_ms']:.3f} "
             f"| {v['length']:.2f} |")
         for r in res:
-            s = per_set.setdefault((robot, r["set"]), [0, 0, 0])
-            s[0] += 1
-            s[1] += r["usable"]
-            s[2] += r.get("solved", False)
+            per_set.setdefault((robot, r["set"]), []).append(r)
         for r in usable:
             if not r["solved"]:
                 print(f"not solved: {robot} {r['set']} {r['index']}", file=sys.stderr)
@@ -90,10 +107,20 @@ def main():
             if not r["usable"]:
                 print(f"not usable: {robot} {r['set']} {r['index']}: {r['reason']}", file=sys.stderr)
     out()
-    out("| robot | set | problems | usable | solved |")
-    out("|---|---|---|---|---|")
-    for (robot, s), (n, u, k) in sorted(per_set.items()):
-        out(f"| {robot} | {s} | {n} | {u} | {k} |")
+    out("Per set: medians / 95th percentiles over the solved problems (times in ms).")
+    out()
+    out("| robot | set | problems | usable | solved | first path | shortened | with verification "
+        "| length rad | timed | t_e s | path + trajectory |")
+    out("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for (robot, s), res in sorted(per_set.items()):
+        usable = [r for r in res if r["usable"]]
+        solved = with_totals([r for r in usable if r["solved"]])
+        timed = [r for r in solved if r.get("timed")]
+        med = lambda rows, k: statistics.median(r[k] for r in rows) if rows else float("nan")
+        out(f"| {robot} | {s} | {len(res)} | {len(usable)} | {len(solved)} "
+            f"| {med_ms(solved, 't_first', 0.95)} | {med_ms(solved, 't_plan', 0.95)} "
+            f"| {med_ms(solved, 't_total', 0.95)} | {med(solved, 'length'):.2f} | {len(timed)} "
+            f"| {med(timed, 't_e'):.2f} | {med_ms(timed, 't_all', 0.95)} |")
     if not args.no_readme:
         write_section("mbm", "cargo build --release -p pumaga-bench --bin mbm && "
                       + command_line(__file__),

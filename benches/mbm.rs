@@ -1,8 +1,12 @@
 //! MotionBenchMaker problems (VAMP's export, read in place from the data directory of
 //! `pumaga_core::mbm::data_dir`) planned with RRT-Connect on the spherized robot: one JSON
 //! line per problem on stdout (solved, seconds to the first path, to the shortened path and
-//! for the final verification, joint-space length before and after shortening), read by
-//! `benches/mbm.py`.
+//! for the final verification, joint-space length before and after shortening; the
+//! minimum-time trajectory along the shortened path: TOPP-RA through the library's timing,
+//! verified, its t_e and the seconds it took), read by `benches/mbm.py`.
+//!
+//! Timing limits: the URDF's velocity limits and the acceleration limits [`ACCELERATION`]
+//! (Panda: Franka's datasheet; UR5: none published, 5 rad/s² assumed).
 //!
 //! Usage: cargo run --release -p pumaga-bench --bin mbm -- ROBOT [--budget S] [--threads N]
 //!        [--seed K] [--per-set N] [--sets a,b] [--attempts N] [--shortcut-trials N]
@@ -12,11 +16,19 @@
 use pumaga_core::mbm::{data_dir, load_mbm, CylinderModel};
 use pumaga_core::urdf::{load_urdf, load_urdf_with_srdf, UrdfOptions};
 use pumaga_ga::control::RunControl;
+use pumaga_ga::indirect::subdivide_path;
 use pumaga_ga::result::verify_path;
 use pumaga_ga::rrt::{joint_length, search, RrtParams};
+use pumaga_ga::timing::{time_path, Interpolation, TimeOptimizerParams};
 use pumaga_ga::{Limits, PlanningProblem};
 use std::process::ExitCode;
 use std::time::Instant;
+
+/// Acceleration limits of the timing, rad/s² (see the module documentation).
+const ACCELERATION: [(&str, &[f64]); 2] = [
+    ("panda", &[15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]),
+    ("ur5", &[5.0; 6]),
+];
 
 struct Args {
     robot: String,
@@ -116,6 +128,18 @@ fn run(a: &Args) -> Result<(), String> {
             .collect();
         m
     };
+    let limits = Limits {
+        velocity: Limits::from_model(&model).velocity,
+        acceleration: ACCELERATION
+            .iter()
+            .find(|(r, _)| *r == a.robot)
+            .map(|(_, v)| v.to_vec()),
+        ..Limits::default()
+    };
+    let timing = TimeOptimizerParams {
+        interpolation: Interpolation::Topp,
+        ..TimeOptimizerParams::default()
+    };
     let file = load_mbm(dir.join(format!("mbm_{}.json", a.robot))).map_err(|e| e.to_string())?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
@@ -137,7 +161,7 @@ fn run(a: &Args) -> Result<(), String> {
                 scene,
                 p.start.clone(),
                 p.goals[0].clone(),
-                Limits::default(),
+                limits.clone(),
             ) {
                 Err(e) => format!(
                     r#"{{"set":"{set}","index":{},"usable":false,"reason":{:?}}}"#,
@@ -176,8 +200,17 @@ fn run(a: &Args) -> Result<(), String> {
                                 .map(|(v, _)| v.passed())
                                 .unwrap_or(false);
                             let t_verify = t1.elapsed().as_secs_f64();
+                            let t2 = Instant::now();
+                            let timed = subdivide_path(&best.q, timing.knot_spacing)
+                                .and_then(|k| time_path(&problem, &k, &timing, &control));
+                            let t_time = t2.elapsed().as_secs_f64();
+                            let (timed_ok, t_e) = match &timed {
+                                Ok(r) if r.solved => (true, r.metrics.t_e.unwrap_or(f64::NAN)),
+                                _ => (false, f64::NAN),
+                            };
+                            let t_e = if t_e.is_finite() { t_e.to_string() } else { "null".into() };
                             format!(
-                                r#"{{"set":"{set}","index":{},"usable":true,"solved":{ok},"t_first":{},"t_plan":{t_plan},"t_verify":{t_verify},"raw_length":{},"length":{},"waypoints":{},"samples":{}}}"#,
+                                r#"{{"set":"{set}","index":{},"usable":true,"solved":{ok},"t_first":{},"t_plan":{t_plan},"t_verify":{t_verify},"timed":{timed_ok},"t_e":{t_e},"t_time":{t_time},"raw_length":{},"length":{},"waypoints":{},"samples":{}}}"#,
                                 p.index,
                                 r.t_first.unwrap_or(t_plan),
                                 joint_length(&best.raw),

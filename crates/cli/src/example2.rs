@@ -4,7 +4,10 @@
 //! fixed seed: for the built-in Puma 560, each problem has a start and a goal configuration
 //! clear of its obstacles by at least [`MIN_END_CLEARANCE`], one to three obstacles (spheres,
 //! cylispheres, plates) of which the first sits on the arm at the joint-space midpoint, and a
-//! joint-space straight line from start to goal that collides (so that planning is needed).
+//! joint-space straight line from start to goal that collides (so that planning is needed),
+//! and proved feasible: a problem is kept only once RRT-Connect ([`pumaga_ga::rrt`], default
+//! parameters, seed 0, no time budget, so the proof does not depend on the machine) has found
+//! a verified path.
 
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::geometry::{Obstacle, Scene};
@@ -12,7 +15,8 @@ use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::{Point3, Vector3};
 use pumaga_core::robots::puma560;
 use pumaga_core::Result;
-use pumaga_ga::{Limits, PlanningProblem};
+use pumaga_ga::rrt::{plan_rrt_connect, RrtParams};
+use pumaga_ga::{Limits, PlanningProblem, RunControl};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -146,6 +150,7 @@ pub fn example2(seed: u64, count: usize) -> Result<Vec<GeneratedProblem>> {
             }
             let limits = Limits::from_model(&model);
             match PlanningProblem::new(model.clone(), scene, start, goal, limits) {
+                Ok(problem) if !feasible(&problem)? => rejected += 1,
                 Ok(problem) => {
                     out.push(GeneratedProblem {
                         name: format!("example2_{:02}", out.len() + 1),
@@ -159,4 +164,11 @@ pub fn example2(seed: u64, count: usize) -> Result<Vec<GeneratedProblem>> {
         }
     }
     Ok(out)
+}
+
+/// True when RRT-Connect proves `problem` feasible (a verified path; see the module
+/// documentation).
+fn feasible(problem: &PlanningProblem) -> Result<bool> {
+    let r = plan_rrt_connect(problem, &RrtParams::default(), &RunControl::seed(0))?;
+    Ok(r.solved)
 }

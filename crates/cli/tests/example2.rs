@@ -1,4 +1,5 @@
-//! The generated Example 2 problems: deterministic, start and goal clear, straight line blocked.
+//! The generated Example 2 problems: deterministic, start and goal clear, straight line
+//! blocked, certified feasible.
 // Index loops over joints and segment pairs, as the math writes them.
 #![allow(clippy::needless_range_loop)]
 
@@ -58,5 +59,19 @@ fn generated_problems_are_deterministic_clear_at_the_ends_and_blocked_in_between
                 .min(collision::self_clearance(&p.model, &d).distance);
         }
         assert!(min_c < 0.01, "{}: straight line clearance {min_c}", g.name);
+        // Certified feasible: RRT-Connect's proof is reproduced here.
+        let r = pumaga_ga::plan(
+            p,
+            pumaga_ga::Method::RrtConnect,
+            &pumaga_ga::PlannerParams::default(),
+            None,
+            &pumaga_ga::RunControl::seed(0),
+        )
+        .unwrap();
+        assert!(
+            r.solved && r.verification.passed(),
+            "{}: not certified",
+            g.name
+        );
     }
 }

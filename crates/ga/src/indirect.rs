@@ -163,6 +163,18 @@ pub fn plan_indirect(
 ) -> Result<PlanResult> {
     let t0 = Instant::now();
     let path = crate::path::plan_path(problem, path_params, control)?;
+    time_planned_path(problem, path, timing_params, control, t0)
+}
+
+/// The timing half of [`plan_indirect`]: `path` (a path result) decimated, re-spread and
+/// timed; an unsolved path is returned as it is. `t_c` counts from `t0`.
+pub(crate) fn time_planned_path(
+    problem: &PlanningProblem,
+    path: PlanResult,
+    timing_params: &TimeOptimizerParams,
+    control: &RunControl,
+    t0: Instant,
+) -> Result<PlanResult> {
     if !path.solved {
         return Ok(PlanResult {
             method: Method::Indirect,

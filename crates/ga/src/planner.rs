@@ -3,16 +3,17 @@
 //! The `plan` binary and the Python module both dispatch through [`plan`].
 
 use crate::control::RunControl;
-use crate::indirect::plan_indirect;
-use crate::path::plan_path;
+use crate::indirect::{plan_indirect, time_planned_path};
+use crate::path::{front_end, plan_path};
 use crate::problem::PlanningProblem;
 use crate::result::PlanResult;
 use crate::sampling::Samples;
 use crate::search::{plan_search, SearchKind};
 use crate::timing::time_path;
 use crate::timing::ClampedSpline;
-use crate::trajectory::{plan_trajectory, CubicSequence};
+use crate::trajectory::{plan_trajectory_within, CubicSequence};
 use pumaga_core::{Model, Result};
+use std::time::{Duration, Instant};
 
 pub use crate::method::Method;
 
@@ -47,7 +48,7 @@ pub fn plan(
     match method {
         Method::Path => plan_path(problem, &params.path, control),
         Method::Indirect => plan_indirect(problem, &params.path, &params.timing, control),
-        Method::Trajectory => plan_trajectory(problem, &params.trajectory, &params.timing, control),
+        Method::Trajectory => trajectory_with_front_end(problem, params, control),
         Method::Timing => {
             let default = [problem.start.clone(), problem.goal.clone()];
             let knots = knots.unwrap_or(&default);
@@ -70,6 +71,53 @@ pub fn plan(
             )
         }
     }
+}
+
+/// The direct method of chapter 4 behind the joint-space front end of the path planner
+/// ([`PathParams::front_end`](crate::path::PathParams)): when the front end finds a path,
+/// the trajectory GA gets [`PathParams::grid_creation_budget`](crate::path::PathParams) to
+/// create its population on the grid, and if the grid cannot serve the problem, the front
+/// end's path is timed as the indirect method times its paths (the result says
+/// `indirect`).
+fn trajectory_with_front_end(
+    problem: &PlanningProblem,
+    params: &PlannerParams,
+    control: &RunControl,
+) -> Result<PlanResult> {
+    let t0 = Instant::now();
+    let direct = |creation_by| {
+        plan_trajectory_within(
+            problem,
+            &params.trajectory,
+            &params.timing,
+            control,
+            creation_by,
+        )
+        .map(|r| r.result)
+    };
+    if !params.path.front_end {
+        return direct(None);
+    }
+    problem.check_configuration("start", &problem.start)?;
+    problem.check_configuration("goal", &problem.goal)?;
+    let base = PlanResult {
+        method: Method::Path,
+        seed: control.seed,
+        threads: rayon::current_num_threads(),
+        ..PlanResult::default()
+    };
+    let Some(front) = front_end(problem, &params.path, control, base, t0)?.filter(|f| f.solved)
+    else {
+        return direct(None);
+    };
+    if !control.should_stop() {
+        let budget = Duration::from_secs_f64(params.path.grid_creation_budget);
+        let r = direct(Some(Instant::now() + budget))?;
+        if r.solved || r.interrupted {
+            return Ok(r);
+        }
+    }
+    time_planned_path(problem, front, &params.timing, control, t0)
 }
 
 /// Samples a timed result at `n ≥ 2` equally spaced times (t, q, q̇, q̈, τ, power); `None`

@@ -68,6 +68,8 @@ fn small_params() -> PathParams {
             ..GaParams::default()
         },
         refine_sweeps: 40,
+        // The grid GA of the thesis alone (the joint-space front end has tests of its own).
+        front_end: false,
         ..PathParams::default()
     }
 }

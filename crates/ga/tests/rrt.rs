@@ -263,3 +263,82 @@ fn motionbenchmaker_panda_problems() {
     assert!(total >= 15, "{total} problems usable");
     assert_eq!(solved, total);
 }
+
+/// The `path` method with its joint-space front end on the problems the thesis' grid
+/// cannot serve: solved and verified, and never longer than the front end alone (the grid
+/// GA's path is kept only when shorter).
+#[test]
+fn path_method_solves_random_puma_problems_through_its_front_end() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let with = |creation: f64| PlannerParams {
+        path: pumaga_ga::path::PathParams {
+            grid_creation_budget: creation,
+            ..Default::default()
+        },
+        ..PlannerParams::default()
+    };
+    let mut tried = 0;
+    while tried < 4 {
+        let Some(problem) = random_puma_problem(&mut rng) else {
+            continue;
+        };
+        tried += 1;
+        let run = |params: &PlannerParams| {
+            plan(&problem, Method::Path, params, None, &RunControl::seed(1)).unwrap()
+        };
+        let front_only = run(&with(1e-9));
+        assert_valid(&problem, &front_only);
+        let both = run(&with(1.0));
+        assert_valid(&problem, &both);
+        assert_eq!(both.method, Method::Path);
+        assert!(both.metrics.d_s <= front_only.metrics.d_s + 1e-12);
+        // Indirect times the same kind of path, and the direct method falls back to it when
+        // its grid cannot serve the problem.
+        let mut timed = problem.clone();
+        timed.limits = Limits::from_model(&timed.model);
+        for method in [Method::Indirect, Method::Trajectory] {
+            let r = plan(&timed, method, &with(1e-9), None, &RunControl::seed(1)).unwrap();
+            assert!(r.solved, "{method}: {:?}", r.reason);
+            assert!(r.verification.passed(), "{method}");
+            assert!(r.metrics.t_e.is_some_and(|t| t > 0.0), "{method}");
+            assert_eq!(r.q.first(), Some(&timed.start));
+            assert_eq!(r.q.last(), Some(&timed.goal));
+        }
+    }
+}
+
+#[test]
+fn path_front_end_same_result_on_any_thread_count() {
+    let s = load_scenario(repo("scenarios/thesis/example1_plate3.toml")).unwrap();
+    // No creation budget that a slow machine could hit: the result depends on the seed only.
+    let params = PlannerParams {
+        path: pumaga_ga::path::PathParams {
+            grid_creation_budget: 1e3,
+            ..Default::default()
+        },
+        ..PlannerParams::default()
+    };
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                plan(
+                    &s.problem,
+                    Method::Path,
+                    &params,
+                    None,
+                    &RunControl::seed(2),
+                )
+            })
+            .unwrap()
+    };
+    let a = on(1);
+    assert_valid(&s.problem, &a);
+    for t in [2, 4] {
+        let b = on(t);
+        assert_eq!(a.q, b.q, "{t} threads");
+        assert_eq!(a.history, b.history);
+    }
+}

@@ -284,7 +284,7 @@ pub struct IslandGa<'a, P: GaProblem> {
     cancel: Option<Arc<AtomicBool>>,
     progress: Option<ProgressFn<'a>>,
     deadline: Option<Instant>,
-    creation_deadline: bool,
+    creation_deadline: Option<Instant>,
 }
 
 /// A problem whose [`GaProblem::create`] fails once `deadline` has passed (so that the
@@ -348,7 +348,7 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
             cancel: None,
             progress: None,
             deadline: None,
-            creation_deadline: false,
+            creation_deadline: None,
         }
     }
 
@@ -361,7 +361,17 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
     /// best is a usable answer).
     pub fn deadline(mut self, at: Instant, creation: bool) -> Self {
         self.deadline = Some(at);
-        self.creation_deadline = creation;
+        if creation {
+            self = self.creation_deadline(at);
+        }
+        self
+    }
+
+    /// A deadline for the creations of the initial population only (the earlier one holds
+    /// when set twice): past it, creation fails, and a run with no individual fails with
+    /// [`Error::NoConvergence`].
+    pub fn creation_deadline(mut self, at: Instant) -> Self {
+        self.creation_deadline = Some(self.creation_deadline.map_or(at, |d| d.min(at)));
         self
     }
 
@@ -388,8 +398,8 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
     /// Runs to termination. Errors: invalid parameters, or an island that cannot create any
     /// individual.
     pub fn run(mut self) -> Result<GaResult<P::Genome>> {
-        match self.deadline {
-            Some(at) if self.creation_deadline => {
+        match self.creation_deadline {
+            Some(at) => {
                 let wrapped = CreationDeadline {
                     inner: self.problem,
                     deadline: at,
@@ -401,11 +411,11 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
                     cancel: self.cancel.take(),
                     progress: self.progress.take(),
                     deadline: self.deadline,
-                    creation_deadline: false,
+                    creation_deadline: None,
                 };
                 ga.run_inner()
             }
-            _ => self.run_inner(),
+            None => self.run_inner(),
         }
     }
 

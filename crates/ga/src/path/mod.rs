@@ -32,6 +32,7 @@
 //! the GA starts again, up to `workspace.max_extensions` times.
 
 mod genome;
+pub mod joint;
 mod operators;
 mod refine;
 mod relax;
@@ -51,7 +52,7 @@ use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::{Error, Result};
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Parameters of the path planner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -73,6 +74,15 @@ pub struct PathParams {
     pub refine: bool,
     /// Sweeps of the joint-space relaxation of the refinement.
     pub refine_sweeps: usize,
+    /// Run the joint-space front end ([`joint`]: RRT-Connect seeds, joint-space GA) before
+    /// the grid GA; the shorter verified path of the two is returned.
+    pub front_end: bool,
+    /// The front end's parameters.
+    pub joint: joint::JointParams,
+    /// Seconds the grid GA may take to create its initial population once the front end
+    /// has found a path (a grid that cannot serve the problem then gives up quickly); the
+    /// plan's budget bounds the rest.
+    pub grid_creation_budget: f64,
 }
 
 impl Default for PathParams {
@@ -95,6 +105,9 @@ impl Default for PathParams {
             deletion_probability: 0.2,
             refine: true,
             refine_sweeps: 300,
+            front_end: true,
+            joint: joint::JointParams::default(),
+            grid_creation_budget: 2.0,
         }
     }
 }
@@ -122,7 +135,14 @@ impl PathParams {
         if self.max_create_steps == 0 {
             return Err(Error::invalid("max_create_steps", 0, "must be positive"));
         }
-        Ok(())
+        if !(self.grid_creation_budget.is_finite() && self.grid_creation_budget > 0.0) {
+            return Err(Error::invalid(
+                "grid_creation_budget",
+                self.grid_creation_budget,
+                "must be a positive number of seconds",
+            ));
+        }
+        self.joint.validate()
     }
 }
 
@@ -169,12 +189,67 @@ fn plan_path_inner(
     params.validate()?;
     problem.check_configuration("start", &problem.start)?;
     problem.check_configuration("goal", &problem.goal)?;
-    let mut result = PlanResult {
+    let result = PlanResult {
         method: Method::Path,
         seed: control.seed,
         threads: rayon::current_num_threads(),
         ..PlanResult::default()
     };
+    let front = if params.front_end {
+        front_end(problem, params, control, result.clone(), t0)?
+    } else {
+        None
+    };
+    let Some(front) = front.filter(|f| f.solved || f.interrupted) else {
+        return plan_grid(problem, params, control, None, result, t0);
+    };
+    if front.interrupted || control.should_stop() {
+        return Ok(front);
+    }
+    let creation_by = Instant::now() + Duration::from_secs_f64(params.grid_creation_budget);
+    let grid = plan_grid(problem, params, control, Some(creation_by), result, t0)?;
+    let mut best = if grid.solved && grid.metrics.d_s <= front.metrics.d_s {
+        grid
+    } else {
+        front.clone()
+    };
+    best.metrics.t_first = front.metrics.t_first;
+    best.metrics.t_c = t0.elapsed().as_secs_f64();
+    Ok(best)
+}
+
+/// The joint-space front end: the GA of [`joint`] on RRT-Connect seeds, its best path
+/// verified; `None` when it found no path.
+pub(crate) fn front_end(
+    problem: &PlanningProblem,
+    params: &PathParams,
+    control: &RunControl,
+    mut result: PlanResult,
+    t0: Instant,
+) -> Result<Option<PlanResult>> {
+    let checker = problem.validity_checker()?;
+    // A stream of its own: the grid GA's draws stay those of the seed.
+    let seed = control.seed ^ 0x6A09_E667_F3BC_C908;
+    let Some(out) = joint::plan_joint(problem, &checker, &params.joint, control, seed, t0)? else {
+        return Ok(None);
+    };
+    result.history = out.history;
+    result.interrupted = out.interrupted;
+    let mut r = verified_path_result(problem, result, out.path, t0)?;
+    r.metrics.t_first = out.t_first;
+    Ok(Some(r))
+}
+
+/// The grid GA of §3.2 with its workspace extensions, the best path refined and verified;
+/// with `creation_by`, creations (and extensions) stop at that time.
+fn plan_grid(
+    problem: &PlanningProblem,
+    params: &PathParams,
+    control: &RunControl,
+    creation_by: Option<Instant>,
+    mut result: PlanResult,
+    t0: Instant,
+) -> Result<PlanResult> {
     let mut grid = initial_grid(problem, &params.workspace)?;
     let finish = |result: PlanResult, configs: Vec<Vec<f64>>| {
         verified_path_result(problem, result, configs, t0)
@@ -194,6 +269,10 @@ fn plan_path_inner(
     let mut last_reason = String::new();
     for ext in 0..=params.workspace.max_extensions {
         if ext > 0 {
+            if creation_by.is_some_and(|at| Instant::now() >= at) {
+                last_reason = "the grid GA's creation budget was exhausted".into();
+                break;
+            }
             if control.expired() {
                 last_reason = control.budget_reason();
                 break;
@@ -208,7 +287,11 @@ fn plan_path_inner(
             adj: &adj,
             params: *params,
         };
-        match control.island_ga(&pp, params.ga, "path", true).run() {
+        let mut ga = control.island_ga(&pp, params.ga, "path", true);
+        if let Some(at) = creation_by {
+            ga = ga.creation_deadline(at);
+        }
+        match ga.run() {
             Ok(r) if r.is_feasible() => {
                 result.history = r.history.clone();
                 result.interrupted = r.termination == Termination::Cancelled;

@@ -183,6 +183,18 @@ pub fn plan_trajectory_detailed(
     timing: &TimeOptimizerParams,
     control: &RunControl,
 ) -> Result<TrajectoryReport> {
+    plan_trajectory_within(problem, params, timing, control, None)
+}
+
+/// [`plan_trajectory_detailed`]; with `creation_by`, the GA's creations (and the workspace
+/// extensions) stop at that time, so that a grid that cannot serve the problem gives up.
+pub(crate) fn plan_trajectory_within(
+    problem: &PlanningProblem,
+    params: &TrajectoryParams,
+    timing: &TimeOptimizerParams,
+    control: &RunControl,
+    creation_by: Option<Instant>,
+) -> Result<TrajectoryReport> {
     let t0 = Instant::now();
     params.validate()?;
     let timing = timing.resolved()?;
@@ -224,6 +236,10 @@ pub fn plan_trajectory_detailed(
     } else {
         for ext in 0..=params.workspace.max_extensions {
             if ext > 0 {
+                if creation_by.is_some_and(|at| Instant::now() >= at) {
+                    last_reason = "the grid GA's creation budget was exhausted".into();
+                    break;
+                }
                 if control.expired() {
                     last_reason = control.budget_reason();
                     break;
@@ -238,7 +254,11 @@ pub fn plan_trajectory_detailed(
                 adj: &adj,
                 params: pp,
             };
-            match control.island_ga(&tp, params.ga, "trajectory", true).run() {
+            let mut ga = control.island_ga(&tp, params.ga, "trajectory", true);
+            if let Some(at) = creation_by {
+                ga = ga.creation_deadline(at);
+            }
+            match ga.run() {
                 Ok(r) if r.is_feasible() => {
                     report.ga_time = r.best_objective;
                     report.extensions = ext;
