@@ -1011,6 +1011,30 @@ fn time_budget_termination() {
     assert!(res.generations > 0);
 }
 
+/// A creation deadline bounds only the initial population: past it no individual can be
+/// created (the run fails with NoConvergence); before it, the run goes on to its generation
+/// limit, as without one.
+#[test]
+fn creation_deadline_bounds_only_the_initial_population() {
+    let params = sphere_params();
+    let problem = Sphere { dim: 6 };
+    let e = IslandGa::new(&problem, params)
+        .creation_deadline(Instant::now())
+        .run()
+        .err()
+        .expect("no individual can be created");
+    assert!(matches!(e, Error::NoConvergence { .. }), "{e}");
+    let later = IslandGa::new(&problem, params)
+        .seed(4)
+        .creation_deadline(Instant::now() + Duration::from_secs(3600))
+        .run()
+        .unwrap();
+    let free = IslandGa::new(&problem, params).seed(4).run().unwrap();
+    assert_eq!(later.termination, free.termination);
+    assert_eq!(later.generations, free.generations);
+    assert_eq!(later.best_objective, free.best_objective);
+}
+
 #[test]
 fn max_generations_with_uneven_epochs() {
     let params = GaParams {
