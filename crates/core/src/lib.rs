@@ -12,6 +12,7 @@
 pub mod collision;
 pub mod dynamics;
 pub mod error;
+pub mod fsio;
 pub mod geometry;
 pub mod ik;
 pub mod kinematics;

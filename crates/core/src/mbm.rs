@@ -173,10 +173,7 @@ pub fn parse_mbm(text: &str, file: &str) -> Result<MbmFile> {
 /// Reads an `mbm-json/1` file ([`parse_mbm`]).
 pub fn load_mbm(path: impl AsRef<Path>) -> Result<MbmFile> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = crate::fsio::read_input(path)?;
     parse_mbm(&text, &path.display().to_string())
 }
 

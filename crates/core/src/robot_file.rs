@@ -843,10 +843,7 @@ fn format_of(path: &Path) -> Result<Format> {
 pub fn load_robot_file(path: impl AsRef<Path>) -> Result<Model> {
     let path = path.as_ref();
     let format = format_of(path)?;
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = crate::fsio::read_input(path)?;
     let label = path.display().to_string();
     match format {
         Format::Toml => parse_robot_toml(&text, &label),
@@ -870,15 +867,13 @@ pub fn to_robot_json(model: &Model) -> Result<String> {
     })
 }
 
-/// Writes the model to `path`, TOML or JSON by its extension.
+/// Writes the model to `path`, TOML or JSON by its extension (atomically,
+/// [`crate::fsio::write_atomic`]).
 pub fn save_robot_file(model: &Model, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
     let text = match format_of(path)? {
         Format::Toml => to_robot_toml(model)?,
         Format::Json => to_robot_json(model)?,
     };
-    std::fs::write(path, text).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
+    crate::fsio::write_atomic_bytes(path, text.as_bytes())
 }

@@ -146,10 +146,7 @@ pub fn parse_srdf(text: &str, file: &str) -> Result<Srdf> {
 /// Reads and parses the SRDF file at `path` ([`parse_srdf`]).
 pub fn load_srdf(path: impl AsRef<Path>) -> Result<Srdf> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = crate::fsio::read_input(path)?;
     parse_srdf(&text, &path.display().to_string())
 }
 

@@ -155,33 +155,31 @@ impl Samples {
         )
     }
 
-    /// Writes `t, q1.., qd1.., qdd1.., tau1.., power1..` as CSV (SI units, radians).
+    /// Writes `t, q1.., qd1.., qdd1.., tau1.., power1..` as CSV (SI units, radians),
+    /// atomically ([`pumaga_core::fsio::write_atomic`]).
     pub fn write_csv(&self, path: &Path) -> Result<()> {
         self.validate()?;
-        let io = |e: std::io::Error| Error::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        };
         let n = self.q.first().map_or(0, Vec::len);
-        let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
-        let mut header = vec!["t".to_string()];
-        for name in ["q", "qd", "qdd", "tau", "power"] {
-            header.extend((1..=n).map(|i| format!("{name}{i}")));
-        }
-        writeln!(f, "{}", header.join(",")).map_err(io)?;
-        for k in 0..self.t.len() {
-            let mut row = vec![format!("{:.9}", self.t[k])];
-            for c in [
-                &self.q[k],
-                &self.qd[k],
-                &self.qdd[k],
-                &self.tau[k],
-                &self.power[k],
-            ] {
-                row.extend(c.iter().map(|v| format!("{v:.9e}")));
+        pumaga_core::fsio::write_atomic(path, |f| {
+            let mut header = vec!["t".to_string()];
+            for name in ["q", "qd", "qdd", "tau", "power"] {
+                header.extend((1..=n).map(|i| format!("{name}{i}")));
             }
-            writeln!(f, "{}", row.join(",")).map_err(io)?;
-        }
-        f.flush().map_err(io)
+            writeln!(f, "{}", header.join(","))?;
+            for k in 0..self.t.len() {
+                let mut row = vec![format!("{:.9}", self.t[k])];
+                for c in [
+                    &self.q[k],
+                    &self.qd[k],
+                    &self.qdd[k],
+                    &self.tau[k],
+                    &self.power[k],
+                ] {
+                    row.extend(c.iter().map(|v| format!("{v:.9e}")));
+                }
+                writeln!(f, "{}", row.join(","))?;
+            }
+            Ok(())
+        })
     }
 }

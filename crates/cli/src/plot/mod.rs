@@ -111,10 +111,14 @@ macro_rules! render {
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
             if svg {
-                let root = SVGBackend::new(path, $size).into_drawing_area();
-                root.fill(&WHITE)?;
-                $draw(&root)?;
-                root.present()?;
+                let mut text = String::new();
+                {
+                    let root = SVGBackend::with_string(&mut text, $size).into_drawing_area();
+                    root.fill(&WHITE)?;
+                    $draw(&root)?;
+                    root.present()?;
+                }
+                pumaga_core::fsio::write_atomic_bytes(path, text.as_bytes())?;
             } else {
                 // Drawn into a white buffer, then encoded by `write_png`.
                 let (w, h) = $size;
@@ -153,19 +157,17 @@ fn white_rgb((w, h): (u32, u32)) -> Vec<u8> {
     vec![255u8; w as usize * h as usize * 3]
 }
 
-/// Writes an 8-bit RGB image as PNG: fast deflate after the Paeth filter, which on plots
+/// Writes an 8-bit RGB image as PNG (atomically, [`pumaga_core::fsio::write_atomic`]): fast deflate after the Paeth filter, which on plots
 /// (flat areas, thin lines) gives files within a few per cent of the adaptive filter's (that
 /// tries all five filters on every row) in less time.
 fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> DrawResult {
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     use image::ImageEncoder;
-    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
-    PngEncoder::new_with_quality(file, CompressionType::Fast, FilterType::Paeth).write_image(
-        rgb,
-        w,
-        h,
-        image::ColorType::Rgb8,
-    )?;
+    pumaga_core::fsio::write_atomic(path, |file| {
+        PngEncoder::new_with_quality(file, CompressionType::Fast, FilterType::Paeth)
+            .write_image(rgb, w, h, image::ColorType::Rgb8)
+            .map_err(std::io::Error::other)
+    })?;
     Ok(())
 }
 
