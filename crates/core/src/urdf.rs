@@ -34,7 +34,8 @@
 //!   acceleration and jerk mean "no limit". A `continuous` joint, and a URDF 1.2 revolute
 //!   joint whose lower or upper limit is absent, gets ±[`UrdfOptions::continuous_range`]
 //!   (default 2π: two full turns of travel, so any orientation can be reached from any
-//!   other in either direction). A prismatic joint without finite limits is an error.
+//!   other in either direction). A prismatic joint without finite limits, and a revolute or
+//!   prismatic joint without a `<limit>` element, are errors.
 //! * **Collision** elements become the capsules of the robot model, each a [`Segment`]
 //!   between two [`NamedPoint`]s `<link>_c<k>_a` and `<link>_c<k>_b` (k = index of the
 //!   `<collision>` element in its URDF link), fixed to the link's model frame. Every capsule
@@ -112,10 +113,7 @@ pub fn load_urdf(
     options: &UrdfOptions,
 ) -> Result<Model> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = crate::fsio::read_input(path)?;
     parse_urdf(&text, base_link, tip_link, options).map_err(|e| match e {
         Error::Urdf { element, message } => Error::Urdf {
             element: format!("{}: {element}", path.display()),
@@ -137,15 +135,9 @@ pub fn load_urdf_with_srdf(
     options: &UrdfOptions,
 ) -> Result<Model> {
     let path = urdf.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = crate::fsio::read_input(path)?;
     let srdf_path = srdf.as_ref();
-    let srdf_text = std::fs::read_to_string(srdf_path).map_err(|e| Error::Io {
-        path: srdf_path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let srdf_text = crate::fsio::read_input(srdf_path)?;
     parse_urdf_with_srdf(
         &text,
         &srdf_text,
@@ -667,6 +659,21 @@ pub fn from_urdf_robot(
                 let ra = align_z_to(&(axis / norm));
                 let origin = acc * o * Pose::from_parts(Translation3::identity(), ra);
                 let lim = &j.limit;
+                let limited = !matches!(j.joint_type, urdf_rs::JointType::Continuous);
+                if limited && *lim == urdf_rs::JointLimit::default() {
+                    return Err(urdf_err(
+                        element,
+                        format!(
+                            "a {} joint needs a <limit> element (lower, upper, effort, \
+                             velocity); a joint without limits is type=\"continuous\"",
+                            if kind == JointKind::Revolute {
+                                "revolute"
+                            } else {
+                                "prismatic"
+                            }
+                        ),
+                    ));
+                }
                 let range = options.continuous_range;
                 let (min, max) = match (j.joint_type.clone(), kind) {
                     (urdf_rs::JointType::Continuous, _) => (-range, range),
