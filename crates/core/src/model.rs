@@ -254,6 +254,34 @@ impl Model {
                 .all(|(j, &v)| j.limits.contains(v))
     }
 
+    /// An upper bound on the distance from the base frame's origin of any point of the
+    /// robot's capsules in any configuration within the joint limits: the lengths of the
+    /// joint offsets summed along the chain (a prismatic joint adds its largest travel), plus
+    /// the point's offset in its frame and the capsule's radius. 0 without capsules.
+    pub fn reach(&self) -> f64 {
+        let mut to_frame = Vec::with_capacity(self.joints.len() + 1);
+        to_frame.push(0.0);
+        let mut sum = 0.0;
+        for j in &self.joints {
+            sum += j.origin.translation.vector.norm();
+            if j.kind == JointKind::Prismatic {
+                sum += (j.limits.min + j.offset)
+                    .abs()
+                    .max((j.limits.max + j.offset).abs());
+            }
+            to_frame.push(sum);
+        }
+        let point = |i: usize| {
+            self.points.get(i).map_or(f64::INFINITY, |p| {
+                to_frame.get(p.frame).copied().unwrap_or(f64::INFINITY) + p.local.norm()
+            })
+        };
+        self.segments
+            .iter()
+            .map(|s| point(s.a).max(point(s.b)) + s.radius)
+            .fold(0.0, f64::max)
+    }
+
     /// Checks every field; the error names the offending field and value.
     pub fn validate(&self) -> Result<()> {
         let n = self.dof();

@@ -5,6 +5,7 @@ use pumaga_core::collision::{self, MotionBound, MotionOptions};
 use pumaga_core::error::check_vector;
 use pumaga_core::geometry::Scene;
 use pumaga_core::kinematics::{self, Data};
+use pumaga_core::nalgebra::Point3;
 use pumaga_core::validity::{ValidityChecker, ValidityData, DEFAULT_MARGIN};
 use pumaga_core::{Error, Model, Result};
 use serde::{Deserialize, Serialize};
@@ -83,9 +84,15 @@ impl Limits {
     }
 }
 
+/// Obstacles farther than this beyond the robot's reach ([`Model::reach`]) are dropped from
+/// a problem's scene (metres).
+pub const REACH_MARGIN: f64 = 0.5;
+
 /// Robot, scene, start and goal configurations and limits. Built by [`PlanningProblem::new`],
 /// which validates everything: lengths, finite values, joint limits, and that start and goal
-/// are collision-free.
+/// are collision-free. Obstacles the robot cannot reach (more than [`REACH_MARGIN`] beyond
+/// [`Model::reach`] from its base) are dropped from the scene, so that they cost neither
+/// collision checks nor a finer workspace grid.
 #[derive(Debug, Clone)]
 pub struct PlanningProblem {
     pub model: Model,
@@ -128,7 +135,7 @@ impl PlanningProblem {
         limits.validate(n)?;
         let motion_bound = MotionBound::new(&model)?;
         let self_collision = self_collision && !model.self_collision_pairs.is_empty();
-        let p = PlanningProblem {
+        let mut p = PlanningProblem {
             model,
             scene,
             start,
@@ -139,6 +146,11 @@ impl PlanningProblem {
         };
         p.check_configuration("start", &p.start.clone())?;
         p.check_configuration("goal", &p.goal.clone())?;
+        let base = Point3::from(p.model.base.translation.vector);
+        let (reachable, dropped) = p.scene.within(&base, p.model.reach() + REACH_MARGIN);
+        if dropped > 0 {
+            p.scene = reachable;
+        }
         Ok(p)
     }
 

@@ -50,6 +50,25 @@ impl Scene {
         }
     }
 
+    /// The obstacles whose bounding sphere reaches into the ball of `radius` around
+    /// `center` (the others, in the order given, are dropped), and how many were dropped.
+    pub fn within(&self, center: &P3, radius: f64) -> (Scene, usize) {
+        let keep: Vec<usize> = (0..self.len())
+            .filter(|&k| {
+                let b = &self.bounds[k];
+                // NaN-safe: an obstacle is dropped only when it is certainly out of the ball.
+                !((b.center - center).norm() - b.radius > radius)
+            })
+            .collect();
+        let dropped = self.len() - keep.len();
+        let scene = Scene {
+            obstacles: keep.iter().map(|&k| self.obstacles[k].clone()).collect(),
+            bounds: keep.iter().map(|&k| self.bounds[k]).collect(),
+            lower: keep.iter().map(|&k| self.lower[k]).collect(),
+        };
+        (scene, dropped)
+    }
+
     /// The obstacles, in the order given.
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles
