@@ -922,7 +922,7 @@ fn cancellation_from_the_progress_callback() {
 fn cancellation_before_start_and_from_another_thread() {
     let flag = Arc::new(AtomicBool::new(true));
     let params = GaParams {
-        max_generations: u64::MAX,
+        max_generations: pumaga_ga::engine::MAX_GENERATIONS,
         ..sphere_params()
     };
     let res = IslandGa::new(&Sphere { dim: 6 }, params)
@@ -997,7 +997,7 @@ fn stall_termination() {
 #[test]
 fn time_budget_termination() {
     let params = GaParams {
-        max_generations: u64::MAX,
+        max_generations: pumaga_ga::engine::MAX_GENERATIONS,
         ..sphere_params()
     };
     let problem = Sphere { dim: 6 };
@@ -1419,7 +1419,7 @@ fn assert_consistent(res: &GaResult<Vec<f64>>, islands: usize) {
 fn deadlines_and_cancellation_end_the_run_on_any_pool() {
     let problem = Sphere { dim: 6 };
     let params = GaParams {
-        max_generations: u64::MAX,
+        max_generations: pumaga_ga::engine::MAX_GENERATIONS,
         ..sphere_params()
     };
     for threads in [1, 2, 4] {

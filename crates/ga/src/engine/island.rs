@@ -4,7 +4,7 @@
 
 use super::params::GaParams;
 use super::steady::{Individual, SteadyState};
-use super::{GaProblem, GaRng, Offspring};
+use super::{GaProblem, GaRng};
 use pumaga_core::{Error, Result};
 use rand::SeedableRng;
 use rayon::prelude::*;
@@ -67,15 +67,33 @@ impl<'p, P: GaProblem> IslandModel<'p, P> {
     /// Validates `params`, creates one scratch per island (in island order) and initialises
     /// the populations in parallel. Fails if an island cannot create any individual.
     pub fn new(problem: &'p P, params: &GaParams, seed: u64) -> Result<Self> {
+        Self::new_until(problem, params, seed, &|_| false)
+    }
+
+    /// As [`IslandModel::new`]; `stop(created)` ends an island's creations early
+    /// ([`SteadyState::initialise_until`]). Errors also: memory for the islands cannot be
+    /// allocated.
+    pub fn new_until(
+        problem: &'p P,
+        params: &GaParams,
+        seed: u64,
+        stop: &(dyn Fn(usize) -> bool + Sync),
+    ) -> Result<Self> {
         params.validate()?;
-        let mut islands: Vec<Island<P>> = (0..params.islands)
-            .map(|i| Island::new(problem, params, seed, i))
-            .collect();
+        let mut islands: Vec<Island<P>> = Vec::new();
+        islands.try_reserve(params.islands).map_err(|e| {
+            Error::invalid(
+                "islands",
+                params.islands,
+                format!("memory for the islands cannot be allocated: {e}"),
+            )
+        })?;
+        islands.extend((0..params.islands).map(|i| Island::new(problem, params, seed, i)));
         let outcomes: Vec<Result<()>> = islands
             .par_iter_mut()
             .map(|isl| {
                 isl.ga
-                    .initialise(problem, &mut isl.ws, params, &mut isl.rng)
+                    .initialise_until(problem, &mut isl.ws, params, &mut isl.rng, stop)
             })
             .collect();
         for (i, outcome) in outcomes.into_iter().enumerate() {
@@ -287,57 +305,6 @@ pub struct IslandGa<'a, P: GaProblem> {
     creation_deadline: bool,
 }
 
-/// A problem whose [`GaProblem::create`] fails once `deadline` has passed (so that the
-/// initialisation of a run whose wall-clock budget is used up ends at once); every other
-/// operator is the wrapped problem's.
-struct CreationDeadline<'a, P> {
-    inner: &'a P,
-    deadline: Instant,
-}
-
-impl<P: GaProblem> GaProblem for CreationDeadline<'_, P> {
-    type Genome = P::Genome;
-    type Scratch = P::Scratch;
-    fn scratch(&self) -> P::Scratch {
-        self.inner.scratch()
-    }
-    fn create(&self, ws: &mut P::Scratch, rng: &mut GaRng) -> Option<P::Genome> {
-        if Instant::now() >= self.deadline {
-            return None;
-        }
-        self.inner.create(ws, rng)
-    }
-    fn evaluate(&self, ws: &mut P::Scratch, g: &P::Genome) -> f64 {
-        self.inner.evaluate(ws, g)
-    }
-    fn crossover(
-        &self,
-        ws: &mut P::Scratch,
-        mom: &P::Genome,
-        dad: &P::Genome,
-        kid1: &mut P::Genome,
-        kid2: &mut P::Genome,
-        rng: &mut GaRng,
-    ) -> Offspring {
-        self.inner.crossover(ws, mom, dad, kid1, kid2, rng)
-    }
-    fn mutate(&self, ws: &mut P::Scratch, g: &mut P::Genome, rng: &mut GaRng) -> bool {
-        self.inner.mutate(ws, g, rng)
-    }
-    fn same(&self, a: &P::Genome, b: &P::Genome) -> bool {
-        self.inner.same(a, b)
-    }
-    fn local_refine(
-        &self,
-        ws: &mut P::Scratch,
-        g: &mut P::Genome,
-        objective: f64,
-        rng: &mut GaRng,
-    ) -> f64 {
-        self.inner.local_refine(ws, g, objective, rng)
-    }
-}
-
 impl<'a, P: GaProblem> IslandGa<'a, P> {
     /// A run of `problem` with `params` and seed 0.
     pub fn new(problem: &'a P, params: GaParams) -> Self {
@@ -354,11 +321,11 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
 
     /// A wall-clock deadline: no generation starts after it and the run ends with
     /// [`Termination::TimeBudget`] at the last epoch boundary that every island completed.
-    /// With `creation = true` the
-    /// initial population's creations also stop at the deadline (a run that then has no
-    /// individual fails with [`Error::NoConvergence`], as when no individual can be created);
-    /// with `false` the initial population is always completed (cheap problems whose initial
-    /// best is a usable answer).
+    /// The initial population's creations also stop at the deadline (the empty slots are
+    /// filled with copies): with `creation = true` at once (a run that then has no individual
+    /// fails with [`Error::NoConvergence`], as when no individual can be created), with
+    /// `false` once every island has one individual (cheap problems whose initial best is a
+    /// usable answer).
     pub fn deadline(mut self, at: Instant, creation: bool) -> Self {
         self.deadline = Some(at);
         self.creation_deadline = creation;
@@ -371,8 +338,9 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
         self
     }
 
-    /// A flag that stops the run when set (checked before every generation of every island,
-    /// at every epoch boundary and after every progress report). The run then ends at the last
+    /// A flag that stops the run when set (checked before every creation of the initial
+    /// population, as the deadline is, before every generation of every island, at every
+    /// epoch boundary and after every progress report). The run then ends at the last
     /// epoch boundary every island completed, or at the boundary just reported.
     pub fn cancel_flag(mut self, flag: Arc<AtomicBool>) -> Self {
         self.cancel = Some(flag);
@@ -386,37 +354,26 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
     }
 
     /// Runs to termination. Errors: invalid parameters, or an island that cannot create any
-    /// individual.
+    /// individual (also when cancellation, or a creation deadline, stops the creations before
+    /// any).
     pub fn run(mut self) -> Result<GaResult<P::Genome>> {
-        match self.deadline {
-            Some(at) if self.creation_deadline => {
-                let wrapped = CreationDeadline {
-                    inner: self.problem,
-                    deadline: at,
-                };
-                let mut ga = IslandGa {
-                    problem: &wrapped,
-                    params: self.params,
-                    seed: self.seed,
-                    cancel: self.cancel.take(),
-                    progress: self.progress.take(),
-                    deadline: self.deadline,
-                    creation_deadline: false,
-                };
-                ga.run_inner()
-            }
-            _ => self.run_inner(),
-        }
+        self.run_inner()
     }
 
     fn run_inner(&mut self) -> Result<GaResult<P::Genome>> {
         let start = Instant::now();
         let prm = self.params;
-        let mut model = IslandModel::new(self.problem, &prm, self.seed)?;
-        let k = model.num_islands();
         let deadline = self.deadline;
         let cancel = self.cancel.clone();
         let cancelled = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+        // Cancellation and the deadline stop the creations; without a creation deadline an
+        // island keeps at least one individual.
+        let keep = usize::from(!self.creation_deadline);
+        let stop = |created: usize| {
+            created >= keep && (cancelled() || deadline.is_some_and(|d| Instant::now() >= d))
+        };
+        let mut model = IslandModel::new_until(self.problem, &prm, self.seed, &stop)?;
+        let k = model.num_islands();
         let mut boundary = Boundary::new(&model);
         let mut island_best = vec![f64::INFINITY; k];
         let mut best_so_far = model.best().1.objective;

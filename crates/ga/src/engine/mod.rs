@@ -24,7 +24,9 @@ mod select;
 mod steady;
 
 pub use island::{run, GaResult, IslandGa, IslandModel, Progress, Termination};
-pub use params::{GaParams, Scaling, Selection};
+pub use params::{
+    GaParams, Scaling, Selection, MAX_ATTEMPTS, MAX_GENERATIONS, MAX_INDIVIDUALS, MAX_ISLANDS,
+};
 pub use select::Selector;
 pub use steady::{Individual, SteadyState};
 

@@ -104,6 +104,22 @@ impl Default for GaParams {
     }
 }
 
+/// Largest population over all islands (`population_size × islands`).
+pub const MAX_INDIVIDUALS: usize = 1_000_000;
+/// Largest number of islands.
+pub const MAX_ISLANDS: usize = 1024;
+/// Largest `max_generations` (the run keeps a best objective per island and generation).
+pub const MAX_GENERATIONS: u64 = 1_000_000;
+/// Largest `create_attempts` and `tournament_size`.
+pub const MAX_ATTEMPTS: usize = 1000;
+
+fn at_most(field: &str, v: u64, cap: u64) -> Result<()> {
+    if v > cap {
+        return Err(Error::invalid(field, v, format!("must be at most {cap}")));
+    }
+    Ok(())
+}
+
 fn probability(field: &str, p: f64) -> Result<()> {
     if (0.0..=1.0).contains(&p) {
         Ok(())
@@ -113,7 +129,10 @@ fn probability(field: &str, p: f64) -> Result<()> {
 }
 
 impl GaParams {
-    /// Checks every field; the error names the offending field and value.
+    /// Checks every field; the error names the offending field and value. Resource caps:
+    /// `population_size × islands ≤` [`MAX_INDIVIDUALS`], `islands ≤` [`MAX_ISLANDS`],
+    /// `max_generations ≤` [`MAX_GENERATIONS`], `create_attempts` and `tournament_size ≤`
+    /// [`MAX_ATTEMPTS`].
     pub fn validate(&self) -> Result<()> {
         if self.population_size == 0 {
             return Err(Error::invalid("population_size", 0, "must be at least 1"));
@@ -121,6 +140,28 @@ impl GaParams {
         if self.islands == 0 {
             return Err(Error::invalid("islands", 0, "must be at least 1"));
         }
+        at_most("islands", self.islands as u64, MAX_ISLANDS as u64)?;
+        if self.population_size > MAX_INDIVIDUALS / self.islands {
+            return Err(Error::invalid(
+                "population_size",
+                self.population_size,
+                format!(
+                    "population_size × islands = {} × {} must be at most {MAX_INDIVIDUALS}",
+                    self.population_size, self.islands
+                ),
+            ));
+        }
+        at_most("max_generations", self.max_generations, MAX_GENERATIONS)?;
+        at_most(
+            "create_attempts",
+            self.create_attempts as u64,
+            MAX_ATTEMPTS as u64,
+        )?;
+        at_most(
+            "tournament_size",
+            self.tournament_size as u64,
+            MAX_ATTEMPTS as u64,
+        )?;
         if self.replacement == 0 || self.replacement > self.population_size {
             return Err(Error::invalid(
                 "replacement",

@@ -160,6 +160,20 @@ impl<G: Clone> SteadyState<G> {
         params: &GaParams,
         rng: &mut GaRng,
     ) -> Result<()> {
+        self.initialise_until(problem, ws, params, rng, &|_| false)
+    }
+
+    /// As [`SteadyState::initialise`]; `stop(created)`, asked before every creation, ends
+    /// the creations early (the remaining slots are then filled with copies). Errors also:
+    /// memory for the population cannot be allocated.
+    pub fn initialise_until<P: GaProblem<Genome = G>>(
+        &mut self,
+        problem: &P,
+        ws: &mut P::Scratch,
+        params: &GaParams,
+        rng: &mut GaRng,
+        stop: &dyn Fn(usize) -> bool,
+    ) -> Result<()> {
         params.validate()?;
         self.params = *params;
         self.selector = Selector::new(params);
@@ -170,11 +184,23 @@ impl<G: Clone> SteadyState<G> {
         }
         self.kids.clear();
         let n = params.population_size;
-        self.pop.reserve(n + params.replacement + 2);
-        self.kids.reserve(params.replacement + 1);
+        let no_memory = |e: std::collections::TryReserveError| {
+            Error::invalid(
+                "population_size",
+                n,
+                format!("memory for the population cannot be allocated: {e}"),
+            )
+        };
+        self.pop
+            .try_reserve(n + params.replacement + 2)
+            .map_err(no_memory)?;
+        self.kids
+            .try_reserve(params.replacement + 1)
+            .map_err(no_memory)?;
+        // Appended in creation order, sorted once at the end (the order `insert` gives).
         let max_attempts = n.saturating_mul(params.create_attempts);
         let mut attempts = 0usize;
-        while self.pop.len() < n && attempts < max_attempts {
+        while self.pop.len() < n && attempts < max_attempts && !stop(self.pop.len()) {
             attempts += 1;
             let Some(g) = problem.create(ws, rng) else {
                 continue;
@@ -184,7 +210,7 @@ impl<G: Clone> SteadyState<G> {
                 continue;
             }
             let objective = self.evaluate(problem, ws, &g);
-            self.insert(Individual {
+            self.pop.push(Individual {
                 genome: g,
                 objective,
             });
@@ -197,15 +223,24 @@ impl<G: Clone> SteadyState<G> {
                 ),
             });
         }
-        let mut i = 0;
-        while self.pop.len() < n {
-            let copy = Individual {
-                genome: take_copy(&mut self.spare, &self.pop[i % created].genome),
-                objective: self.pop[i % created].objective,
-            };
-            self.insert(copy);
-            i += 1;
+        // `insert` puts an individual before the equal ones: the newest first on ties.
+        self.pop.reverse();
+        self.pop.sort_by(|a, b| {
+            a.objective
+                .partial_cmp(&b.objective)
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        // The missing slots: copies of the best, in front (where `insert` puts them).
+        let mut copies = Vec::new();
+        copies.try_reserve(n - created).map_err(no_memory)?;
+        for _ in created..n {
+            copies.push(Individual {
+                genome: take_copy(&mut self.spare, &self.pop[0].genome),
+                objective: self.pop[0].objective,
+            });
         }
+        self.pop.splice(0..0, copies);
+        self.best_changes += 1;
         Ok(())
     }
 
