@@ -125,6 +125,15 @@ impl RunControl {
         )
     }
 
+    /// Why a run stopped early: "cancelled", or [`RunControl::budget_reason`].
+    pub fn stop_reason(&self) -> String {
+        if self.cancelled() {
+            "cancelled".into()
+        } else {
+            self.budget_reason()
+        }
+    }
+
     /// Reports `p` to the progress sink, if any.
     pub fn report(&self, p: &Progress) {
         if let Some(f) = &self.progress {

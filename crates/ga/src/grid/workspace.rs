@@ -187,7 +187,7 @@ impl Grid {
         let total = self.dims.iter().map(|&x| x as f64).product::<f64>();
         if total > max_points as f64 || total > u32::MAX as f64 {
             return Err(Error::invalid(
-                "workspace",
+                "workspace.max_points",
                 format!("{:?} cells", self.dims),
                 format!("more than max_points = {max_points} grid points: increase the increment"),
             ));

@@ -194,8 +194,8 @@ fn plan_path_inner(
     let mut last_reason = String::new();
     for ext in 0..=params.workspace.max_extensions {
         if ext > 0 {
-            if control.expired() {
-                last_reason = control.budget_reason();
+            if control.should_stop() {
+                last_reason = control.stop_reason();
                 break;
             }
             grid = grid.extended(
@@ -227,8 +227,8 @@ fn plan_path_inner(
             Ok(_) => {
                 last_reason = "the GA produced no feasible path".into();
             }
-            Err(Error::NoConvergence { .. }) if control.expired() => {
-                last_reason = control.budget_reason();
+            Err(Error::NoConvergence { .. }) if control.should_stop() => {
+                last_reason = control.stop_reason();
                 break;
             }
             Err(Error::NoConvergence { .. }) => {
@@ -245,8 +245,9 @@ fn plan_path_inner(
             break;
         }
     }
-    result.reason = Some(if control.expired() {
-        control.budget_reason()
+    result.interrupted |= control.cancelled();
+    result.reason = Some(if control.should_stop() {
+        control.stop_reason()
     } else {
         format!(
             "{last_reason} after {} extension(s) of the workspace",

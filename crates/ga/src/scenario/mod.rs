@@ -52,6 +52,9 @@ use schema::{FileSpec, ObstacleSpec};
 use std::path::{Path, PathBuf};
 use units::{fmt_num, Units};
 
+/// Largest number of `[[obstacles]]` of a scenario.
+pub const MAX_OBSTACLES: usize = 100_000;
+
 /// A parsed and validated scenario, in SI units and radians.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -94,10 +97,7 @@ impl Scenario {
 /// URDFs) are resolved against the file's directory.
 pub fn load_scenario(path: impl AsRef<Path>) -> Result<Scenario> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = pumaga_core::fsio::read_input(path)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     parse_scenario(&text, &path.display().to_string(), base)
 }
@@ -131,6 +131,13 @@ fn build(spec: FileSpec, echo: toml::Table, file: &str, base_dir: &Path) -> Resu
     let method = Method::parse("method", &spec.method)?;
     let u = Units::from_spec(&spec.units)?;
     let model = load_robot(&spec.robot, base_dir)?;
+    if spec.obstacles.len() > MAX_OBSTACLES {
+        return Err(Error::invalid(
+            "obstacles",
+            format!("{} obstacles", spec.obstacles.len()),
+            format!("a scenario may have at most {MAX_OBSTACLES} obstacles"),
+        ));
+    }
     let mut scene = Vec::with_capacity(spec.obstacles.len());
     for (i, v) in spec.obstacles.iter().enumerate() {
         let key = format!("obstacles[{i}]");
@@ -176,6 +183,7 @@ fn build(spec: FileSpec, echo: toml::Table, file: &str, base_dir: &Path) -> Resu
                 .enumerate()
                 .map(|(i, q)| configuration(&format!("timing.knots[{i}]"), q, &model, &u))
                 .collect::<Result<Vec<_>>>()?;
+            crate::timing::check_knots_move("timing.knots", &knots)?;
             let intervals = match &t.intervals {
                 None => None,
                 Some(h) => {
@@ -308,6 +316,56 @@ impl Scenario {
         p.search.validate().map_err(at("planner."))?;
         p.rrt.validate().map_err(at("planner.rrt."))?;
         Ok(p)
+    }
+}
+
+impl Scenario {
+    /// An error of planning this scenario with `method` ([`crate::planner::plan`]), as an
+    /// [`Error::Parse`] naming the file and the scenario key of the field the planner named
+    /// (`workspace.max_points` → `planner.path.workspace.max_points`, `knots[2]` →
+    /// `timing.knots[2]`, ...). Errors that already name a file are returned unchanged.
+    pub fn locate(&self, method: Method, e: Error) -> Error {
+        let section = match method {
+            Method::Trajectory => "planner.trajectory.",
+            _ => "planner.path.",
+        };
+        let key = |field: &str| -> String {
+            let top = field.split(['.', '[']).next().unwrap_or_default();
+            match top {
+                "workspace" | "adjacency" => format!("{section}{field}"),
+                "timing" | "trajectory" | "search" | "rrt" => format!("planner.{field}"),
+                "knots" | "intervals" => format!("timing.{field}"),
+                _ => field.to_string(),
+            }
+        };
+        let message = match e {
+            Error::Parse { .. } | Error::Io { .. } => return e,
+            Error::InvalidInput {
+                field,
+                value,
+                reason,
+            } => Error::InvalidInput {
+                field: key(&field),
+                value,
+                reason,
+            }
+            .to_string(),
+            Error::WrongLength {
+                field,
+                expected,
+                got,
+            } => Error::WrongLength {
+                field: key(&field),
+                expected,
+                got,
+            }
+            .to_string(),
+            other => other.to_string(),
+        };
+        Error::Parse {
+            file: self.path.display().to_string(),
+            message,
+        }
     }
 }
 

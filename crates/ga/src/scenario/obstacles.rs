@@ -39,11 +39,22 @@ pub(super) fn obstacle(key: &str, o: &ObstacleSpec, u: &Units) -> Result<Obstacl
                 length,
             )
         }
-        ObstacleSpec::Cylisphere { a, b, radius } => Obstacle::capsule(
-            point(&k("a"), a, u)?,
-            point(&k("b"), b, u)?,
-            positive_length(&k("radius"), *radius, u)?,
-        ),
+        ObstacleSpec::Cylisphere { a, b, radius } => {
+            let (a, b) = (point(&k("a"), a, u)?, point(&k("b"), b, u)?);
+            if a == b {
+                return Err(Error::Parse {
+                    file: String::new(),
+                    message: format!(
+                        "{key} (cylisphere): {} = {} equals {}: a cylisphere needs two \
+                         different axis ends (for a ball use type = \"sphere\")",
+                        k("b"),
+                        fmt_point(&b),
+                        k("a")
+                    ),
+                });
+            }
+            Obstacle::capsule(a, b, positive_length(&k("radius"), *radius, u)?)
+        }
         ObstacleSpec::Plate {
             points: p3,
             corners,

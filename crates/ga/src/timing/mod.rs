@@ -46,7 +46,9 @@ pub use optimizer::{
 pub use robot::{
     topp_time, verify_topp, PathParameter, SplinePath, ToppOptions, ToppProfile, ToppTiming,
 };
-pub use sequence::{time_kinematic, time_path, timed_result, TOPP_VERIFY_PER_INTERVAL};
+pub use sequence::{
+    check_knots_move, time_kinematic, time_path, timed_result, TOPP_VERIFY_PER_INTERVAL,
+};
 pub use spline::{ClampedSpline, SegmentMaxima, SplineEnds};
 pub use topp::{Discretization, Infeasible, Parameterization, PathGrid, Row, Topp};
 pub use verification::{

@@ -138,6 +138,21 @@ fn topp_knots(
     }
 }
 
+/// Errors when every knot of `knots` is the first one (there is no motion to time); the
+/// error names `field`.
+pub fn check_knots_move(field: &str, knots: &[Vec<f64>]) -> Result<()> {
+    match knots.split_first() {
+        Some((first, rest)) if !rest.is_empty() && rest.iter().all(|q| q == first) => {
+            Err(Error::invalid(
+                field,
+                format!("{} equal configurations", knots.len()),
+                "the knots must not all be the same configuration (there is no motion to time)",
+            ))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Times `knots` by the chosen interpolation (no collision check yet).
 fn time_knots(
     problem: &PlanningProblem,
@@ -217,6 +232,7 @@ pub fn time_path(
     for (i, q) in configs.iter().enumerate() {
         problem.check_configuration(&format!("knots[{i}]"), q)?;
     }
+    check_knots_move("knots", configs)?;
     let mut knots = configs.to_vec();
     let mut round = 0;
     loop {
@@ -224,7 +240,7 @@ pub fn time_path(
         let (motion, colliding) = spline_collisions(problem, timed.spline())?;
         // Knot-count cap: the GA's cost grows with the square of the number of knots.
         let capped = knots.len() + colliding.len() > 4 * configs.len() + 16;
-        let expired = control.expired();
+        let expired = control.should_stop();
         if colliding.is_empty()
             || round >= params.knot_insertion_rounds
             || capped

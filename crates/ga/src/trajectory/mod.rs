@@ -224,8 +224,8 @@ pub fn plan_trajectory_detailed(
     } else {
         for ext in 0..=params.workspace.max_extensions {
             if ext > 0 {
-                if control.expired() {
-                    last_reason = control.budget_reason();
+                if control.should_stop() {
+                    last_reason = control.stop_reason();
                     break;
                 }
                 grid = grid.extended(
@@ -252,8 +252,8 @@ pub fn plan_trajectory_detailed(
                     break;
                 }
                 Ok(_) => last_reason = "the GA produced no feasible trajectory".into(),
-                Err(Error::NoConvergence { .. }) if control.expired() => {
-                    last_reason = control.budget_reason();
+                Err(Error::NoConvergence { .. }) if control.should_stop() => {
+                    last_reason = control.stop_reason();
                     break;
                 }
                 Err(Error::NoConvergence { .. }) => {
@@ -273,8 +273,8 @@ pub fn plan_trajectory_detailed(
     let Some((configs, history, interrupted)) = found else {
         let mut r = base;
         r.interrupted = control.cancelled();
-        r.reason = Some(if control.expired() {
-            control.budget_reason()
+        r.reason = Some(if control.should_stop() {
+            control.stop_reason()
         } else {
             format!(
                 "{last_reason} after {} extension(s) of the workspace",
