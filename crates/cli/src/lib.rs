@@ -4,7 +4,12 @@
 //! - [`plot`]: PNG/SVG plots of results (joint profiles, convergence, the 3-D scene).
 //! - [`example2`]: generated problems in the manner of the thesis' Example 2 (§3.5.1.2).
 //! - [`table41`]: the SQP-against-GA comparison of thesis Table 4.1 (§4.1.6).
+//! - [`output`], [`signals`], [`stdio`]: the output folder as a transaction, the stop
+//!   signals, standard output and error that never panic.
 
 pub mod example2;
+pub mod output;
 pub mod plot;
+pub mod signals;
+pub mod stdio;
 pub mod table41;

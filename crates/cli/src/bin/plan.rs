@@ -4,10 +4,16 @@
 //! Usage: `cargo run --release --bin plan -- <scenario.toml> [--method M] [--seed N]
 //! [--threads N] [--time-budget S] [--out DIR] [--quiet] [--json]`
 //!
-//! Exit codes: 0 solved, 2 bad input, 3 no solution, 130 interrupted.
+//! Exit codes: 0 solved, 2 bad input, 3 no solution, 128 + the signal's number when stopped
+//! by a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
+//!
+//! The output folder is a transaction ([`pumaga_cli::output`]): opened and locked before
+//! planning, the previous run's files removed, `result.json` written last.
 
 use clap::Parser;
-use pumaga_cli::plot;
+use pumaga_cli::output::{OutDir, RESULT};
+use pumaga_cli::signals::{self, Stop};
+use pumaga_cli::{errln, outln, plot};
 use pumaga_ga::planner::{plan, sample_result, Method};
 use pumaga_ga::sampling::Samples;
 use pumaga_ga::scenario::{load_scenario, Scenario};
@@ -15,17 +21,27 @@ use pumaga_ga::{PlanResult, RunControl};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 const EXIT_BAD_INPUT: u8 = 2;
 const EXIT_NO_SOLUTION: u8 = 3;
-const EXIT_INTERRUPTED: u8 = 130;
+
+/// `--threads` may be at most this many times the available parallelism.
+const THREADS_PER_CORE: usize = 4;
 
 /// Plan a collision-free path (and its timing) for a scenario file.
 #[derive(Parser, Debug)]
-#[command(name = "plan", version, about)]
+#[command(
+    name = "plan",
+    version,
+    about,
+    after_help = "Exit codes: 0 solved, 2 bad input, 3 no solution, 130 / 143 / 129 stopped by \
+SIGINT / SIGTERM / SIGHUP (the best verified result so far is written, marked interrupted; \
+a second signal ends the run at once). The output folder is locked while a plan writes it; \
+the previous run's files are removed first and result.json is written last."
+)]
 struct Cli {
     /// Scenario file (TOML, see scenarios/README.md).
     scenario: PathBuf,
@@ -36,7 +52,8 @@ struct Cli {
     /// Seed of every random stream; default: the scenario's `seed`.
     #[arg(long)]
     seed: Option<u64>,
-    /// Worker threads (rayon); default: all cores. The result does not depend on it.
+    /// Worker threads (rayon), at most 4 × the available cores; default: all cores. The
+    /// result does not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// Wall-clock budget of the whole plan, seconds: every phase stops at it and the best
@@ -55,7 +72,7 @@ struct Cli {
 }
 
 fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
-    eprintln!("plan: {msg}");
+    errln!("plan: {msg}");
     ExitCode::from(code)
 }
 
@@ -85,7 +102,7 @@ fn progress_reporter(
             let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
             if l.elapsed().as_secs_f64() >= 1.0 {
                 *l = Instant::now();
-                eprintln!(
+                errln!(
                     "{:<10} generation {:>5}  best {:.6}  elapsed {:.1} s",
                     p.phase,
                     p.generation,
@@ -103,12 +120,22 @@ fn run(
     cancel: Arc<AtomicBool>,
 ) -> Result<(PlanResult, Option<Samples>), (u8, String)> {
     let seed = cli.seed.unwrap_or(scenario.seed);
-    let bad = |e: pumaga_core::Error| (EXIT_BAD_INPUT, e.to_string());
     let method = match &cli.method {
         Some(name) => Method::parse("--method", name)
             .map_err(|e| (EXIT_BAD_INPUT, format!("{}: {e}", scenario.path.display())))?,
         None => scenario.method,
     };
+    if method == Method::Timing && scenario.knots.is_none() {
+        return Err((
+            EXIT_BAD_INPUT,
+            format!(
+                "--method timing: {} has no [timing] table with `knots` (a timing scenario \
+                 says method = \"timing\")",
+                scenario.path.display()
+            ),
+        ));
+    }
+    let bad = |e: pumaga_core::Error| (EXIT_BAD_INPUT, scenario.locate(method, e).to_string());
     let params = scenario.planner_params().map_err(bad)?;
     let mut control = RunControl::seed(seed).with_cancel(cancel.clone());
     if let Some(p) = progress_reporter(cli.quiet, params.path.ga.max_generations) {
@@ -142,7 +169,7 @@ fn run(
 /// its top view, then the two other plots, while this one draws the rest of the scene and
 /// encodes it.
 fn write_plots(
-    cli: &Cli,
+    out: &OutDir,
     scenario: &Scenario,
     result: &PlanResult,
     samples: Option<&Samples>,
@@ -151,10 +178,10 @@ fn write_plots(
     if result.q.is_empty() {
         return Vec::new();
     }
-    let scene_path = cli.out.join("scene.png");
+    let scene_path = out.path("scene.png");
     let profiles = || match samples {
-        Some(s) => plot::plot_joint_profiles(s, &problem.limits, cli.out.join("profiles.png")),
-        None => plot::plot_path_profile(&result.q, cli.out.join("profiles.png")),
+        Some(s) => plot::plot_joint_profiles(s, &problem.limits, out.path("profiles.png")),
+        None => plot::plot_path_profile(&result.q, out.path("profiles.png")),
     };
     let convergence = || {
         if result.history.is_empty() {
@@ -167,7 +194,7 @@ fn write_plots(
         };
         Some(plot::plot_convergence(
             &result.history,
-            cli.out.join("convergence.png"),
+            out.path("convergence.png"),
             label,
         ))
     };
@@ -182,50 +209,34 @@ fn write_plots(
     ];
     for (name, r) in drawn {
         match r {
-            Some(Ok(())) => written.push(cli.out.join(name)),
-            Some(Err(e)) => eprintln!("plan: warning: {name} not drawn: {e}"),
+            Some(Ok(())) => written.push(out.path(name)),
+            Some(Err(e)) => {
+                errln!("plan: warning: {name} not drawn: {e}");
+            }
             None => {}
         }
     }
     written
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let scenario = match load_scenario(&cli.scenario) {
-        Ok(s) => s,
-        Err(e) => return fail(EXIT_BAD_INPUT, e),
-    };
-    if let Some(n) = cli.threads {
-        if n == 0 {
-            return fail(EXIT_BAD_INPUT, "--threads: 0 (must be at least 1)");
-        }
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-        {
-            return fail(EXIT_BAD_INPUT, format!("--threads: {e}"));
-        }
+/// `--threads`: at least 1 and at most [`THREADS_PER_CORE`] × the available parallelism.
+fn check_threads(n: usize) -> Result<(), String> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cap = THREADS_PER_CORE * cores;
+    if n == 0 {
+        return Err("--threads: 0 (must be at least 1)".into());
     }
-    let cancel = Arc::new(AtomicBool::new(false));
-    {
-        let cancel = cancel.clone();
-        let _ = ctrlc::set_handler(move || {
-            if cancel.swap(true, Ordering::SeqCst) {
-                // Second Ctrl-C: stop at once.
-                std::process::exit(EXIT_INTERRUPTED as i32);
-            }
-            eprintln!("\nplan: interrupted, finishing with the best verified result so far (Ctrl-C again to abort)");
-        });
+    if n > cap {
+        return Err(format!(
+            "--threads: {n} (at most {THREADS_PER_CORE} × the {cores} available cores = {cap})"
+        ));
     }
-    let (result, samples) = match run(&cli, &scenario, cancel) {
-        Ok(r) => r,
-        Err((code, msg)) => return fail(code, msg),
-    };
-    if let Err(e) = std::fs::create_dir_all(&cli.out) {
-        return fail(EXIT_BAD_INPUT, format!("--out {}: {e}", cli.out.display()));
-    }
-    // result.json: the scenario first, then the result's own fields (README: "result.json").
+    Ok(())
+}
+
+/// The result file's text: the scenario first, then the result's own fields (README:
+/// "result.json").
+fn result_json(scenario: &Scenario, result: &PlanResult) -> String {
     let mut json = serde_json::Map::new();
     json.insert(
         "scenario".into(),
@@ -235,59 +246,108 @@ fn main() -> ExitCode {
             "echo": scenario.echo,
         }),
     );
-    if let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(&result) {
+    if let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(result) {
         json.extend(fields);
     }
-    let text = serde_json::to_string_pretty(&json).unwrap_or_default();
-    let out_file = cli.out.join("result.json");
-    if let Err(e) = std::fs::write(&out_file, &text) {
-        return fail(EXIT_BAD_INPUT, format!("{}: {e}", out_file.display()));
+    serde_json::to_string_pretty(&json).unwrap_or_default()
+}
+
+/// The summary printed on standard output without `--json`.
+fn print_summary(
+    out: &OutDir,
+    scenario: &Scenario,
+    result: &PlanResult,
+    timed: bool,
+    plots: &[PathBuf],
+) {
+    let m = &result.metrics;
+    outln!("scenario   {} ({})", scenario.name, scenario.path.display());
+    outln!(
+        "method     {}  seed {}  threads {}",
+        result.method,
+        result.seed,
+        result.threads
+    );
+    let note = if result.interrupted {
+        " (interrupted)"
+    } else {
+        ""
+    };
+    outln!("solved     {}{note}", result.solved);
+    outln!("d_s        {:.4} m", m.d_s);
+    outln!("d_e        {:.4} m", m.d_e);
+    if let Some(te) = m.t_e {
+        outln!("t_e        {te:.4} s");
     }
-    if let Some(samples) = &samples {
-        if let Err(e) = samples.write_csv(&cli.out.join("trajectory.csv")) {
+    outln!("t_c        {:.3} s", m.t_c);
+    outln!(
+        "clearance  {:.4} m (minimum along the verified motion)",
+        m.min_clearance
+    );
+    outln!("configs    {}", m.n_configs);
+    outln!("written    {}", out.path(RESULT).display());
+    if timed {
+        outln!("           {}", out.path("trajectory.csv").display());
+    }
+    for p in plots {
+        outln!("           {}", p.display());
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if let Err(e) = check_threads(n) {
             return fail(EXIT_BAD_INPUT, e);
         }
     }
-    let plots = write_plots(&cli, &scenario, &result, samples.as_ref());
-    if cli.json {
-        println!("{text}");
-    } else {
-        let m = &result.metrics;
-        println!("scenario   {} ({})", scenario.name, scenario.path.display());
-        println!(
-            "method     {}  seed {}  threads {}",
-            result.method, result.seed, result.threads
+    let out = match OutDir::open(&cli.out) {
+        Ok(o) => o,
+        Err(e) => return fail(EXIT_BAD_INPUT, e),
+    };
+    let stop = match Stop::install(|sig| {
+        errln!(
+            "\nplan: {}: finishing with the best verified result so far (again to abort)",
+            signals::name(sig)
         );
-        println!(
-            "solved     {}{}",
-            result.solved,
-            if result.interrupted {
-                " (interrupted)"
-            } else {
-                ""
-            }
-        );
-        println!("d_s        {:.4} m", m.d_s);
-        println!("d_e        {:.4} m", m.d_e);
-        if let Some(te) = m.t_e {
-            println!("t_e        {te:.4} s");
-        }
-        println!("t_c        {:.3} s", m.t_c);
-        println!(
-            "clearance  {:.4} m (minimum along the verified motion)",
-            m.min_clearance
-        );
-        println!("configs    {}", m.n_configs);
-        println!("written    {}", out_file.display());
-        if samples.is_some() {
-            println!("           {}", cli.out.join("trajectory.csv").display());
-        }
-        for p in &plots {
-            println!("           {}", p.display());
+    }) {
+        Ok(s) => s,
+        Err(e) => return fail(EXIT_BAD_INPUT, format!("signal handlers: {e}")),
+    };
+    let scenario = match load_scenario(&cli.scenario) {
+        Ok(s) => s,
+        Err(e) => return fail(EXIT_BAD_INPUT, e),
+    };
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            return fail(EXIT_BAD_INPUT, format!("--threads: {e}"));
         }
     }
+    let (result, samples) = match run(&cli, &scenario, stop.cancel.clone()) {
+        Ok(r) => r,
+        Err((code, msg)) => return fail(code, msg),
+    };
+    let text = result_json(&scenario, &result);
+    // Every other file first, result.json last: its presence marks a complete set.
+    if let Some(samples) = &samples {
+        if let Err(e) = samples.write_csv(&out.path("trajectory.csv")) {
+            return fail(EXIT_BAD_INPUT, e);
+        }
+    }
+    let plots = write_plots(&out, &scenario, &result, samples.as_ref());
+    if let Err(e) = out.write(RESULT, text.as_bytes()) {
+        return fail(EXIT_BAD_INPUT, e);
+    }
+    if cli.json {
+        outln!("{text}");
+    } else {
+        print_summary(&out, &scenario, &result, samples.is_some(), &plots);
+    }
     if result.interrupted {
-        ExitCode::from(EXIT_INTERRUPTED)
+        ExitCode::from(stop.exit_code())
     } else if !result.solved {
         fail(
             EXIT_NO_SOLUTION,

@@ -8,6 +8,7 @@
 //! compute times, the machine and the command. The file is never edited by hand.
 
 use clap::Parser;
+use pumaga_cli::errln;
 use pumaga_cli::example2::example2;
 use pumaga_ga::planner::{plan, Method, PlannerParams};
 use pumaga_ga::scenario::load_scenario;
@@ -98,7 +99,7 @@ fn run_problem(
         };
         match plan(problem, m, params, knots, &control) {
             Ok(r) => {
-                eprintln!(
+                errln!(
                     "{label:<28} {name:<10} seed {seed}: solved {} d_s {:.4} t_e {} ({:.1} s)",
                     r.solved,
                     r.metrics.d_s,
@@ -319,7 +320,7 @@ fn main() -> ExitCode {
         match load(&cli.scenarios, env.file) {
             Ok(x) => example1.push((env, x)),
             Err(e) => {
-                eprintln!("{e}");
+                errln!("{e}");
                 return ExitCode::from(2);
             }
         }
@@ -722,10 +723,10 @@ fn main() -> ExitCode {
         "Total report time: {:.0} s.",
         t_all.elapsed().as_secs_f64()
     );
-    if let Err(e) = std::fs::write(&cli.out, md) {
-        eprintln!("{}: {e}", cli.out.display());
+    if let Err(e) = pumaga_core::fsio::write_atomic_bytes(&cli.out, md.as_bytes()) {
+        errln!("{e}");
         return ExitCode::from(2);
     }
-    eprintln!("wrote {}", cli.out.display());
+    errln!("wrote {}", cli.out.display());
     ExitCode::SUCCESS
 }
