@@ -17,20 +17,32 @@ pub const STOP_SIGNALS: [i32; 3] = [SIGINT, SIGTERM, signal_hook::consts::signal
 pub const STOP_SIGNALS: [i32; 2] = [SIGINT, SIGTERM];
 
 /// The cancel flag of a run and the signal that set it.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct Stop {
     /// Set by the first stop signal; give it to the run control.
     pub cancel: Arc<AtomicBool>,
     signal: Arc<AtomicUsize>,
+    noticed: Arc<AtomicBool>,
+    notice: Arc<dyn Fn(i32) + Send + Sync>,
+}
+
+impl std::fmt::Debug for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Stop")
+            .field("signal", &self.signal())
+            .finish_non_exhaustive()
+    }
 }
 
 impl Stop {
-    /// Installs the handlers of [`STOP_SIGNALS`]. `notice` is written (by a watcher thread)
-    /// when the first signal arrives.
-    pub fn install(notice: impl Fn(i32) + Send + 'static) -> std::io::Result<Stop> {
+    /// Installs the handlers of [`STOP_SIGNALS`]. `notice` is called once, by a watcher
+    /// thread soon after the first signal arrives (or by [`Stop::notify`]).
+    pub fn install(notice: impl Fn(i32) + Send + Sync + 'static) -> std::io::Result<Stop> {
         let stop = Stop {
             cancel: Arc::new(AtomicBool::new(false)),
             signal: Arc::new(AtomicUsize::new(0)),
+            noticed: Arc::new(AtomicBool::new(false)),
+            notice: Arc::new(notice),
         };
         for sig in STOP_SIGNALS {
             // The shutdown goes first: it only fires once the flag is set, by an earlier
@@ -43,13 +55,22 @@ impl Stop {
         std::thread::Builder::new()
             .name("stop-signal".into())
             .spawn(move || loop {
-                if let Some(sig) = watched.signal() {
-                    notice(sig);
+                if watched.signal().is_some() {
+                    watched.notify();
                     break;
                 }
-                std::thread::sleep(Duration::from_millis(50));
+                std::thread::sleep(Duration::from_millis(20));
             })?;
         Ok(stop)
+    }
+
+    /// Calls the notice if a signal has arrived and it has not been called yet.
+    pub fn notify(&self) {
+        if let Some(sig) = self.signal() {
+            if !self.noticed.swap(true, Ordering::SeqCst) {
+                (self.notice)(sig);
+            }
+        }
     }
 
     /// The signal that stopped the run, if any.

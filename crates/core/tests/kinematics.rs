@@ -122,3 +122,30 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    /// `Model::reach` bounds the distance from the base of every capsule, in any
+    /// configuration within the limits, and is not loose by more than the capsule radius
+    /// plus the arm's folding.
+    #[test]
+    fn reach_bounds_every_capsule(u in proptest::collection::vec(0.0f64..1.0, 6)) {
+        let m = puma560();
+        let q: Vec<f64> = m
+            .joints
+            .iter()
+            .zip(&u)
+            .map(|(j, s)| j.limits.min + s * (j.limits.max - j.limits.min))
+            .collect();
+        let mut d = Data::new(&m);
+        kinematics::forward(&m, &mut d, &q).unwrap();
+        let base = d.frames[0].translation.vector;
+        let reach = m.reach();
+        for s in &m.segments {
+            for p in [s.a, s.b] {
+                let r = (d.points[p].coords - base).norm() + s.radius;
+                prop_assert!(r <= reach + 1e-9, "{r} > reach {reach}");
+            }
+        }
+        prop_assert!(reach < 2.0, "{reach}");
+    }
+}

@@ -797,6 +797,28 @@ fn unsupported_joints_and_bad_limits_are_errors_naming_the_joint() {
         (m.joints[0].limits.min, m.joints[0].limits.max),
         (-1.5, 2.0 * PI)
     );
+    // A revolute joint without <limit> is an error (not the range [0, 0]); in a file, the
+    // error names the file too.
+    let no_limit = FOLDED.replace(
+        r#"<limit lower="-1.5" upper="2.0" effort="40" velocity="2"/>"#,
+        "",
+    );
+    assert_ne!(no_limit, FOLDED);
+    let e = parse_urdf(&no_limit, None, Some("tcp"), &opt)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("joint `j1`") && e.contains("<limit>"), "{e}");
+    let dir = std::env::temp_dir().join(format!("pumaga-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("no_limit.urdf");
+    std::fs::write(&file, &no_limit).unwrap();
+    let e = pumaga_core::urdf::load_urdf(&file, None, Some("tcp"), &opt)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no_limit.urdf") && e.contains("joint `j1`"),
+        "{e}"
+    );
     let zero_axis = FOLDED.replace(r#"<axis xyz="1 1 0"/>"#, r#"<axis xyz="0 0 0"/>"#);
     let e = parse_urdf(&zero_axis, None, Some("tcp"), &opt)
         .unwrap_err()

@@ -176,7 +176,7 @@ pub fn plan_indirect(
     // One deadline for the plan: the timing gets what the path left (when nothing is left,
     // only its initial population, final scaling and verification run).
     let mut r = time_path(problem, &knots, timing_params, control)?;
-    if !r.solved && !r.interrupted && knots.len() < path.q.len() && !control.expired() {
+    if !r.solved && !r.interrupted && knots.len() < path.q.len() && !control.should_stop() {
         let full = time_path(problem, &path.q, timing_params, control)?;
         if full.solved {
             r = full;

@@ -931,7 +931,9 @@ fn cancellation_before_start_and_from_another_thread() {
         .unwrap();
     assert_eq!(res.termination, Termination::Cancelled);
     assert_eq!(res.generations, 0);
-    assert_eq!(res.evaluations, 4 * 30);
+    // Cancellation also stops the initial creations: one individual per island (there is
+    // no creation deadline), not 30.
+    assert_eq!(res.evaluations, 4);
 
     let flag = Arc::new(AtomicBool::new(false));
     let setter = {

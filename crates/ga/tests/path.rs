@@ -233,6 +233,7 @@ fn crossover_and_mutation_keep_paths_valid() {
     let pp = PathGaProblem {
         adj: &adj,
         params: PathParams::default(),
+        control: None,
     };
     let mut ws = pp.scratch();
     let mut rng = GaRng::seed_from_u64(7);

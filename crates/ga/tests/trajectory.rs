@@ -266,6 +266,7 @@ fn backtracking_then_extension_when_the_grid_is_cut() {
     let tp = TrajectoryGaProblem {
         adj: &adj,
         params: PathParams::default(),
+        control: None,
     };
     let mut ws = tp.scratch();
     let mut rng = GaRng::seed_from_u64(1);

@@ -307,7 +307,7 @@ fn main() -> ExitCode {
     };
     let stop = match Stop::install(|sig| {
         errln!(
-            "\nplan: {}: finishing with the best verified result so far (again to abort)",
+            "\nplan: {}: interrupted, finishing with the best verified result so far (again to abort)",
             signals::name(sig)
         );
     }) {
@@ -326,10 +326,13 @@ fn main() -> ExitCode {
             return fail(EXIT_BAD_INPUT, format!("--threads: {e}"));
         }
     }
-    let (result, samples) = match run(&cli, &scenario, stop.cancel.clone()) {
+    let (mut result, samples) = match run(&cli, &scenario, stop.cancel.clone()) {
         Ok(r) => r,
         Err((code, msg)) => return fail(code, msg),
     };
+    // A signal that arrived after the search still cut the plan short (its later phases).
+    stop.notify();
+    result.interrupted |= stop.signal().is_some();
     let text = result_json(&scenario, &result);
     // Every other file first, result.json last: its presence marks a complete set.
     if let Some(samples) = &samples {

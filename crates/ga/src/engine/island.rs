@@ -71,8 +71,9 @@ impl<'p, P: GaProblem> IslandModel<'p, P> {
     }
 
     /// As [`IslandModel::new`]; `stop(created)` ends an island's creations early
-    /// ([`SteadyState::initialise_until`]). Errors also: memory for the islands cannot be
-    /// allocated.
+    /// ([`SteadyState::initialise_until`]); an island stopped before its first individual
+    /// starts from the best individual of the others. Errors also: memory for the islands
+    /// cannot be allocated.
     pub fn new_until(
         problem: &'p P,
         params: &GaParams,
@@ -96,15 +97,26 @@ impl<'p, P: GaProblem> IslandModel<'p, P> {
                     .initialise_until(problem, &mut isl.ws, params, &mut isl.rng, stop)
             })
             .collect();
+        // Islands stopped before they created anything (they started after the others had
+        // used the time) take the best of the others, when there is one.
+        let donor = islands
+            .iter()
+            .filter_map(|isl| isl.ga.best())
+            .reduce(|a, b| if b.objective < a.objective { b } else { a })
+            .cloned();
+        let stopped = stop(0);
         for (i, outcome) in outcomes.into_iter().enumerate() {
-            match outcome {
-                Ok(()) => {}
-                Err(Error::NoConvergence { reason }) => {
+            match (outcome, &donor) {
+                (Ok(()), _) => {}
+                (Err(Error::NoConvergence { .. }), Some(best)) if stopped => {
+                    islands[i].ga.adopt(params, best.clone());
+                }
+                (Err(Error::NoConvergence { reason }), _) => {
                     return Err(Error::NoConvergence {
                         reason: format!("island {i}: {reason}"),
                     })
                 }
-                Err(e) => return Err(e),
+                (Err(e), _) => return Err(e),
             }
         }
         for isl in &mut islands {

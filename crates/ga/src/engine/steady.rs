@@ -164,8 +164,9 @@ impl<G: Clone> SteadyState<G> {
     }
 
     /// As [`SteadyState::initialise`]; `stop(created)`, asked before every creation, ends
-    /// the creations early (the remaining slots are then filled with copies). Errors also:
-    /// memory for the population cannot be allocated.
+    /// the creations early: the population then keeps only the individuals created (no
+    /// copies fill the remaining slots: a run that stops its initialisation ends there).
+    /// Errors also: memory for the population cannot be allocated.
     pub fn initialise_until<P: GaProblem<Genome = G>>(
         &mut self,
         problem: &P,
@@ -200,7 +201,12 @@ impl<G: Clone> SteadyState<G> {
         // Appended in creation order, sorted once at the end (the order `insert` gives).
         let max_attempts = n.saturating_mul(params.create_attempts);
         let mut attempts = 0usize;
-        while self.pop.len() < n && attempts < max_attempts && !stop(self.pop.len()) {
+        let mut stopped = false;
+        while self.pop.len() < n && attempts < max_attempts {
+            if stop(self.pop.len()) {
+                stopped = true;
+                break;
+            }
             attempts += 1;
             let Some(g) = problem.create(ws, rng) else {
                 continue;
@@ -231,9 +237,10 @@ impl<G: Clone> SteadyState<G> {
                 .unwrap_or(std::cmp::Ordering::Equal)
         });
         // The missing slots: copies of the best, in front (where `insert` puts them).
+        let missing = if stopped { 0 } else { n - created };
         let mut copies = Vec::new();
-        copies.try_reserve(n - created).map_err(no_memory)?;
-        for _ in created..n {
+        copies.try_reserve(missing).map_err(no_memory)?;
+        for _ in 0..missing {
             copies.push(Individual {
                 genome: take_copy(&mut self.spare, &self.pop[0].genome),
                 objective: self.pop[0].objective,
@@ -242,6 +249,21 @@ impl<G: Clone> SteadyState<G> {
         self.pop.splice(0..0, copies);
         self.best_changes += 1;
         Ok(())
+    }
+
+    /// A population of the one individual `ind` (an island whose initialisation was stopped
+    /// before it created any, given another island's best).
+    pub(crate) fn adopt(&mut self, params: &GaParams, ind: Individual<G>) {
+        self.params = *params;
+        self.selector = Selector::new(params);
+        self.evaluations = 0;
+        self.generation = 0;
+        for old in self.pop.drain(..) {
+            self.spare.push(old.genome);
+        }
+        self.kids.clear();
+        self.pop.push(ind);
+        self.best_changes += 1;
     }
 
     /// Mutates (with probability pmut), evaluates if changed, refines (with probability

@@ -207,6 +207,7 @@ fn plan_path_inner(
         let pp = PathGaProblem {
             adj: &adj,
             params: *params,
+            control: Some(control),
         };
         match control.island_ga(&pp, params.ga, "path", true).run() {
             Ok(r) if r.is_feasible() => {

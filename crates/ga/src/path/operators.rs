@@ -5,6 +5,7 @@
 
 use super::genome::{chord_length, PathGenome, PathScratch};
 use super::PathParams;
+use crate::control::RunControl;
 use crate::engine::{GaProblem, GaRng, Offspring};
 use crate::grid::{Adjacency, AdjacencyScratch, Grid, Node};
 use rand::Rng;
@@ -15,6 +16,8 @@ pub struct PathGaProblem<'a, 'p> {
     pub adj: &'a Adjacency<'p>,
     /// Parameters.
     pub params: PathParams,
+    /// The run's control: its cancel flag and deadline also stop a creation under way.
+    pub control: Option<&'a RunControl>,
 }
 
 /// What the grid-chromosome operators (ramification, crossover at intersection
@@ -67,6 +70,7 @@ impl StepSolver for Adjacency<'_> {
 pub(crate) struct GridOps<'a, 'o, S> {
     pub(crate) adj: &'a S,
     pub(crate) params: &'o PathParams,
+    pub(crate) control: Option<&'a RunControl>,
 }
 
 impl<'a, 'p> PathGaProblem<'a, 'p> {
@@ -74,6 +78,7 @@ impl<'a, 'p> PathGaProblem<'a, 'p> {
         GridOps {
             adj: self.adj,
             params: &self.params,
+            control: self.control,
         }
     }
 }
@@ -230,7 +235,9 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
         let mut steps = 0;
         while *g.cells.last().unwrap() != goal {
             steps += 1;
-            if steps > self.params.max_create_steps {
+            if steps > self.params.max_create_steps
+                || self.control.is_some_and(RunControl::should_stop)
+            {
                 return None;
             }
             let last = *g.cells.last().unwrap();

@@ -19,6 +19,7 @@
 //! - Islands with stepping-stone migration ([`crate::engine::IslandGa`]).
 
 use super::adjacency::{TrajectoryAdjacency, TrajectoryScratch};
+use crate::control::RunControl;
 use crate::engine::{GaProblem, GaRng, Offspring};
 use crate::path::{GridOps, PathGenome, PathParams, PathScratch, StepSolver};
 
@@ -29,6 +30,8 @@ pub struct TrajectoryGaProblem<'a, 'p> {
     /// Ramification, crossover and mutation parameters (those of the path GA; only
     /// `other_direction_weight`, `max_create_steps` and `deletion_probability` are used).
     pub params: PathParams,
+    /// The run's control: its cancel flag and deadline also stop a creation under way.
+    pub control: Option<&'a RunControl>,
 }
 
 impl<'a, 'p> TrajectoryGaProblem<'a, 'p> {
@@ -36,6 +39,7 @@ impl<'a, 'p> TrajectoryGaProblem<'a, 'p> {
         GridOps {
             adj: self.adj,
             params: &self.params,
+            control: self.control,
         }
     }
 

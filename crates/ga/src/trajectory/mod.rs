@@ -237,6 +237,7 @@ pub fn plan_trajectory_detailed(
             let tp = TrajectoryGaProblem {
                 adj: &adj,
                 params: pp,
+                control: Some(control),
             };
             match control.island_ga(&tp, params.ga, "trajectory", true).run() {
                 Ok(r) if r.is_feasible() => {
