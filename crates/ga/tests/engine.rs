@@ -922,7 +922,7 @@ fn cancellation_from_the_progress_callback() {
 fn cancellation_before_start_and_from_another_thread() {
     let flag = Arc::new(AtomicBool::new(true));
     let params = GaParams {
-        max_generations: u64::MAX,
+        max_generations: pumaga_ga::engine::MAX_GENERATIONS,
         ..sphere_params()
     };
     let res = IslandGa::new(&Sphere { dim: 6 }, params)
@@ -931,7 +931,9 @@ fn cancellation_before_start_and_from_another_thread() {
         .unwrap();
     assert_eq!(res.termination, Termination::Cancelled);
     assert_eq!(res.generations, 0);
-    assert_eq!(res.evaluations, 4 * 30);
+    // Cancellation also stops the initial creations: one individual per island (there is
+    // no creation deadline), not 30.
+    assert_eq!(res.evaluations, 4);
 
     let flag = Arc::new(AtomicBool::new(false));
     let setter = {
@@ -997,7 +999,7 @@ fn stall_termination() {
 #[test]
 fn time_budget_termination() {
     let params = GaParams {
-        max_generations: u64::MAX,
+        max_generations: pumaga_ga::engine::MAX_GENERATIONS,
         ..sphere_params()
     };
     let problem = Sphere { dim: 6 };
@@ -1018,11 +1020,12 @@ fn time_budget_termination() {
 fn creation_deadline_bounds_only_the_initial_population() {
     let params = sphere_params();
     let problem = Sphere { dim: 6 };
-    let e = IslandGa::new(&problem, params)
+    let Err(e) = IslandGa::new(&problem, params)
         .creation_deadline(Instant::now())
         .run()
-        .err()
-        .expect("no individual can be created");
+    else {
+        panic!("no individual can be created");
+    };
     assert!(matches!(e, Error::NoConvergence { .. }), "{e}");
     let later = IslandGa::new(&problem, params)
         .seed(4)
@@ -1443,7 +1446,7 @@ fn assert_consistent(res: &GaResult<Vec<f64>>, islands: usize) {
 fn deadlines_and_cancellation_end_the_run_on_any_pool() {
     let problem = Sphere { dim: 6 };
     let params = GaParams {
-        max_generations: u64::MAX,
+        max_generations: pumaga_ga::engine::MAX_GENERATIONS,
         ..sphere_params()
     };
     for threads in [1, 2, 4] {

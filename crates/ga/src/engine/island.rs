@@ -4,7 +4,7 @@
 
 use super::params::GaParams;
 use super::steady::{Individual, SteadyState};
-use super::{GaProblem, GaRng, Offspring};
+use super::{GaProblem, GaRng};
 use pumaga_core::{Error, Result};
 use rand::SeedableRng;
 use rayon::prelude::*;
@@ -67,26 +67,56 @@ impl<'p, P: GaProblem> IslandModel<'p, P> {
     /// Validates `params`, creates one scratch per island (in island order) and initialises
     /// the populations in parallel. Fails if an island cannot create any individual.
     pub fn new(problem: &'p P, params: &GaParams, seed: u64) -> Result<Self> {
+        Self::new_until(problem, params, seed, &|_| false)
+    }
+
+    /// As [`IslandModel::new`]; `stop(created)` ends an island's creations early
+    /// ([`SteadyState::initialise_until`]); an island stopped before its first individual
+    /// starts from the best individual of the others. Errors also: memory for the islands
+    /// cannot be allocated.
+    pub fn new_until(
+        problem: &'p P,
+        params: &GaParams,
+        seed: u64,
+        stop: &(dyn Fn(usize) -> bool + Sync),
+    ) -> Result<Self> {
         params.validate()?;
-        let mut islands: Vec<Island<P>> = (0..params.islands)
-            .map(|i| Island::new(problem, params, seed, i))
-            .collect();
+        let mut islands: Vec<Island<P>> = Vec::new();
+        islands.try_reserve(params.islands).map_err(|e| {
+            Error::invalid(
+                "islands",
+                params.islands,
+                format!("memory for the islands cannot be allocated: {e}"),
+            )
+        })?;
+        islands.extend((0..params.islands).map(|i| Island::new(problem, params, seed, i)));
         let outcomes: Vec<Result<()>> = islands
             .par_iter_mut()
             .map(|isl| {
                 isl.ga
-                    .initialise(problem, &mut isl.ws, params, &mut isl.rng)
+                    .initialise_until(problem, &mut isl.ws, params, &mut isl.rng, stop)
             })
             .collect();
+        // Islands stopped before they created anything (they started after the others had
+        // used the time) take the best of the others, when there is one.
+        let donor = islands
+            .iter()
+            .filter_map(|isl| isl.ga.best())
+            .reduce(|a, b| if b.objective < a.objective { b } else { a })
+            .cloned();
+        let stopped = stop(0);
         for (i, outcome) in outcomes.into_iter().enumerate() {
-            match outcome {
-                Ok(()) => {}
-                Err(Error::NoConvergence { reason }) => {
+            match (outcome, &donor) {
+                (Ok(()), _) => {}
+                (Err(Error::NoConvergence { .. }), Some(best)) if stopped => {
+                    islands[i].ga.adopt(params, best.clone());
+                }
+                (Err(Error::NoConvergence { reason }), _) => {
                     return Err(Error::NoConvergence {
                         reason: format!("island {i}: {reason}"),
                     })
                 }
-                Err(e) => return Err(e),
+                (Err(e), _) => return Err(e),
             }
         }
         for isl in &mut islands {
@@ -284,58 +314,8 @@ pub struct IslandGa<'a, P: GaProblem> {
     cancel: Option<Arc<AtomicBool>>,
     progress: Option<ProgressFn<'a>>,
     deadline: Option<Instant>,
-    creation_deadline: Option<Instant>,
-}
-
-/// A problem whose [`GaProblem::create`] fails once `deadline` has passed (so that the
-/// initialisation of a run whose wall-clock budget is used up ends at once); every other
-/// operator is the wrapped problem's.
-struct CreationDeadline<'a, P> {
-    inner: &'a P,
-    deadline: Instant,
-}
-
-impl<P: GaProblem> GaProblem for CreationDeadline<'_, P> {
-    type Genome = P::Genome;
-    type Scratch = P::Scratch;
-    fn scratch(&self) -> P::Scratch {
-        self.inner.scratch()
-    }
-    fn create(&self, ws: &mut P::Scratch, rng: &mut GaRng) -> Option<P::Genome> {
-        if Instant::now() >= self.deadline {
-            return None;
-        }
-        self.inner.create(ws, rng)
-    }
-    fn evaluate(&self, ws: &mut P::Scratch, g: &P::Genome) -> f64 {
-        self.inner.evaluate(ws, g)
-    }
-    fn crossover(
-        &self,
-        ws: &mut P::Scratch,
-        mom: &P::Genome,
-        dad: &P::Genome,
-        kid1: &mut P::Genome,
-        kid2: &mut P::Genome,
-        rng: &mut GaRng,
-    ) -> Offspring {
-        self.inner.crossover(ws, mom, dad, kid1, kid2, rng)
-    }
-    fn mutate(&self, ws: &mut P::Scratch, g: &mut P::Genome, rng: &mut GaRng) -> bool {
-        self.inner.mutate(ws, g, rng)
-    }
-    fn same(&self, a: &P::Genome, b: &P::Genome) -> bool {
-        self.inner.same(a, b)
-    }
-    fn local_refine(
-        &self,
-        ws: &mut P::Scratch,
-        g: &mut P::Genome,
-        objective: f64,
-        rng: &mut GaRng,
-    ) -> f64 {
-        self.inner.local_refine(ws, g, objective, rng)
-    }
+    creation_deadline: bool,
+    creation_until: Option<Instant>,
 }
 
 impl<'a, P: GaProblem> IslandGa<'a, P> {
@@ -348,30 +328,29 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
             cancel: None,
             progress: None,
             deadline: None,
-            creation_deadline: None,
+            creation_deadline: false,
+            creation_until: None,
         }
     }
 
     /// A wall-clock deadline: no generation starts after it and the run ends with
     /// [`Termination::TimeBudget`] at the last epoch boundary that every island completed.
-    /// With `creation = true` the
-    /// initial population's creations also stop at the deadline (a run that then has no
-    /// individual fails with [`Error::NoConvergence`], as when no individual can be created);
-    /// with `false` the initial population is always completed (cheap problems whose initial
-    /// best is a usable answer).
+    /// The initial population's creations also stop at the deadline (the empty slots are
+    /// filled with copies): with `creation = true` at once (a run that then has no individual
+    /// fails with [`Error::NoConvergence`], as when no individual can be created), with
+    /// `false` once every island has one individual (cheap problems whose initial best is a
+    /// usable answer).
     pub fn deadline(mut self, at: Instant, creation: bool) -> Self {
         self.deadline = Some(at);
-        if creation {
-            self = self.creation_deadline(at);
-        }
+        self.creation_deadline = creation;
         self
     }
 
     /// A deadline for the creations of the initial population only (the earlier one holds
-    /// when set twice): past it, creation fails, and a run with no individual fails with
-    /// [`Error::NoConvergence`].
+    /// when set twice): past it, creations stop at once, and a run with no individual fails
+    /// with [`Error::NoConvergence`].
     pub fn creation_deadline(mut self, at: Instant) -> Self {
-        self.creation_deadline = Some(self.creation_deadline.map_or(at, |d| d.min(at)));
+        self.creation_until = Some(self.creation_until.map_or(at, |d| d.min(at)));
         self
     }
 
@@ -381,8 +360,9 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
         self
     }
 
-    /// A flag that stops the run when set (checked before every generation of every island,
-    /// at every epoch boundary and after every progress report). The run then ends at the last
+    /// A flag that stops the run when set (checked before every creation of the initial
+    /// population, as the deadline is, before every generation of every island, at every
+    /// epoch boundary and after every progress report). The run then ends at the last
     /// epoch boundary every island completed, or at the boundary just reported.
     pub fn cancel_flag(mut self, flag: Arc<AtomicBool>) -> Self {
         self.cancel = Some(flag);
@@ -396,37 +376,29 @@ impl<'a, P: GaProblem> IslandGa<'a, P> {
     }
 
     /// Runs to termination. Errors: invalid parameters, or an island that cannot create any
-    /// individual.
+    /// individual (also when cancellation, or a creation deadline, stops the creations before
+    /// any).
     pub fn run(mut self) -> Result<GaResult<P::Genome>> {
-        match self.creation_deadline {
-            Some(at) => {
-                let wrapped = CreationDeadline {
-                    inner: self.problem,
-                    deadline: at,
-                };
-                let mut ga = IslandGa {
-                    problem: &wrapped,
-                    params: self.params,
-                    seed: self.seed,
-                    cancel: self.cancel.take(),
-                    progress: self.progress.take(),
-                    deadline: self.deadline,
-                    creation_deadline: None,
-                };
-                ga.run_inner()
-            }
-            None => self.run_inner(),
-        }
+        self.run_inner()
     }
 
     fn run_inner(&mut self) -> Result<GaResult<P::Genome>> {
         let start = Instant::now();
         let prm = self.params;
-        let mut model = IslandModel::new(self.problem, &prm, self.seed)?;
-        let k = model.num_islands();
         let deadline = self.deadline;
         let cancel = self.cancel.clone();
         let cancelled = || cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+        // Cancellation and the deadline stop the creations; without a creation deadline an
+        // island keeps at least one individual.
+        let keep = usize::from(!self.creation_deadline);
+        let until = self.creation_until;
+        let stop = |created: usize| {
+            let now = Instant::now;
+            (created >= keep && (cancelled() || deadline.is_some_and(|d| now() >= d)))
+                || until.is_some_and(|u| now() >= u)
+        };
+        let mut model = IslandModel::new_until(self.problem, &prm, self.seed, &stop)?;
+        let k = model.num_islands();
         let mut boundary = Boundary::new(&model);
         let mut island_best = vec![f64::INFINITY; k];
         let mut best_so_far = model.best().1.objective;

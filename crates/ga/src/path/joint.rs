@@ -152,7 +152,7 @@ impl<'a> JointPathProblem<'a> {
     /// Seconds from the plan's start to its first front-end path.
     pub fn t_first(&self) -> Option<f64> {
         let ns = self.first_path_ns.load(Ordering::Relaxed);
-        (ns != u64::MAX).then(|| ns as f64 * 1e-9)
+        (ns != u64::MAX).then_some(ns as f64 * 1e-9)
     }
 
     fn valid(&self, ws: &mut JointScratch, a: &[f64], b: &[f64]) -> bool {
@@ -366,14 +366,14 @@ impl JointPathProblem<'_> {
         // Candidate junctions: (distance, i, j) with i an intermediate of a or its start,
         // j an intermediate of b or its goal, not both ends.
         let mut cands: Vec<(f64, usize, usize)> = Vec::new();
-        for i in 0..a.len() - 1 {
-            for j in 1..b.len() {
+        for (i, qa) in a[..a.len() - 1].iter().enumerate() {
+            for (j, qb) in b.iter().enumerate().skip(1) {
                 if i == 0 && j == b.len() - 1 {
                     continue;
                 }
-                let d: f64 = a[i]
+                let d: f64 = qa
                     .iter()
-                    .zip(&b[j])
+                    .zip(qb)
                     .map(|(x, y)| (x - y) * (x - y))
                     .sum::<f64>()
                     .sqrt();

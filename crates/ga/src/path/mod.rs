@@ -269,12 +269,8 @@ fn plan_grid(
     let mut last_reason = String::new();
     for ext in 0..=params.workspace.max_extensions {
         if ext > 0 {
-            if creation_by.is_some_and(|at| Instant::now() >= at) {
-                last_reason = "the grid GA's creation budget was exhausted".into();
-                break;
-            }
-            if control.expired() {
-                last_reason = control.budget_reason();
+            if let Some(why) = crate::grid::extension_refused(control, creation_by) {
+                last_reason = why;
                 break;
             }
             grid = grid.extended(
@@ -286,6 +282,7 @@ fn plan_grid(
         let pp = PathGaProblem {
             adj: &adj,
             params: *params,
+            control: Some(control),
         };
         let mut ga = control.island_ga(&pp, params.ga, "path", true);
         if let Some(at) = creation_by {
@@ -310,8 +307,8 @@ fn plan_grid(
             Ok(_) => {
                 last_reason = "the GA produced no feasible path".into();
             }
-            Err(Error::NoConvergence { .. }) if control.expired() => {
-                last_reason = control.budget_reason();
+            Err(Error::NoConvergence { .. }) if control.should_stop() => {
+                last_reason = control.stop_reason();
                 break;
             }
             Err(Error::NoConvergence { .. }) => {
@@ -328,8 +325,9 @@ fn plan_grid(
             break;
         }
     }
-    result.reason = Some(if control.expired() {
-        control.budget_reason()
+    result.interrupted |= control.cancelled();
+    result.reason = Some(if control.should_stop() {
+        control.stop_reason()
     } else {
         format!(
             "{last_reason} after {} extension(s) of the workspace",

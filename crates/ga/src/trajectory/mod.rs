@@ -236,12 +236,8 @@ pub(crate) fn plan_trajectory_within(
     } else {
         for ext in 0..=params.workspace.max_extensions {
             if ext > 0 {
-                if creation_by.is_some_and(|at| Instant::now() >= at) {
-                    last_reason = "the grid GA's creation budget was exhausted".into();
-                    break;
-                }
-                if control.expired() {
-                    last_reason = control.budget_reason();
+                if let Some(why) = crate::grid::extension_refused(control, creation_by) {
+                    last_reason = why;
                     break;
                 }
                 grid = grid.extended(
@@ -253,6 +249,7 @@ pub(crate) fn plan_trajectory_within(
             let tp = TrajectoryGaProblem {
                 adj: &adj,
                 params: pp,
+                control: Some(control),
             };
             let mut ga = control.island_ga(&tp, params.ga, "trajectory", true);
             if let Some(at) = creation_by {
@@ -272,8 +269,8 @@ pub(crate) fn plan_trajectory_within(
                     break;
                 }
                 Ok(_) => last_reason = "the GA produced no feasible trajectory".into(),
-                Err(Error::NoConvergence { .. }) if control.expired() => {
-                    last_reason = control.budget_reason();
+                Err(Error::NoConvergence { .. }) if control.should_stop() => {
+                    last_reason = control.stop_reason();
                     break;
                 }
                 Err(Error::NoConvergence { .. }) => {
@@ -293,8 +290,8 @@ pub(crate) fn plan_trajectory_within(
     let Some((configs, history, interrupted)) = found else {
         let mut r = base;
         r.interrupted = control.cancelled();
-        r.reason = Some(if control.expired() {
-            control.budget_reason()
+        r.reason = Some(if control.should_stop() {
+            control.stop_reason()
         } else {
             format!(
                 "{last_reason} after {} extension(s) of the workspace",
