@@ -36,7 +36,8 @@ pub struct PlannerParams {
 /// Plans `problem` with `method`. `knots` is the configuration sequence the `timing` method
 /// times (default: start and goal). `control`'s deadline is one wall-clock deadline for the
 /// whole plan, honoured by every phase ([`RunControl::with_time_budget`]); the verification
-/// of the returned result may run after it.
+/// of the returned result may run after it. Obstacles the robot cannot reach are left out
+/// ([`PlanningProblem::reachable`]).
 pub fn plan(
     problem: &PlanningProblem,
     method: Method,
@@ -44,6 +45,8 @@ pub fn plan(
     knots: Option<&[Vec<f64>]>,
     control: &RunControl,
 ) -> Result<PlanResult> {
+    let reachable = problem.reachable();
+    let problem = reachable.as_ref().unwrap_or(problem);
     match method {
         Method::Path => plan_path(problem, &params.path, control),
         Method::Indirect => plan_indirect(problem, &params.path, &params.timing, control),

@@ -90,9 +90,7 @@ pub const REACH_MARGIN: f64 = 0.5;
 
 /// Robot, scene, start and goal configurations and limits. Built by [`PlanningProblem::new`],
 /// which validates everything: lengths, finite values, joint limits, and that start and goal
-/// are collision-free. Obstacles the robot cannot reach (more than [`REACH_MARGIN`] beyond
-/// [`Model::reach`] from its base) are dropped from the scene, so that they cost neither
-/// collision checks nor a finer workspace grid.
+/// are collision-free.
 #[derive(Debug, Clone)]
 pub struct PlanningProblem {
     pub model: Model,
@@ -135,7 +133,7 @@ impl PlanningProblem {
         limits.validate(n)?;
         let motion_bound = MotionBound::new(&model)?;
         let self_collision = self_collision && !model.self_collision_pairs.is_empty();
-        let mut p = PlanningProblem {
+        let p = PlanningProblem {
             model,
             scene,
             start,
@@ -146,12 +144,20 @@ impl PlanningProblem {
         };
         p.check_configuration("start", &p.start.clone())?;
         p.check_configuration("goal", &p.goal.clone())?;
-        let base = Point3::from(p.model.base.translation.vector);
-        let (reachable, dropped) = p.scene.within(&base, p.model.reach() + REACH_MARGIN);
-        if dropped > 0 {
-            p.scene = reachable;
-        }
         Ok(p)
+    }
+
+    /// This problem without the obstacles the robot cannot reach (more than [`REACH_MARGIN`]
+    /// beyond [`Model::reach`] from its base), or `None` when it can reach them all. The
+    /// planners ([`crate::planner::plan`]) plan this one: far obstacles cost neither collision
+    /// checks nor a finer workspace grid.
+    pub fn reachable(&self) -> Option<PlanningProblem> {
+        let base = Point3::from(self.model.base.translation.vector);
+        let (scene, dropped) = self.scene.within(&base, self.model.reach() + REACH_MARGIN);
+        (dropped > 0).then(|| PlanningProblem {
+            scene,
+            ..self.clone()
+        })
     }
 
     /// Number of joints.

@@ -173,7 +173,8 @@ fn unreachable_obstacles_change_nothing() {
     let tiny = "[[obstacles]]\ntype = \"sphere\"\ncenter = [5, 5, 5]\nradius = 0.001\n";
     for obstacles in [tiny.to_string(), ring] {
         let s = parse(&example1(&obstacles)).unwrap();
-        assert!(s.problem.scene.is_empty());
+        assert!(!s.problem.scene.is_empty());
+        assert!(s.problem.reachable().unwrap().scene.is_empty());
         let t0 = Instant::now();
         let r = plan(
             &s.problem,
@@ -190,7 +191,12 @@ fn unreachable_obstacles_change_nothing() {
     // An obstacle within reach stays.
     let near = "[[obstacles]]\ntype = \"sphere\"\ncenter = [-0.85, -0.4, 0.5]\nradius = 0.15\n";
     let s = parse(&example1(&format!("{tiny}{near}"))).unwrap();
-    assert_eq!(s.problem.scene.len(), 1);
+    assert_eq!(s.problem.reachable().unwrap().scene.len(), 1);
+    assert!(parse(&example1(near))
+        .unwrap()
+        .problem
+        .reachable()
+        .is_none());
 }
 
 /// A huge population with a budget: the plan returns soon after the deadline (the initial

@@ -328,13 +328,15 @@ fn same_result_with_one_and_two_threads() {
 #[test]
 fn cancelled_run_returns_best_so_far() {
     let p = example1(false);
-    let flag = Arc::new(AtomicBool::new(true));
+    // Cancelled once the initial population exists (at its progress report): its best path.
+    let flag = Arc::new(AtomicBool::new(false));
     let calls = Arc::new(AtomicUsize::new(0));
-    let c2 = calls.clone();
+    let (c2, f2) = (calls.clone(), flag.clone());
     let control = RunControl::seed(0)
         .with_cancel(flag)
         .with_progress(Arc::new(move |_| {
             c2.fetch_add(1, Ordering::Relaxed);
+            f2.store(true, Ordering::Relaxed);
         }));
     let r = plan_path(&p, &small_params(), &control).unwrap();
     assert!(r.interrupted);
@@ -342,6 +344,11 @@ fn cancelled_run_returns_best_so_far() {
     assert!(r.verification.passed());
     assert_eq!(r.history.len(), 1);
     assert_eq!(calls.load(Ordering::Relaxed), 1);
+    // Cancelled before the start: the creations stop too; nothing to return.
+    let control = RunControl::seed(0).with_cancel(Arc::new(AtomicBool::new(true)));
+    let r = plan_path(&p, &small_params(), &control).unwrap();
+    assert!(r.interrupted && !r.solved);
+    assert_eq!(r.reason.as_deref(), Some("cancelled"));
 }
 
 #[test]
