@@ -248,7 +248,8 @@ def test_to_json_round_trip(e1_sphere, path_result, indirect_result):
 
 # --- failure ---------------------------------------------------------------------------
 
-NO_PATH = {"max_create_steps": 1, "workspace": {"max_extensions": 0}}
+# The grid GA alone (no joint-space front end), unable to create a single path.
+NO_PATH = {"front_end": False, "max_create_steps": 1, "workspace": {"max_extensions": 0}}
 
 
 def test_no_solution_raises_planning_error(e1):

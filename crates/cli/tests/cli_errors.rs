@@ -431,13 +431,14 @@ fn malformed_scenarios_exit_2_naming_file_key_and_value() {
     }
 }
 
-/// A problem the planner cannot solve (the GA cannot create a single path: one creation
-/// step allowed) exits 3 with the reason, and still writes result.json (solved = false).
+/// A problem the planner cannot solve (the grid GA alone, which cannot create a single path:
+/// one creation step allowed) exits 3 with the reason, and still writes result.json
+/// (solved = false).
 #[test]
 fn unsolvable_scenario_exits_3_with_reason() {
     let dir = tempdir("nosol");
     let text = Spec {
-        extra: "[planner.path]\nmax_create_steps = 1\n[planner.path.ga]\nmax_generations = 3\n"
+        extra: "[planner.path]\nfront_end = false\nmax_create_steps = 1\n[planner.path.ga]\nmax_generations = 3\n"
             .into(),
         ..Spec::default()
     }

@@ -208,12 +208,12 @@ fn failed_runs_leave_no_earlier_result() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(!out.join("result.json").exists());
-    // Unsolvable (one creation step allowed: the GA cannot build a single path).
+    // Unsolvable (the grid GA alone, one creation step allowed: it cannot build a path).
     std::fs::write(out.join("result.json"), "{\"solved\": true}").unwrap();
     let nosol = scenario(
         &dir,
         "nosol",
-        "[planner.path]\nmax_create_steps = 1\n[planner.path.ga]\nmax_generations = 3\n",
+        "[planner.path]\nfront_end = false\nmax_create_steps = 1\n[planner.path.ga]\nmax_generations = 3\n",
     );
     let o = plan()
         .arg(&nosol)

@@ -445,8 +445,11 @@ pub fn plan_joint(
     t0: Instant,
 ) -> Result<Option<JointOutcome>> {
     params.validate()?;
-    let jp = JointPathProblem::new(problem, checker, *params, control, t0);
-    match control
+    // Progress is reported by the phase that follows (the grid GA or the timing).
+    let mut quiet = control.clone();
+    quiet.progress = None;
+    let jp = JointPathProblem::new(problem, checker, *params, &quiet, t0);
+    match quiet
         .island_ga_seeded(&jp, params.ga, "path (joint space)", true, seed)
         .run()
     {

@@ -208,11 +208,14 @@ fn plan_path_inner(
     }
     let creation_by = Instant::now() + Duration::from_secs_f64(params.grid_creation_budget);
     let grid = plan_grid(problem, params, control, Some(creation_by), result, t0)?;
+    // A stop during the grid GA interrupts the plan, whichever path is returned.
+    let interrupted = grid.interrupted || control.cancelled();
     let mut best = if grid.solved && grid.metrics.d_s <= front.metrics.d_s {
         grid
     } else {
         front.clone()
     };
+    best.interrupted |= interrupted;
     best.metrics.t_first = front.metrics.t_first;
     best.metrics.t_c = t0.elapsed().as_secs_f64();
     Ok(best)
