@@ -217,16 +217,7 @@ fn huge_populations_hold_the_budget_and_honour_cancellation() {
     assert!(wall < budget + 1.5, "{wall} s for a {budget} s budget");
     assert!(r.solved || r.reason.as_deref().unwrap_or("").contains("budget"));
 
-    let flag = Arc::new(AtomicBool::new(false));
-    let control = RunControl::seed(0).with_cancel(flag.clone());
-    let setter = {
-        let flag = flag.clone();
-        std::thread::spawn(move || {
-            std::thread::sleep(Duration::from_millis(500));
-            flag.store(true, Ordering::SeqCst);
-            Instant::now()
-        })
-    };
+    let (control, setter) = cancel_after(Duration::from_millis(500));
     let r = plan(&s.problem, Method::Path, &params, None, &control).unwrap();
     let after = setter.join().unwrap().elapsed();
     assert!(r.interrupted);
@@ -241,18 +232,21 @@ fn cancellation_stops_trajectory_creation() {
     let s = pumaga_ga::scenario::load_scenario(root.join("scenarios/thesis/example1_plate3.toml"))
         .unwrap();
     let params = s.planner_params().unwrap();
-    let flag = Arc::new(AtomicBool::new(false));
-    let control = RunControl::seed(0).with_cancel(flag.clone());
-    let setter = {
-        let flag = flag.clone();
-        std::thread::spawn(move || {
-            std::thread::sleep(Duration::from_millis(500));
-            flag.store(true, Ordering::SeqCst);
-            Instant::now()
-        })
-    };
+    let (control, setter) = cancel_after(Duration::from_millis(500));
     let r = plan(&s.problem, Method::Trajectory, &params, None, &control).unwrap();
     let after = setter.join().unwrap().elapsed();
     assert!(r.interrupted);
     assert!(after < Duration::from_secs(2), "{after:?} after the cancel");
+}
+
+/// A control whose cancel flag a thread sets after `delay`; the thread returns when it did.
+fn cancel_after(delay: Duration) -> (RunControl, std::thread::JoinHandle<Instant>) {
+    let flag = Arc::new(AtomicBool::new(false));
+    let control = RunControl::seed(0).with_cancel(flag.clone());
+    let setter = std::thread::spawn(move || {
+        std::thread::sleep(delay);
+        flag.store(true, Ordering::SeqCst);
+        Instant::now()
+    });
+    (control, setter)
 }
