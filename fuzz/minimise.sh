@@ -5,7 +5,7 @@
 # (the targets must be built: cargo +nightly fuzz build -O).
 # Usage: fuzz/minimise.sh [TARGET...]
 cd "$(dirname "$0")"
-targets=${*:-"robot_toml robot_json urdf scenario"}
+targets=${*:-"robot_toml robot_json urdf scenario planner cli_args"}
 for t in $targets; do
     tmp=$(mktemp -d)
     nice -n 10 target/x86_64-unknown-linux-gnu/release/$t -merge=1 -set_cover_merge=1 \

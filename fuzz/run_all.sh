@@ -4,7 +4,7 @@
 cd "$(dirname "$0")"
 secs=${1:-600}
 shift 2>/dev/null
-targets=${*:-"robot_toml robot_json urdf scenario"}
+targets=${*:-"robot_toml robot_json urdf scenario planner cli_args"}
 mkdir -p logs
 for t in $targets; do
     mkdir -p corpus/$t

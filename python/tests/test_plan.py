@@ -435,7 +435,7 @@ def test_ctrl_c_raises_keyboard_interrupt(repo, tmp_path):
         s = pumaga.load_scenario(sys.argv[1])
         try:
             pumaga.plan(s, method="path", progress=True,
-                        path={"ga": {"max_generations": 10**7, "stall_generations": 10**7}})
+                        path={"ga": {"max_generations": 10**6, "stall_generations": 10**6}})
         except KeyboardInterrupt as e:
             print("interrupted", e.result.interrupted, flush=True)
             raise
@@ -461,6 +461,66 @@ def test_ctrl_c_raises_keyboard_interrupt(repo, tmp_path):
     assert "interrupted True" in out
     assert "finished" not in out
     assert proc.returncode != 0
+    print("SIGINT to exit", elapsed)
+    assert elapsed < 2.0, elapsed
+
+
+def test_ctrl_c_in_the_time_optimizer_stops_within_a_second(tmp_path):
+    """Ctrl-C after the path search, while `indirect` times the path: KeyboardInterrupt within
+    a second or two, carrying the complete path with the timing found so far, interrupted."""
+    scenario = tmp_path / "free.toml"
+    scenario.write_text(textwrap.dedent(
+        """
+        name = "free"
+        method = "indirect"
+        seed = 0
+        units = { angle = "deg", length = "m" }
+        [robot]
+        builtin = "puma560"
+        [start]
+        q = [59.09, -145.38, 13.03, 1.13, 31.68, 0.0]
+        [goal]
+        q = [-34.65, -169.14, 58.56, 0.0, 15.78, 0.0]
+        """
+    ))
+    script = textwrap.dedent(
+        """
+        import sys, pumaga
+        s = pumaga.load_scenario(sys.argv[1])
+        try:
+            pumaga.plan(s, progress=True,
+                        timing={"ga": {"max_generations": 10**6, "stall_generations": 10**6}})
+        except KeyboardInterrupt as e:
+            r = e.result
+            print("interrupted", r.interrupted, len(r.q), r.metrics["t_e"] > 0, flush=True)
+            raise
+        print("finished", flush=True)
+        """
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, str(scenario)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(tmp_path),
+    )
+    try:
+        seen = []
+        while True:
+            line = proc.stderr.readline()
+            assert line, "".join(seen)
+            seen.append(line)
+            if line.startswith("pumaga: timing"):
+                break
+        t0 = time.perf_counter()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        elapsed = time.perf_counter() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "KeyboardInterrupt" in err, err
+    words = out.split()
+    assert words[:2] == ["interrupted", "True"], out
+    assert int(words[2]) >= 2 and words[3] == "True", out
+    assert "finished" not in out
     print("SIGINT to exit", elapsed)
     assert elapsed < 2.0, elapsed
 

@@ -424,6 +424,61 @@ fn every_stop_signal_ends_the_run_promptly() {
     }
 }
 
+/// A signal after the path search, while `indirect` times the path: the run stops within a
+/// second or two with the complete path, timed as far as the optimizer got, marked
+/// interrupted, with every file written.
+#[cfg(unix)]
+#[test]
+fn a_signal_after_the_search_keeps_the_path() {
+    let dir = tempdir("after-search");
+    let f = scenario(
+        &dir,
+        "timing",
+        "[planner.timing.ga]\nmax_generations = 1000000\nstall_generations = 1000000\n",
+    );
+    let out = dir.join("out");
+    let mut child = plan()
+        .arg(&f)
+        .args(["--method", "indirect", "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    loop {
+        let mut line = String::new();
+        if err.read_line(&mut line).unwrap() == 0 {
+            panic!("the run ended before timing: {seen}");
+        }
+        seen.push_str(&line);
+        if line.starts_with("timing") {
+            break;
+        }
+    }
+    let sent = Instant::now();
+    assert!(Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let status = wait_at_most(&mut child, Duration::from_secs(60), "SIGINT in timing");
+    let took = sent.elapsed();
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+    assert_eq!(status.code(), Some(130), "{seen}{rest}");
+    assert!(took < Duration::from_secs(3), "{took:?} to stop");
+    let json = result_json(&out);
+    assert_eq!(json["interrupted"], true);
+    assert_eq!(json["method"], "indirect");
+    assert!(json["q"].as_array().is_some_and(|q| q.len() >= 2), "{json}");
+    assert!(
+        json["metrics"]["t_e"].as_f64().is_some_and(|t| t > 0.0),
+        "{json}"
+    );
+    assert!(names(&out).contains(&"trajectory.csv".to_string()));
+}
+
 /// Inputs that are not regular files, and `--threads` above the cap, fail at once (exit 2).
 #[cfg(unix)]
 #[test]
@@ -443,12 +498,14 @@ fn unreadable_inputs_and_thread_counts_fail_at_once() {
     let urdf_zero = urdf_zero.to_str().unwrap();
     let free = scenario(&dir, "free", "");
     let free = free.to_str().unwrap();
-    let cases: [(Vec<&str>, &str); 5] = [
+    let cases: [(Vec<&str>, &str); 7] = [
         (vec!["/dev/zero"], "a device"),
         (vec![fifo.to_str().unwrap()], "a FIFO"),
         (vec![urdf_zero], "robot.urdf"),
         (vec![free, "--threads", "100000000"], "--threads"),
         (vec![free, "--threads", "1000"], "at most"),
+        (vec![free, "--time-budget", "nan"], "--time-budget: NaN"),
+        (vec![free, "--time-budget", "0"], "--time-budget: 0"),
     ];
     for (args, needle) in cases {
         let out = dir.join("out");

@@ -65,6 +65,21 @@ fn ga_parameters_above_their_caps_are_refused_naming_key_and_cap() {
             "planner.path.ga.tournament_size",
             "1000",
         ),
+        (
+            "[planner.path.joint.ga]\npopulation_size = 100000000000\n",
+            "planner.path.joint.ga.population_size",
+            "1000000",
+        ),
+        (
+            "[planner.path.joint]\nseeds_per_island = 0\n",
+            "planner.path.joint.seeds_per_island",
+            "0",
+        ),
+        (
+            "[planner.path.joint.rrt]\nattempts = 0\n",
+            "planner.path.joint.rrt.attempts",
+            "0",
+        ),
     ];
     for (extra, key, cap) in cases {
         let s = parse(&example1(extra)).unwrap();

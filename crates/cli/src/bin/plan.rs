@@ -11,6 +11,7 @@
 //! planning, the previous run's files removed, `result.json` written last.
 
 use clap::Parser;
+use pumaga_cli::args::PlanArgs;
 use pumaga_cli::output::{OutDir, RESULT};
 use pumaga_cli::signals::{self, Stop};
 use pumaga_cli::{errln, outln, plot};
@@ -27,49 +28,6 @@ use std::time::Instant;
 
 const EXIT_BAD_INPUT: u8 = 2;
 const EXIT_NO_SOLUTION: u8 = 3;
-
-/// `--threads` may be at most this many times the available parallelism.
-const THREADS_PER_CORE: usize = 4;
-
-/// Plan a collision-free path (and its timing) for a scenario file.
-#[derive(Parser, Debug)]
-#[command(
-    name = "plan",
-    version,
-    about,
-    after_help = "Exit codes: 0 solved, 2 bad input, 3 no solution, 130 / 143 / 129 stopped by \
-SIGINT / SIGTERM / SIGHUP (the best verified result so far is written, marked interrupted; \
-a second signal ends the run at once). The output folder is locked while a plan writes it; \
-the previous run's files are removed first and result.json is written last."
-)]
-struct Cli {
-    /// Scenario file (TOML, see scenarios/README.md).
-    scenario: PathBuf,
-    /// Planning method; default: the scenario's `method`.
-    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(
-        Method::ALL.iter().map(|m| m.name())))]
-    method: Option<String>,
-    /// Seed of every random stream; default: the scenario's `seed`.
-    #[arg(long)]
-    seed: Option<u64>,
-    /// Worker threads (rayon), at most 4 × the available cores; default: all cores. The
-    /// result does not depend on it.
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Wall-clock budget of the whole plan, seconds: every phase stops at it and the best
-    /// verified result so far is returned (results then depend on machine speed).
-    #[arg(long)]
-    time_budget: Option<f64>,
-    /// Output directory.
-    #[arg(long, default_value = "out")]
-    out: PathBuf,
-    /// No progress output.
-    #[arg(long)]
-    quiet: bool,
-    /// Print result.json on standard output.
-    #[arg(long)]
-    json: bool,
-}
 
 fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
     errln!("plan: {msg}");
@@ -115,7 +73,7 @@ fn progress_reporter(
 }
 
 fn run(
-    cli: &Cli,
+    cli: &PlanArgs,
     scenario: &Scenario,
     cancel: Arc<AtomicBool>,
 ) -> Result<(PlanResult, Option<Samples>), (u8, String)> {
@@ -219,21 +177,6 @@ fn write_plots(
     written
 }
 
-/// `--threads`: at least 1 and at most [`THREADS_PER_CORE`] × the available parallelism.
-fn check_threads(n: usize) -> Result<(), String> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let cap = THREADS_PER_CORE * cores;
-    if n == 0 {
-        return Err("--threads: 0 (must be at least 1)".into());
-    }
-    if n > cap {
-        return Err(format!(
-            "--threads: {n} (at most {THREADS_PER_CORE} × the {cores} available cores = {cap})"
-        ));
-    }
-    Ok(())
-}
-
 /// The result file's text: the scenario first, then the result's own fields (README:
 /// "result.json").
 fn result_json(scenario: &Scenario, result: &PlanResult) -> String {
@@ -295,11 +238,9 @@ fn print_summary(
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    if let Some(n) = cli.threads {
-        if let Err(e) = check_threads(n) {
-            return fail(EXIT_BAD_INPUT, e);
-        }
+    let cli = PlanArgs::parse();
+    if let Err(e) = cli.check() {
+        return fail(EXIT_BAD_INPUT, e);
     }
     let out = match OutDir::open(&cli.out) {
         Ok(o) => o,

@@ -305,6 +305,17 @@ impl Scenario {
             .ga
             .validate()
             .map_err(at("planner.path.adjacency.ga."))?;
+        p.path
+            .joint
+            .ga
+            .validate()
+            .map_err(at("planner.path.joint.ga."))?;
+        p.path
+            .joint
+            .rrt
+            .validate()
+            .map_err(at("planner.path.joint.rrt."))?;
+        p.path.joint.validate().map_err(at("planner.path.joint."))?;
         p.path.validate().map_err(at("planner.path."))?;
         p.timing.ga.validate().map_err(at("planner.timing.ga."))?;
         p.trajectory
