@@ -14,7 +14,10 @@ Units are SI and radians throughout; arrays go in and come out as numpy float64 
   goal, limits, planner parameters; ``scenario.problem`` is its :class:`PlanningProblem`).
 - :func:`plan` — plans a scenario, a problem or robot + start + goal + scene with any
   method ("path", "indirect", "timing", ...) and returns a :class:`Result` (``.q``, ``.t``,
-  ``.metrics``, ``.verification``, ``.sample(dt)``, ``.to_json()``).
+  ``.metrics``, ``.verification``, ``.sample(dt)``, ``.evaluate(t)``, ``.to_json()``).
+- Export to a robot stack: ``Result.to_joint_trajectory(dt)`` (the fields of ROS
+  ``trajectory_msgs/JointTrajectory``), ``.to_csv(path, dt)``, ``.to_yaml(path, dt)``;
+  ``Robot.joint_names``; :func:`load_result` / ``Result.from_json`` read a result back.
 - :func:`time_optimal` — minimum-time timing of a sequence of knots under limits.
 - :class:`PlanningError` — raised by the planners when they find no valid plan.
 - :mod:`pumaga.plot` — optional matplotlib helpers (``pip install pumaga[plot]``).
@@ -32,6 +35,7 @@ from ._native import (
     Scenario,
     Scene,
     __version__,
+    load_result,
     load_scenario,
     plan,
     time_optimal,
@@ -45,6 +49,7 @@ __all__ = [
     "Scenario",
     "Scene",
     "__version__",
+    "load_result",
     "load_scenario",
     "plan",
     "time_optimal",

@@ -105,6 +105,9 @@ class Robot:
     def limits(self) -> _Limits:
         """Velocity, acceleration, jerk, torque, power limits of the model (None if absent)."""
     @property
+    def joint_names(self) -> List[str]:
+        """Joint names in order (the URDF's; joint1 … for the built-in Puma)."""
+    @property
     def joint_kinds(self) -> List[str]:
         """"revolute" or "prismatic" per joint."""
     @property
@@ -324,11 +327,35 @@ class Result:
     @property
     def history(self) -> List[_FloatArray]:
         """Per GA generation, the best objective of each island (Graph 3.8)."""
+    @property
+    def joint_names(self) -> List[str]:
+        """Joint names of the robot (joint1 … for a result without one)."""
     def sample(self, dt: float) -> _Samples:
-        """Samples a timed result every dt seconds or less (ceil(t_e/dt) + 1 times): t, q,
-        qd, qdd, tau (inverse dynamics), power. ValueError for a path or dt <= 0."""
+        """Samples a timed result every dt seconds exactly (t = 0, dt, 2 dt, …, the last at
+        t_e): t, q, qd, qdd, tau (inverse dynamics), power. ValueError for a path or dt <= 0."""
+    def evaluate(self, t: _ArrayLike) -> _Samples:
+        """The state at time(s) t within [0, t_e]: (dof,) arrays for a number, (n, dof) for
+        n times. ValueError for a path or a time outside the trajectory."""
+    def to_joint_trajectory(
+        self, dt: Optional[float] = None, joint_names: Optional[Sequence[str]] = None
+    ) -> Dict[str, Any]:
+        """The fields of a ROS trajectory_msgs/JointTrajectory sampled every dt seconds
+        (default 0.01): joint_names, points (positions, velocities, accelerations, effort,
+        time_from_start {sec, nanosec})."""
+    def to_csv(self, path: _PathLike, dt: Optional[float] = None) -> None:
+        """Writes the trajectory sampled every dt seconds (default 0.01) as the CLI's
+        trajectory.csv, atomically."""
+    def to_yaml(self, path: _PathLike, dt: Optional[float] = None) -> None:
+        """Writes to_joint_trajectory(dt) as YAML, as the CLI's trajectory.yaml, atomically."""
     def to_json(self, indent: Optional[int] = 2) -> str:
         """JSON in the schema of the CLI's result.json."""
+    @staticmethod
+    def from_json(text: str, robot: Optional[Robot] = None) -> "Result":
+        """Rebuilds a result (and its trajectory) from to_json() or result.json; with the
+        robot planned with, torques too."""
+
+def load_result(path: _PathLike, robot: Optional[Robot] = None) -> Result:
+    """Reads a result.json as Result.from_json."""
 
 def plan(
     target: Union[Robot, Scenario, PlanningProblem],

@@ -15,9 +15,10 @@ use std::path::{Path, PathBuf};
 pub const RESULT: &str = "result.json";
 
 /// Every file `plan` writes ([`RESULT`] first); only these are ever removed.
-pub const OUTPUTS: [&str; 5] = [
+pub const OUTPUTS: [&str; 6] = [
     RESULT,
     "trajectory.csv",
+    "trajectory.yaml",
     "scene.png",
     "profiles.png",
     "convergence.png",

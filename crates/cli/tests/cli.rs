@@ -101,6 +101,45 @@ fn timing_method_writes_trajectory_csv() {
         "{header}"
     );
     assert!(csv.lines().count() > 100);
+    // trajectory.yaml: the same samples as a ROS JointTrajectory.
+    let yaml = std::fs::read_to_string(out.join("trajectory.yaml")).unwrap();
+    let mut lines = yaml.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "joint_names: [\"joint1\", \"joint2\", \"joint3\", \"joint4\", \"joint5\", \"joint6\"]"
+    );
+    assert_eq!(lines.next().unwrap(), "points:");
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let numbers = |line: &str, key: &str| -> Vec<f64> {
+        let list = line.trim_start().trim_start_matches("- ");
+        let list = list
+            .strip_prefix(key)
+            .unwrap_or_else(|| panic!("{key}: {line}"));
+        list.trim_matches(|c| c == '[' || c == ']' || c == ' ')
+            .split(", ")
+            .map(|v| v.parse().unwrap())
+            .collect()
+    };
+    let body: Vec<&str> = lines.collect();
+    assert_eq!(body.len(), 5 * rows.len());
+    for (k, row) in rows.iter().enumerate() {
+        let p = &body[5 * k..5 * k + 5];
+        for (j, key) in ["positions: ", "velocities: ", "accelerations: ", "effort: "]
+            .into_iter()
+            .enumerate()
+        {
+            let v = numbers(p[j], key);
+            assert_eq!(v.as_slice(), &row[1 + 6 * j..7 + 6 * j], "point {k} {key}");
+        }
+        let tfs = p[4].trim().strip_prefix("time_from_start: {sec: ").unwrap();
+        let (sec, ns) = tfs.trim_end_matches('}').split_once(", nanosec: ").unwrap();
+        let t = sec.parse::<f64>().unwrap() + ns.parse::<f64>().unwrap() * 1e-9;
+        assert!((t - row[0]).abs() <= 1e-9, "point {k}: {t} vs {}", row[0]);
+    }
 }
 
 #[test]

@@ -7,11 +7,10 @@ use crate::indirect::{plan_indirect, time_planned_path};
 use crate::path::{front_end, plan_path};
 use crate::problem::PlanningProblem;
 use crate::result::PlanResult;
-use crate::sampling::Samples;
+use crate::sampling::{uniform_times, Motion, Samples};
 use crate::search::{plan_search, SearchKind};
 use crate::timing::time_path;
-use crate::timing::ClampedSpline;
-use crate::trajectory::{plan_trajectory_within, CubicSequence};
+use crate::trajectory::plan_trajectory_within;
 use pumaga_core::{Model, Result};
 use std::time::{Duration, Instant};
 
@@ -124,28 +123,13 @@ fn trajectory_with_front_end(
 }
 
 /// Samples a timed result at `n ≥ 2` equally spaced times (t, q, q̇, q̈, τ, power); `None`
-/// for an untimed result or one without a returned trajectory. A clamped-cubic result is
-/// rebuilt from its knots `q`, knot times `t` and end conditions `ends`; a TOPP result (`interpolation = "topp"`)
-/// from `q` and its `topp` profile.
+/// for an untimed result or one without a returned trajectory. The trajectory is rebuilt by
+/// [`Motion::of_result`]: from the knots `q`, knot times `t` and end conditions `ends`, or
+/// from `q` and the `topp` profile of a TOPP result.
 pub fn sample_result(model: &Model, result: &PlanResult, n: usize) -> Result<Option<Samples>> {
-    let Some(t) = &result.t else { return Ok(None) };
-    if !(result.solved || result.interrupted) || result.q.len() != t.len() || t.len() < 2 {
+    let Some(mut motion) = Motion::of_result(result, None)? else {
         return Ok(None);
-    }
-    if result.interpolation == Some(crate::result::Interpolation::RestToRestCubic) {
-        let seq = CubicSequence::from_knot_times(&result.q, t)?;
-        return seq.samples_uniform(model, n).map(Some);
-    }
-    if let Some(profile) = &result.topp {
-        let mut timing = profile.timing(&result.q)?;
-        let duration = timing.duration;
-        return Samples::from_fn(model, duration, n, |t, q, qd, qdd| {
-            timing.joint_state(t, q, qd, qdd)
-        })
-        .map(Some);
-    }
-    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let ends = result.ends.unwrap_or_default().into();
-    let spline = ClampedSpline::with_ends(&result.q, &h, ends)?;
-    Samples::from_spline(model, &spline, n).map(Some)
+    };
+    let times = uniform_times(motion.duration(), n);
+    motion.samples(Some(model), &times).map(Some)
 }

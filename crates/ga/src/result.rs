@@ -12,19 +12,38 @@ use serde::{Deserialize, Serialize};
 /// measured (DESIGN.md), metres.
 pub const METRIC_RESOLUTION: f64 = 0.005;
 
+/// JSON has no NaN or ∞: serde_json writes them as null, which reads back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// A clearance written as null was +∞ (nothing to collide with).
+fn inf_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+}
+
+/// A check written as null was not made.
+fn false_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<bool, D::Error> {
+    Ok(Option::<bool>::deserialize(d)?.unwrap_or(false))
+}
+
 /// Figures of merit of a result.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// Summed polyline length of the significant points γ1..γ4 (eq. 3.6 / 4.16), metres,
     /// measured on the path resampled to [`METRIC_RESOLUTION`].
+    #[serde(deserialize_with = "nan_if_null")]
     pub d_s: f64,
     /// The same for the end-effector point alone, metres.
+    #[serde(deserialize_with = "nan_if_null")]
     pub d_e: f64,
     /// Wall-clock compute time, seconds.
+    #[serde(deserialize_with = "nan_if_null")]
     pub t_c: f64,
     /// Duration of the trajectory, seconds (`None` for an untimed path).
     pub t_e: Option<f64>,
     /// Minimum clearance between robot capsules and obstacles along the verified motion, m.
+    #[serde(deserialize_with = "inf_if_null")]
     pub min_clearance: f64,
     /// Peak |τ_i| / τ_max,i per joint, when torques are limited and the result is timed.
     pub peak_torque_ratio: Option<Vec<f64>>,
@@ -45,8 +64,10 @@ pub struct Metrics {
 pub struct Verification {
     /// Every consecutive pair passed the conservative motion check (and self-collision
     /// when the problem asks for it).
+    #[serde(deserialize_with = "false_if_null")]
     pub collision_free: bool,
     /// Every configuration lies within the joint position limits.
+    #[serde(deserialize_with = "false_if_null")]
     pub within_joint_limits: bool,
     /// The sequence starts at C^i and ends at C^f exactly.
     pub endpoints_match: bool,

@@ -50,6 +50,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PlanningProblem>()?;
     m.add_class::<PlanResultPy>()?;
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(result::load_result, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(plan::time_optimal, m)?)?;
     m.add_function(wrap_pyfunction!(_test_panic, m)?)?;

@@ -2,19 +2,19 @@
 //! [`PlanResult`] of every planner (configurations, knot times, metrics of thesis §3.5.1 /
 //! §4.3, verification, GA convergence) with numpy accessors, sampling and JSON.
 
-use crate::convert::{arg_err, array1, array2_rows, guard, to_py_err};
+use crate::convert::{arg_err, array1, array2_rows, f64_array, guard, to_py_err};
 use numpy::{PyArray1, PyArray2};
 use pumaga_core::{Error, Model};
-use pumaga_ga::planner::sample_result;
-use pumaga_ga::sampling::Samples;
-use pumaga_ga::timing::{ClampedSpline, SplineEnds};
+use pumaga_ga::sampling::{step_times, Motion, Samples, MAX_SAMPLES};
+use pumaga_ga::timing::SplineEnds;
 use pumaga_ga::PlanResult;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use std::path::PathBuf;
 
-/// Most samples [`PlanResultPy::sample`] returns (guards against a tiny `dt`).
-const MAX_SAMPLES: usize = 10_000_000;
+/// Time step of the exports when none is given: 10 ms (a 100 Hz controller).
+const DEFAULT_DT: f64 = 0.01;
 
 /// The result of a planner (immutable).
 #[pyclass(module = "pumaga", name = "Result", frozen)]
@@ -42,35 +42,90 @@ impl PlanResultPy {
         self.model.is_none()
     }
 
-    /// Sampled trajectory at `n` equal time steps; `None` when there is nothing to sample.
-    fn samples(&self, n: usize) -> pumaga_core::Result<Option<Samples>> {
-        let r = &self.r;
-        if let (Some(m), SplineEnds::ZeroVelocity) = (&self.model, self.ends) {
-            return sample_result(m, r, n);
+    /// The result's trajectory as a function of time; `None` for a path or an unsolved result.
+    /// The end conditions are the result's own unless a kinematic `time_optimal` set others.
+    fn motion(&self) -> pumaga_core::Result<Option<Motion>> {
+        let ends =
+            (self.model.is_none() || self.ends != SplineEnds::ZeroVelocity).then_some(self.ends);
+        Motion::of_result(&self.r, ends)
+    }
+
+    /// The motion, or a ValueError naming `what` for an untimed or unsolved result.
+    fn timed(&self, what: &str) -> PyResult<Motion> {
+        if self.r.t.is_none() || self.r.metrics.t_e.is_none() {
+            return Err(PyValueError::new_err(format!(
+                "{what}: the result of method {:?} is untimed (no trajectory)",
+                self.r.method.name()
+            )));
         }
-        // Other end conditions (and no robot): re-spline the knots with the right ends.
-        let Some(t) = &r.t else { return Ok(None) };
-        if !(r.solved || r.interrupted) || r.q.len() != t.len() || t.len() < 2 {
-            return Ok(None);
+        self.motion().map_err(to_py_err)?.ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "{what}: no trajectory ({})",
+                self.r.reason.as_deref().unwrap_or("not solved")
+            ))
+        })
+    }
+
+    /// Samples of the motion at `times`, as a dict of arrays (scalar rows when `scalar`).
+    fn samples_dict<'py>(
+        &self,
+        py: Python<'py>,
+        motion: &mut Motion,
+        times: &[f64],
+        scalar: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let s = motion
+            .samples(self.model.as_ref(), times)
+            .map_err(to_py_err)?;
+        let dof = self.dof;
+        let d = PyDict::new(py);
+        let rows = |v: &Vec<Vec<f64>>| -> Bound<'py, PyAny> {
+            if scalar {
+                array1(py, &v[0]).into_any()
+            } else {
+                array2_rows(py, v, dof).into_any()
+            }
+        };
+        if scalar {
+            d.set_item("t", s.t[0])?;
+        } else {
+            d.set_item("t", array1(py, &s.t))?;
         }
-        let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-        let spline = ClampedSpline::with_ends(&r.q, &h, self.ends)?;
-        if let Some(m) = &self.model {
-            return Samples::from_spline(m, &spline, n).map(Some);
+        d.set_item("q", rows(&s.q))?;
+        d.set_item("qd", rows(&s.qd))?;
+        d.set_item("qdd", rows(&s.qdd))?;
+        if self.kinematic_only() {
+            d.set_item("tau", py.None())?;
+            d.set_item("power", py.None())?;
+        } else {
+            d.set_item("tau", rows(&s.tau))?;
+            d.set_item("power", rows(&s.power))?;
         }
-        let dof = spline.dof();
-        let mut s = Samples::default();
-        let (mut q, mut qd, mut qdd) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
-        let dur = spline.duration();
-        for k in 0..n {
-            let t = dur * k as f64 / (n - 1) as f64;
-            spline.evaluate_qva(t, &mut q, &mut qd, &mut qdd);
-            s.t.push(t);
-            s.q.push(q.clone());
-            s.qd.push(qd.clone());
-            s.qdd.push(qdd.clone());
+        Ok(d)
+    }
+
+    /// Joint names: the robot's, or `joint1` … without one.
+    fn names(&self) -> Vec<String> {
+        match &self.model {
+            Some(m) => m.joints.iter().map(|j| j.name.clone()).collect(),
+            None => (1..=self.dof).map(|i| format!("joint{i}")).collect(),
         }
-        Ok(Some(s))
+    }
+
+    /// Samples every `dt` seconds exactly, the last at t_e ([`step_times`]).
+    fn step_samples(&self, dt: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Samples> {
+        let dt: f64 = match dt {
+            None => DEFAULT_DT,
+            Some(dt) => dt
+                .extract()
+                .map_err(|_| arg_err("dt", format!("expected a number of seconds, got {dt}")))?,
+        };
+        let mut motion = self.timed(what)?;
+        let times = step_times(motion.duration(), dt)
+            .map_err(|e| arg_err("dt", e.to_string().replace("invalid value for `dt`: ", "")))?;
+        motion
+            .samples(self.model.as_ref(), &times)
+            .map_err(to_py_err)
     }
 
     /// The result as the CLI's result.json: the scenario (when planned from one) first, then
@@ -235,57 +290,143 @@ impl PlanResultPy {
         Ok(l)
     }
 
-    /// Samples a timed result every `dt` seconds or less: n = ceil(t_e / dt) + 1 equally
-    /// spaced times from 0 to t_e. Returns a dict of arrays: t (n,), q, qd, qdd, tau, power
-    /// (n, dof), SI units; torques by inverse dynamics (eq. 2.30–2.38) with the robot's
-    /// gravity, power τ_i q̇_i. tau and power are None for a result without a robot.
-    /// Raises ValueError for an untimed result or a `dt` that is not a positive number.
+    /// Samples a timed result every `dt` seconds exactly: t = 0, dt, 2 dt, … and t_e last (the
+    /// last step is at most dt; one shorter than 1e-9 dt is merged into it). Returns a dict
+    /// of arrays: t (n,), q, qd, qdd, tau, power (n, dof), SI units; torques by inverse
+    /// dynamics (eq. 2.30–2.38) with the robot's gravity, power τ_i q̇_i. tau and power are
+    /// None for a result without a robot. Raises ValueError for an untimed result or a `dt`
+    /// that is not a positive number.
     fn sample<'py>(&self, py: Python<'py>, dt: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
             let dt: f64 = dt
                 .extract()
                 .map_err(|_| arg_err("dt", format!("expected a number of seconds, got {dt}")))?;
-            if !(dt.is_finite() && dt > 0.0) {
-                return Err(arg_err(
+            let mut motion = self.timed("sample()")?;
+            let times = step_times(motion.duration(), dt).map_err(|_| {
+                arg_err(
                     "dt",
-                    format!("{dt} must be a positive number of seconds"),
-                ));
-            }
-            let Some(te) = self.r.metrics.t_e.filter(|_| self.r.t.is_some()) else {
-                return Err(PyValueError::new_err(format!(
-                    "sample(): the result of method {:?} is untimed (no trajectory to sample)",
-                    self.r.method.name()
-                )));
-            };
-            let steps = (te / dt).ceil();
-            if steps.is_nan() || steps >= MAX_SAMPLES as f64 {
-                return Err(arg_err(
-                    "dt",
-                    format!("{dt} s gives more than {MAX_SAMPLES} samples of a {te} s trajectory"),
-                ));
-            }
-            let n = (steps as usize).max(1) + 1;
-            let s = self.samples(n).map_err(to_py_err)?.ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "sample(): no trajectory to sample ({})",
-                    self.r.reason.as_deref().unwrap_or("not solved")
-                ))
+                    format!(
+                        "{dt} must be a positive number of seconds giving at most {MAX_SAMPLES} samples"
+                    ),
+                )
             })?;
-            let dof = self.dof;
-            let d = PyDict::new(py);
-            d.set_item("t", array1(py, &s.t))?;
-            d.set_item("q", array2_rows(py, &s.q, dof))?;
-            d.set_item("qd", array2_rows(py, &s.qd, dof))?;
-            d.set_item("qdd", array2_rows(py, &s.qdd, dof))?;
-            if self.kinematic_only() {
-                d.set_item("tau", py.None())?;
-                d.set_item("power", py.None())?;
-            } else {
-                d.set_item("tau", array2_rows(py, &s.tau, dof))?;
-                d.set_item("power", array2_rows(py, &s.power, dof))?;
+            self.samples_dict(py, &mut motion, &times, false)
+        })
+    }
+
+    /// The joint state at time(s) `t` (a number or an array of seconds within [0, t_e]): a
+    /// dict t, q, qd, qdd, tau, power — (dof,) arrays for a number, (n, dof) for n times.
+    /// ValueError for an untimed result or a time outside [0, t_e].
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        guard(|| {
+            let (shape, times) = f64_array(t, "t")?;
+            if shape.len() > 1 {
+                return Err(arg_err(
+                    "t",
+                    format!("expected a number or a 1-D array of times, got shape {shape:?}"),
+                ));
             }
+            let mut motion = self.timed("evaluate()")?;
+            let te = motion.duration();
+            if let Some((k, v)) = times
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(0.0..=te).contains(*v))
+            {
+                let at = if shape.is_empty() {
+                    String::new()
+                } else {
+                    format!("[{k}]")
+                };
+                return Err(arg_err(
+                    &format!("t{at}"),
+                    format!("{v} s lies outside [0, {te}] s, the duration of the trajectory"),
+                ));
+            }
+            self.samples_dict(py, &mut motion, &times, shape.is_empty())
+        })
+    }
+
+    /// Joint names of the result's robot (`joint1` … for a result without one).
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.names()
+    }
+
+    /// The trajectory as the fields of a ROS `trajectory_msgs/JointTrajectory`, sampled every
+    /// `dt` seconds exactly (default 0.01) with the last point at t_e: {"joint_names": [...], "points":
+    /// [{"positions", "velocities", "accelerations", "effort" (the torques; [] without a
+    /// robot), "time_from_start": {"sec", "nanosec"}}, ...]}. Plain lists and ints, ready for
+    /// rclpy messages, JSON or YAML. `joint_names` overrides the robot's names.
+    #[pyo3(signature = (dt=None, joint_names=None))]
+    fn to_joint_trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        dt: Option<&Bound<'py, PyAny>>,
+        joint_names: Option<Vec<String>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        guard(|| {
+            let s = self.step_samples(dt, "to_joint_trajectory()")?;
+            let names = joint_names.unwrap_or_else(|| self.names());
+            let jt = s
+                .joint_trajectory(&names)
+                .map_err(|e| arg_err("joint_names", e.to_string()))?;
+            let d = PyDict::new(py);
+            d.set_item("joint_names", &jt.joint_names)?;
+            let points = PyList::empty(py);
+            for p in &jt.points {
+                let pt = PyDict::new(py);
+                pt.set_item("positions", &p.positions)?;
+                pt.set_item("velocities", &p.velocities)?;
+                pt.set_item("accelerations", &p.accelerations)?;
+                pt.set_item("effort", &p.effort)?;
+                let tfs = PyDict::new(py);
+                tfs.set_item("sec", p.time_from_start.sec)?;
+                tfs.set_item("nanosec", p.time_from_start.nanosec)?;
+                pt.set_item("time_from_start", tfs)?;
+                points.append(pt)?;
+            }
+            d.set_item("points", points)?;
             Ok(d)
         })
+    }
+
+    /// Writes the trajectory sampled every `dt` seconds (default 0.01; as [`sample`]) to `path` as CSV, the
+    /// columns of the CLI's trajectory.csv (t, q1.., qd1.., qdd1.., tau1.., power1..; no tau
+    /// and power without a robot), atomically.
+    #[pyo3(signature = (path, dt=None))]
+    fn to_csv(&self, path: PathBuf, dt: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        guard(|| {
+            let s = self.step_samples(dt, "to_csv()")?;
+            s.write_csv(&path).map_err(to_py_err)
+        })
+    }
+
+    /// Writes the JointTrajectory of [`to_joint_trajectory`] to `path` as YAML, the layout of
+    /// the CLI's trajectory.yaml, atomically.
+    #[pyo3(signature = (path, dt=None))]
+    fn to_yaml(&self, path: PathBuf, dt: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        guard(|| {
+            let s = self.step_samples(dt, "to_yaml()")?;
+            s.joint_trajectory(&self.names())
+                .and_then(|jt| jt.write_yaml(&path))
+                .map_err(to_py_err)
+        })
+    }
+
+    /// Rebuilds a result from its JSON (`to_json()` or the CLI's result.json): the knots,
+    /// times, TOPP profile and end conditions, so that `sample`, `evaluate` and the exports
+    /// give the same trajectory. With `robot` (the one planned with), torques are evaluated
+    /// too; without, the result is kinematic (tau None, d_s and clearance None). ValueError
+    /// for malformed JSON or a robot with another number of joints.
+    #[staticmethod]
+    #[pyo3(signature = (text, robot=None))]
+    fn from_json(text: &str, robot: Option<PyRef<'_, crate::robot::Robot>>) -> PyResult<Self> {
+        guard(|| result_from_json(text, robot.map(|r| r.model.clone()), "text"))
     }
 
     /// The result as JSON, the schema of the CLI's result.json: "scenario" (when planned
@@ -335,4 +476,57 @@ impl PlanResultPy {
         }
         s + ")"
     }
+}
+
+/// A result from JSON text; `source` names the text in errors (an argument or a file).
+fn result_from_json(text: &str, model: Option<Model>, source: &str) -> PyResult<PlanResultPy> {
+    let mut v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| arg_err(source, format!("not JSON: {e}")))?;
+    let scenario = v.as_object_mut().and_then(|m| m.remove("scenario"));
+    let r: PlanResult = serde_json::from_value(v)
+        .map_err(|e| arg_err(source, format!("not a pumaga result: {e}")))?;
+    let dof =
+        r.q.first()
+            .map(Vec::len)
+            .unwrap_or_else(|| model.as_ref().map_or(0, Model::dof));
+    if let Some(k) = r.q.iter().position(|row| row.len() != dof) {
+        return Err(arg_err(
+            source,
+            format!("q[{k}] has {} joints, q[0] {dof}", r.q[k].len()),
+        ));
+    }
+    if let Some(m) = &model {
+        if m.dof() != dof {
+            return Err(arg_err(
+                "robot",
+                format!("has {} joints, the result in {source} {dof}", m.dof()),
+            ));
+        }
+    }
+    Ok(PlanResultPy {
+        ends: r.ends.unwrap_or_default().into(),
+        r,
+        model,
+        dof,
+        scenario,
+    })
+}
+
+/// Reads a result file (the CLI's result.json, or `Result.to_json()` saved), as
+/// `Result.from_json`. FileNotFoundError for a missing file; ValueError naming the file for
+/// anything else.
+#[pyfunction]
+#[pyo3(signature = (path, robot=None))]
+pub fn load_result(
+    path: PathBuf,
+    robot: Option<PyRef<'_, crate::robot::Robot>>,
+) -> PyResult<PlanResultPy> {
+    guard(|| {
+        let text = pumaga_core::fsio::read_input(&path).map_err(to_py_err)?;
+        result_from_json(
+            &text,
+            robot.map(|r| r.model.clone()),
+            &path.display().to_string(),
+        )
+    })
 }

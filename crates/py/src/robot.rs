@@ -189,6 +189,13 @@ impl Robot {
         crate::scenario::limits_dict(py, &l)
     }
 
+    /// Joint names, in order (the URDF's joint names; `joint1` … for the built-in Puma), as
+    /// `JointTrajectory.joint_names` and `JointState.name` want them.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
     /// Joint kinds, "revolute" or "prismatic".
     #[getter]
     fn joint_kinds(&self) -> Vec<&'static str> {

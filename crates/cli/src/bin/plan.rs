@@ -1,5 +1,6 @@
 //! `plan`: plans a scenario file and writes `result.json` (and, for timed methods,
-//! `trajectory.csv`) into the output directory.
+//! `trajectory.csv` and `trajectory.yaml`, the ROS `JointTrajectory` of the same samples)
+//! into the output directory.
 //!
 //! Usage: `cargo run --release --bin plan -- <scenario.toml> [--method M] [--seed N]
 //! [--threads N] [--time-budget S] [--out DIR] [--quiet] [--json]`
@@ -231,6 +232,7 @@ fn print_summary(
     outln!("written    {}", out.path(RESULT).display());
     if timed {
         outln!("           {}", out.path("trajectory.csv").display());
+        outln!("           {}", out.path("trajectory.yaml").display());
     }
     for p in plots {
         outln!("           {}", p.display());
@@ -278,6 +280,15 @@ fn main() -> ExitCode {
     // Every other file first, result.json last: its presence marks a complete set.
     if let Some(samples) = &samples {
         if let Err(e) = samples.write_csv(&out.path("trajectory.csv")) {
+            return fail(EXIT_BAD_INPUT, e);
+        }
+        let names: Vec<String> = (scenario.problem.model.joints.iter())
+            .map(|j| j.name.clone())
+            .collect();
+        if let Err(e) = samples
+            .joint_trajectory(&names)
+            .and_then(|jt| jt.write_yaml(&out.path("trajectory.yaml")))
+        {
             return fail(EXIT_BAD_INPUT, e);
         }
     }
