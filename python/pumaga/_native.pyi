@@ -70,6 +70,7 @@ class _Limits(TypedDict):
     torque: Optional[_FloatArray]
     power: Optional[_FloatArray]
     energy: Optional[float]
+    clearance: Optional[float]
 
 @final
 class Robot:
@@ -85,9 +86,12 @@ class Robot:
         tip_link: Optional[str] = None,
         skip_meshes: bool = False,
         srdf: Optional[_PathLike] = None,
+        self_collision: bool = True,
     ) -> "Robot":
-        """Imports the serial chain base_link → tip_link of a URDF file; ``srdf``: a MoveIt
-        SRDF whose disable_collisions decide the self-collision pairs."""
+        """Imports the serial chain base_link → tip_link of a URDF file. Self-collision
+        pairs: ``srdf``'s (a MoveIt SRDF whose disable_collisions decide), else the default
+        pairs (links neither equal nor adjacent, apart at the zero configuration);
+        ``self_collision=False``: none. A UserWarning when the robot has none unasked."""
     @staticmethod
     def from_file(path: _PathLike) -> "Robot":
         """Loads a pumaga robot file (TOML or JSON)."""
@@ -372,6 +376,7 @@ def plan(
     raise_on_failure: bool = True,
     self_collision: Optional[bool] = None,
     knots: Optional[_ArrayLike] = None,
+    clearance: Optional[float] = None,
     **params: Mapping[str, Any],
 ) -> Result:
     """Plans a motion: ``plan(scenario)``, ``plan(problem)`` or
@@ -386,7 +391,8 @@ def plan(
     ``**params``: planner tables as dicts (``path={...}``, ``timing={...}``), merged over a
     scenario's ``[planner]``. Raises ValueError for bad input (naming the argument or key),
     PlanningError when no solution is found (unless raise_on_failure=False),
-    KeyboardInterrupt on Ctrl-C."""
+    KeyboardInterrupt on Ctrl-C. clearance: a margin (m) kept from every obstacle by
+    search and verification (min_clearance >= clearance)."""
 
 def time_optimal(
     q_knots: _ArrayLike,

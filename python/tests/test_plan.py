@@ -654,3 +654,29 @@ def test_rrt_connect_any_start_and_goal():
     assert np.array_equal(r.q, again.q)
     with pytest.raises(ValueError, match="rrt.attempts"):
         pumaga.plan(robot, start, goal, scene, method="rrt_connect", rrt={"attempts": 0})
+
+
+# --- clearance margin ------------------------------------------------------------------
+
+
+def test_clearance_margin_is_kept(repo):
+    s = pumaga.load_scenario(repo / "scenarios/thesis/example1_cyl3.toml")
+    robot, scene = s.robot, s.scene
+    room = min(scene.clearance(robot, q) for q in (s.start, s.goal))
+    room = min(room, 0.5 * min(robot.self_clearance(q) for q in (s.start, s.goal)))
+    free = pumaga.plan(s, method="rrt_connect")
+    margin = 0.6 * room
+    for r in (pumaga.plan(s, method="rrt_connect", clearance=margin),
+              pumaga.plan(s, method="rrt_connect", limits={**s.limits, "clearance": margin})):
+        assert r.solved and r.metrics["min_clearance"] >= margin
+        # Independently: the unpadded robot along the joint-linear path, densely sampled.
+        least = min(scene.clearance(robot, a + u * (b - a))
+                    for a, b in zip(r.q[:-1], r.q[1:]) for u in np.linspace(0, 1, 101))
+        assert least >= margin - 1e-6, (least, margin)
+    assert free.metrics["min_clearance"] < margin  # the margin changed the plan
+    with pytest.raises(ValueError, match=names("clearance")):
+        pumaga.plan(s, method="rrt_connect", clearance=2 * room)
+    with pytest.raises(ValueError, match=names("clearance")):
+        pumaga.plan(s, method="rrt_connect", clearance="wide")
+    with pytest.raises(ValueError, match=names("limits.clearance")):
+        pumaga.plan(s, method="rrt_connect", limits={"clearance": -1.0})

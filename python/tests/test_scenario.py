@@ -21,7 +21,9 @@ def test_example1_sphere1(repo):
     np.testing.assert_allclose(sc.start, pn.EXAMPLE1_START, atol=1e-12)
     np.testing.assert_allclose(sc.goal, pn.EXAMPLE1_GOAL, atol=1e-12)
     lim = sc.limits
-    assert set(lim) == {"velocity", "acceleration", "jerk", "torque", "power", "energy"}
+    assert set(lim) == {"velocity", "acceleration", "jerk", "torque", "power", "energy",
+                        "clearance"}
+    assert lim["clearance"] is None
     np.testing.assert_allclose(lim["torque"], [140, 180, 140, 80, 80, 40])
     assert sc.knots is None
     assert isinstance(sc.planner, dict)

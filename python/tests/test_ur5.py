@@ -136,8 +136,35 @@ def test_ur5_srdf_pairs(repo):
     plain = pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0")
     srdf = pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0",
                                   srdf=repo / "robots/urdf/ur5_primitives.srdf")
+    off = pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0", self_collision=False)
     q = np.radians([0.0, -90.0, 170.0, 0.0, 0.0, 0.0])   # the wrist folded onto the upper arm
-    assert plain.self_clearance(q) == math.inf           # a URDF alone has no pairs
+    assert math.isfinite(plain.self_clearance(q))        # a URDF alone: the default pairs
     assert math.isfinite(srdf.self_clearance(q))         # its SRDF leaves the far pairs on
+    assert off.self_clearance(q) == math.inf             # asked for none
+    # The default pairs check more than the SRDF leaves on, and the folded wrist collides.
+    assert plain.self_clearance(q) <= srdf.self_clearance(q) < 0
+    # Saved robots keep their pairs.
+    assert "self_collision = []" not in _saved(plain)
     with pytest.raises(Exception, match="no_such.srdf"):
         pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0", srdf=repo / "no_such.srdf")
+
+
+def _saved(robot):
+    import tempfile, pathlib
+    with tempfile.TemporaryDirectory() as d:
+        f = pathlib.Path(d) / "r.toml"
+        robot.save(f)
+        return f.read_text()
+
+
+def test_a_robot_without_self_collision_pairs_warns(repo, tmp_path):
+    off = pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0", self_collision=False)
+    f = tmp_path / "bare.toml"
+    off.save(f)
+    with pytest.warns(UserWarning, match="no self-collision pairs"):
+        pumaga.Robot.from_file(f)
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0")
+        pumaga.Robot.from_urdf(str(repo / URDF), tip_link="tool0", self_collision=False)

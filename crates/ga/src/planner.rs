@@ -37,7 +37,9 @@ pub struct PlannerParams {
 /// times (default: start and goal). `control`'s deadline is one wall-clock deadline for the
 /// whole plan, honoured by every phase ([`RunControl::with_time_budget`]); the verification
 /// of the returned result may run after it. Obstacles the robot cannot reach are left out
-/// ([`PlanningProblem::reachable`]).
+/// ([`PlanningProblem::reachable`]). With a clearance margin the padded problem is planned
+/// ([`PlanningProblem::padded`]) and `min_clearance` is that of the padded robot plus the
+/// margin (the obstacle clearance exactly, a lower bound of the self-clearance).
 pub fn plan(
     problem: &PlanningProblem,
     method: Method,
@@ -45,8 +47,24 @@ pub fn plan(
     knots: Option<&[Vec<f64>]>,
     control: &RunControl,
 ) -> Result<PlanResult> {
+    let padded = problem.padded()?;
+    let problem = padded.as_ref().unwrap_or(problem);
     let reachable = problem.reachable();
     let problem = reachable.as_ref().unwrap_or(problem);
+    let mut r = plan_method(problem, method, params, knots, control)?;
+    if let Some(c) = problem.limits.clearance.filter(|c| *c > 0.0) {
+        r.metrics.min_clearance += c;
+    }
+    Ok(r)
+}
+
+fn plan_method(
+    problem: &PlanningProblem,
+    method: Method,
+    params: &PlannerParams,
+    knots: Option<&[Vec<f64>]>,
+    control: &RunControl,
+) -> Result<PlanResult> {
     match method {
         Method::Path => plan_path(problem, &params.path, control),
         Method::Indirect => plan_indirect(problem, &params.path, &params.timing, control),

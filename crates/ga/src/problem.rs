@@ -22,6 +22,11 @@ pub struct Limits {
     pub power: Option<Vec<f64>>,
     /// Energy limit, J: ∫ Σ_i |τ_i q̇_i| dt over the whole motion.
     pub energy: Option<f64>,
+    /// Clearance margin, metres: every robot capsule is padded by it (as MoveIt pads links)
+    /// in search and verification, so that every result keeps at least this distance from
+    /// every obstacle (and twice it between the links of a self-collision pair).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<f64>,
 }
 
 impl Limits {
@@ -38,10 +43,11 @@ impl Limits {
             torque: all(|l| l.torque),
             power: all(|l| l.power),
             energy: None,
+            clearance: None,
         }
     }
 
-    /// True when no limit is set.
+    /// True when no kinematic or dynamic limit is set (the clearance margin aside).
     pub fn is_empty(&self) -> bool {
         self.velocity.is_none()
             && self.acceleration.is_none()
@@ -77,6 +83,15 @@ impl Limits {
                     "limits.energy",
                     e,
                     "must be a positive finite number",
+                ));
+            }
+        }
+        if let Some(c) = self.clearance {
+            if !(c.is_finite() && c >= 0.0) {
+                return Err(Error::invalid(
+                    "limits.clearance",
+                    c,
+                    "must be a finite length ≥ 0 (metres)",
                 ));
             }
         }
@@ -158,6 +173,52 @@ impl PlanningProblem {
             scene,
             ..self.clone()
         })
+    }
+
+    /// This problem with every robot capsule padded by the clearance margin
+    /// ([`Limits::clearance`]), or `None` without a margin. The planners
+    /// ([`crate::planner::plan`]) plan this one, so that search and verification keep the
+    /// margin. Errors name `limits.clearance`: a start or goal closer than the margin to an
+    /// obstacle (or than twice it between self-collision links).
+    pub fn padded(&self) -> Result<Option<PlanningProblem>> {
+        let Some(c) = self.limits.clearance.filter(|c| *c > 0.0) else {
+            return Ok(None);
+        };
+        let mut d = Data::new(&self.model);
+        for (name, q) in [("start", &self.start), ("goal", &self.goal)] {
+            kinematics::forward_unchecked(&self.model, &mut d, q);
+            let o = collision::clearance(&self.model, &d, &self.scene);
+            let s = if self.self_collision {
+                collision::self_clearance(&self.model, &d).distance
+            } else {
+                f64::INFINITY
+            };
+            if o.distance <= c || s <= 2.0 * c {
+                let what = if o.distance <= c {
+                    format!(
+                        "{:.4} m from obstacle {} (segment {})",
+                        o.distance, o.obstacle, o.segment
+                    )
+                } else {
+                    format!("{s:.4} m from itself (less than twice the margin)")
+                };
+                return Err(Error::invalid(
+                    "limits.clearance",
+                    format!("{c} m"),
+                    format!("the {name} configuration is only {what}"),
+                ));
+            }
+        }
+        let mut model = self.model.clone();
+        for seg in &mut model.segments {
+            seg.radius += c;
+        }
+        let motion_bound = MotionBound::new(&model)?;
+        Ok(Some(PlanningProblem {
+            model,
+            motion_bound,
+            ..self.clone()
+        }))
     }
 
     /// Number of joints.

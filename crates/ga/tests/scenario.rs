@@ -456,6 +456,8 @@ units = { angle = "rad", length = "m" }
 [robot]
 urdf = "ur5_primitives.urdf"
 tip_link = "tool0"
+# The default pairs' capsules of base and upper arm overlap at this start.
+self_collision = false
 [start]
 q = [0.0, -1.57, 1.57, 0.0, 1.57, 0.0]
 [goal]
@@ -751,10 +753,23 @@ radius = 0.05
 "#
         ))
     };
-    let plain = ur5("").unwrap();
     let s = ur5("srdf = \"../robots/urdf/ur5_primitives.srdf\"").unwrap();
     let m = &s.problem.model;
-    assert!(plain.problem.model.self_collision_pairs.is_empty());
+    assert!(s.self_collision_warning().is_none());
+    // Without an SRDF: the default pairs (non-adjacent bodies apart at the zero
+    // configuration), under which the capsules of base and upper arm touch at this start;
+    // `self_collision = false`: no pairs, and no warning either.
+    let e = ur5("").unwrap_err().to_string();
+    assert!(e.contains("start") && e.contains("self-collision"), "{e}");
+    let off = ur5("self_collision = false").unwrap();
+    assert!(off.problem.model.self_collision_pairs.is_empty());
+    assert!(off.self_collision_warning().is_none());
+    let mut bare = off.clone();
+    bare.echo.remove("robot");
+    assert!(bare
+        .self_collision_warning()
+        .unwrap()
+        .contains("no self-collision pairs"));
     assert!(!m.self_collision_pairs.is_empty());
     // No pair the SRDF disables is checked.
     for &(i, j) in &m.self_collision_pairs {

@@ -3,7 +3,7 @@
 //! thread with the GIL released while the calling thread watches for Ctrl-C.
 
 use crate::args::{int_arg, knots_arg, limits_arg, threads_arg, time_budget_arg};
-use crate::convert::{arg_err, f64_array, to_py_err, vec_n};
+use crate::convert::{arg_err, f64_array, rename_field, to_py_err, vec_n};
 use crate::params::{merge, params_table, planner_params};
 use crate::problem::PlanningProblem as PyProblem;
 use crate::result::PlanResultPy;
@@ -50,8 +50,8 @@ fn scenario_json(s: &pumaga_ga::scenario::Scenario) -> serde_json::Value {
 /// - `method`: "path" (GA path, §3.2, untimed), "indirect" (path, then the GA time
 ///   optimizer, §3.3), "timing" (times `knots`, §3.4), or any method this build adds;
 ///   default: the scenario's, else "path".
-/// - `limits`: dict with keys velocity, acceleration, jerk, torque, power ((dof,) SI) and
-///   energy (J); absent or None = unlimited. Or a PlanningProblem / Scenario (its limits).
+/// - `limits`: dict with keys velocity, acceleration, jerk, torque, power ((dof,) SI),
+///   energy (J) and clearance (m); absent or None = unlimited. Or a PlanningProblem / Scenario (its limits).
 /// - `seed`: fixes the result (default: the scenario's, else 0). `threads`: size of the
 ///   worker pool (default: all cores); the result does not depend on it.
 /// - `time_budget`: wall-clock seconds for the whole plan, every phase included (the result
@@ -65,6 +65,9 @@ fn scenario_json(s: &pumaga_ga::scenario::Scenario) -> serde_json::Value {
 ///   return the unsolved result (`solved=False`, `reason`).
 /// - `self_collision`: check the model's self-collision pairs (default True / the
 ///   problem's). `knots`: (k, dof) configurations for method "timing".
+/// - `clearance`: a margin in metres (or `limits["clearance"]`): every robot capsule is
+///   padded by it in search and verification, so `metrics["min_clearance"]` ≥ clearance
+///   (links of a self-collision pair keep twice it). ValueError when start or goal is closer.
 /// - `**params`: planner tables as dicts, as in a scenario's `[planner.*]` tables:
 ///   `path={...}`, `timing={...}`; merged over the scenario's. Unknown keys raise ValueError.
 ///
@@ -74,7 +77,7 @@ fn scenario_json(s: &pumaga_ga::scenario::Scenario) -> serde_json::Value {
 #[pyfunction]
 #[pyo3(signature = (target, start=None, goal=None, scene=None, method=None, *, limits=None,
     seed=None, threads=None, time_budget=None, progress=None, raise_on_failure=true,
-    self_collision=None, knots=None, **params))]
+    self_collision=None, knots=None, clearance=None, **params))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan(
     py: Python<'_>,
@@ -91,6 +94,7 @@ pub fn plan(
     raise_on_failure: bool,
     self_collision: Option<bool>,
     knots: Option<&Bound<'_, PyAny>>,
+    clearance: Option<&Bound<'_, PyAny>>,
     params: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PlanResultPy> {
     crate::convert::guard(|| {
@@ -174,19 +178,36 @@ pub fn plan(
             Some(l) => Some(limits_arg(l, n)?),
             None => None,
         };
+        let clearance = match clearance.filter(|c| !c.is_none()) {
+            Some(c) => Some(c.extract::<f64>().map_err(|_| {
+                arg_err("clearance", format!("expected a number of metres, got {c}"))
+            })?),
+            None => None,
+        };
+        // Errors about the margin name the argument it came from.
+        let margin_err = |e| match clearance {
+            Some(_) => to_py_err(rename_field(e, "limits.clearance", "clearance")),
+            None => to_py_err(e),
+        };
         let sc_changed = self_collision.is_some_and(|sc| sc != t.problem.self_collision);
-        if new_limits.is_some() || sc_changed {
+        if new_limits.is_some() || sc_changed || clearance.is_some() {
             let p = t.problem;
+            let mut l = new_limits.unwrap_or(p.limits);
+            if clearance.is_some() {
+                l.clearance = clearance;
+            }
             t.problem = PlanningProblem::with_self_collision(
                 p.model,
                 p.scene,
                 p.start,
                 p.goal,
-                new_limits.unwrap_or(p.limits),
+                l,
                 self_collision.unwrap_or(p.self_collision),
             )
-            .map_err(to_py_err)?;
+            .map_err(margin_err)?;
         }
+        // Start and goal must keep the margin.
+        t.problem.padded().map_err(margin_err)?;
         let method = match method.filter(|m| !m.is_none()) {
             Some(m) => {
                 let name = m

@@ -34,17 +34,19 @@ impl PlanningProblem {
     }
 }
 
-const LIMIT_KEYS: [&str; 6] = [
+const LIMIT_KEYS: [&str; 7] = [
     "velocity",
     "acceleration",
     "jerk",
     "torque",
     "power",
     "energy",
+    "clearance",
 ];
 
 /// Limits from a dict with optional keys velocity, acceleration, jerk, torque, power ((dof,)
-/// arrays) and energy (float); None values mean unlimited.
+/// arrays), energy (float, J) and clearance (float, m: the margin kept from obstacles); None
+/// values mean unlimited.
 pub(crate) fn limits_from_dict(d: &Bound<'_, PyDict>, dof: usize) -> PyResult<Limits> {
     for k in d.keys() {
         let name: String = k
@@ -70,7 +72,17 @@ pub(crate) fn limits_from_dict(d: &Bound<'_, PyDict>, dof: usize) -> PyResult<Li
         ),
         _ => None,
     };
+    let clearance = match d.get_item("clearance")? {
+        Some(v) if !v.is_none() => Some(v.extract::<f64>().map_err(|_| {
+            arg_err(
+                "limits.clearance",
+                format!("expected a number of metres, got {v}"),
+            )
+        })?),
+        _ => None,
+    };
     let l = Limits {
+        clearance,
         velocity: vector("velocity")?,
         acceleration: vector("acceleration")?,
         jerk: vector("jerk")?,

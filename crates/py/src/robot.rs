@@ -115,37 +115,51 @@ impl Robot {
     }
 
     /// Imports the serial chain `base_link` → `tip_link` of a URDF file (defaults: the root
-    /// link and the single leaf). `srdf=` a MoveIt SRDF whose `disable_collisions` decide the
-    /// self-collision pairs. `skip_meshes=True` ignores mesh collision geometry.
+    /// link and the single leaf). Self-collision pairs: those of `srdf=` (a MoveIt SRDF whose
+    /// `disable_collisions` decide), else the default pairs (links neither equal nor
+    /// adjacent whose geometry does not overlap at the zero configuration);
+    /// `self_collision=False` gives none. `skip_meshes=True` ignores mesh collision geometry.
+    /// A UserWarning says when the robot ends up without pairs unasked.
     #[staticmethod]
-    #[pyo3(signature = (path, base_link=None, tip_link=None, skip_meshes=false, srdf=None))]
+    #[pyo3(signature = (path, base_link=None, tip_link=None, skip_meshes=false, srdf=None,
+                        self_collision=true))]
     fn from_urdf(
+        py: Python<'_>,
         path: PathBuf,
         base_link: Option<String>,
         tip_link: Option<String>,
         skip_meshes: bool,
         srdf: Option<PathBuf>,
+        self_collision: bool,
     ) -> PyResult<Self> {
         guard(|| {
             let opts = UrdfOptions {
                 skip_meshes,
+                default_self_collision: self_collision,
                 ..UrdfOptions::default()
             };
             let (base, tip) = (base_link.as_deref(), tip_link.as_deref());
-            let m = match &srdf {
+            let mut m = match &srdf {
                 None => urdf::load_urdf(&path, base, tip, &opts),
                 Some(s) => urdf::load_urdf_with_srdf(&path, s, base, tip, &opts),
             }
             .map_err(to_py_err)?;
+            if self_collision {
+                warn_without_pairs(py, &m, &path)?;
+            } else {
+                m.self_collision_pairs.clear();
+            }
             Robot::new(m).map_err(to_py_err)
         })
     }
 
-    /// Loads a pumaga robot file (TOML or JSON, see robots/ in the repository).
+    /// Loads a pumaga robot file (TOML or JSON, see robots/ in the repository). A UserWarning
+    /// says when the robot has no self-collision pairs.
     #[staticmethod]
-    fn from_file(path: PathBuf) -> PyResult<Self> {
+    fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         guard(|| {
             let m = robot_file::load_robot_file(&path).map_err(to_py_err)?;
+            warn_without_pairs(py, &m, &path)?;
             Robot::new(m).map_err(to_py_err)
         })
     }
@@ -490,4 +504,27 @@ impl Robot {
         found.sort_by(|a, b| dist2(a, q_ref).total_cmp(&dist2(b, q_ref)));
         Ok(found)
     }
+}
+
+/// A UserWarning when a robot of several capsules has no self-collision pairs.
+fn warn_without_pairs(
+    py: Python<'_>,
+    m: &pumaga_core::Model,
+    path: &std::path::Path,
+) -> PyResult<()> {
+    if m.self_collision_pairs.is_empty() && m.segments.len() > 1 {
+        let msg = std::ffi::CString::new(format!(
+            "{}: robot {:?} has no self-collision pairs: self-collisions are not checked",
+            path.display(),
+            m.name
+        ))
+        .unwrap_or_default();
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+            &msg,
+            1,
+        )?;
+    }
+    Ok(())
 }

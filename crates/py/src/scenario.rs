@@ -22,7 +22,7 @@ pub struct Scenario {
 }
 
 /// Limits as a dict: "velocity", "acceleration", "jerk", "torque", "power" → (dof,) arrays
-/// (SI units) or None; "energy" → float (J) or None.
+/// (SI units) or None; "energy" → float (J) or None; "clearance" → the margin (m) or None.
 pub fn limits_dict<'py>(py: Python<'py>, l: &Limits) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for (k, v) in [
@@ -38,6 +38,7 @@ pub fn limits_dict<'py>(py: Python<'py>, l: &Limits) -> PyResult<Bound<'py, PyDi
         }
     }
     d.set_item("energy", l.energy)?;
+    d.set_item("clearance", l.clearance)?;
     Ok(d)
 }
 

@@ -261,6 +261,9 @@ fn main() -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(EXIT_BAD_INPUT, e),
     };
+    if let Some(w) = scenario.self_collision_warning() {
+        errln!("plan: warning: {w}");
+    }
     if let Some(n) = cli.threads {
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)

@@ -57,6 +57,16 @@ pub(super) fn limits(spec: &Option<LimitsSpec>, model: &Model, u: &Units) -> Res
     if let Some(e) = s.energy {
         l.energy = Some(e);
     }
+    if let Some(c) = s.clearance {
+        if !(c.is_finite() && c >= 0.0) {
+            return Err(pumaga_core::Error::invalid(
+                "limits.clearance",
+                format!("{c} {}", u.length_name),
+                "must be a finite length ≥ 0",
+            ));
+        }
+        l.clearance = Some(c * u.length);
+    }
     l.validate(n)?;
     Ok(l)
 }

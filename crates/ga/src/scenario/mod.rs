@@ -250,6 +250,8 @@ fn build(spec: FileSpec, echo: toml::Table, file: &str, base_dir: &Path) -> Resu
         },
         other => other,
     })?;
+    // Start and goal must keep the clearance margin too.
+    problem.padded()?;
     Ok(Scenario {
         name: spec.name,
         description: spec.description,
@@ -331,6 +333,27 @@ impl Scenario {
 }
 
 impl Scenario {
+    /// A warning when self-collisions go unchecked without the scenario saying so: the
+    /// robot has no self-collision pairs (a robot file with `self_collision = []`, an SRDF
+    /// that disables every pair) and `[robot] self_collision = false` is not set.
+    pub fn self_collision_warning(&self) -> Option<String> {
+        let off = self
+            .echo
+            .get("robot")
+            .and_then(|r| r.get("self_collision"))
+            .and_then(toml::Value::as_bool)
+            == Some(false);
+        let m = &self.problem.model;
+        (!off && m.self_collision_pairs.is_empty() && m.segments.len() > 1).then(|| {
+            format!(
+                "{}: robot {:?} has no self-collision pairs: self-collisions are not checked \
+                 (set [robot] self_collision = false to say so)",
+                self.path.display(),
+                m.name
+            )
+        })
+    }
+
     /// An error of planning this scenario with `method` ([`crate::planner::plan`]), as an
     /// [`Error::Parse`] naming the file and the scenario key of the field the planner named
     /// (`workspace.max_points` → `planner.path.workspace.max_points`, `knots[2]` →

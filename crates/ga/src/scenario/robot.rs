@@ -54,8 +54,11 @@ pub(super) fn load_robot(r: &RobotSpec, base_dir: &Path) -> Result<Model> {
     } else {
         let f = r.urdf.as_deref().unwrap_or_default();
         let p = resolve(f);
+        // Without an SRDF a URDF robot gets the default self-collision pairs, unless the
+        // scenario switches self-collision off.
         let opts = UrdfOptions {
             skip_meshes: r.skip_meshes.unwrap_or(false),
+            default_self_collision: r.self_collision != Some(false),
             ..UrdfOptions::default()
         };
         let (base, tip) = (r.base_link.as_deref(), r.tip_link.as_deref());

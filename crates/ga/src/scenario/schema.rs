@@ -100,6 +100,7 @@ pub(super) struct LimitsSpec {
     pub(super) torque: Option<Vec<f64>>,
     pub(super) power: Option<Vec<f64>>,
     pub(super) energy: Option<f64>,
+    pub(super) clearance: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
