@@ -205,7 +205,8 @@ fn real_robot_scenarios_are_well_posed() {
 fn ur5_table_scenario_plans() {
     let out = tempdir("ur5");
     std::fs::create_dir_all(&out).unwrap();
-    // A copy in a temporary directory: the URDF path made absolute, fewer generations.
+    // A copy in a temporary directory: the URDF and SRDF paths made absolute, fewer
+    // generations.
     let src = std::fs::read_to_string(repo().join("scenarios/ur5_table.toml")).unwrap();
     let urdf = repo().join("robots/urdf/ur5_primitives.urdf");
     let urdf = urdf.canonicalize().unwrap();
@@ -214,6 +215,13 @@ fn ur5_table_scenario_plans() {
         &format!("{:?}", urdf.to_str().unwrap()),
     );
     assert!(src.contains(urdf.to_str().unwrap()));
+    let srdf = repo().join("robots/urdf/ur5_primitives.srdf");
+    let srdf = srdf.canonicalize().unwrap();
+    let src = src.replace(
+        "\"../robots/urdf/ur5_primitives.srdf\"",
+        &format!("{:?}", srdf.to_str().unwrap()),
+    );
+    assert!(src.contains(srdf.to_str().unwrap()));
     let f = out.join("ur5.toml");
     std::fs::write(&f, src + "\n[planner.path.ga]\nmax_generations = 10\n").unwrap();
     let o = plan(&[
