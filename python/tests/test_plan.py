@@ -428,9 +428,37 @@ def test_gil_released_while_planning(e1):
     assert len(ticks) >= 10
 
 
+def sigint_when(script, scenario, cwd, ready):
+    """Runs `script` (argv[1] = scenario) in a fresh interpreter, sends SIGINT once a line of
+    its standard error satisfies `ready`, and returns (stdout, stderr, seconds to exit)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", textwrap.dedent(script), str(scenario)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(cwd),
+    )
+    try:
+        seen = []
+        while True:
+            line = proc.stderr.readline()
+            assert line, "".join(seen)
+            seen.append(line)
+            if ready(line):
+                break
+        t0 = time.perf_counter()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        elapsed = time.perf_counter() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "KeyboardInterrupt" in err, err
+    assert "finished" not in out
+    assert proc.returncode != 0
+    print("SIGINT to exit", elapsed)
+    return out, err, elapsed
+
+
 def test_ctrl_c_raises_keyboard_interrupt(repo, tmp_path):
-    script = textwrap.dedent(
-        """
+    script = """
         import sys, pumaga
         s = pumaga.load_scenario(sys.argv[1])
         try:
@@ -441,27 +469,10 @@ def test_ctrl_c_raises_keyboard_interrupt(repo, tmp_path):
             raise
         print("finished", flush=True)
         """
-    )
-    proc = subprocess.Popen(
-        [sys.executable, "-c", script, str(repo / "scenarios/thesis/example3.toml")],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(tmp_path),
-    )
-    try:
-        line = proc.stderr.readline()  # the first progress line: the GA is running
-        assert re.match(r"pumaga: \w+ +generation", line), line
-        time.sleep(0.3)
-        t0 = time.perf_counter()
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=20)
-        elapsed = time.perf_counter() - t0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert "KeyboardInterrupt" in err, err
+    # The first progress line: the GA is running.
+    out, _, elapsed = sigint_when(script, repo / "scenarios/thesis/example3.toml", tmp_path,
+                                  lambda line: re.match(r"pumaga: \w+ +generation", line))
     assert "interrupted True" in out
-    assert "finished" not in out
-    assert proc.returncode != 0
-    print("SIGINT to exit", elapsed)
     assert elapsed < 2.0, elapsed
 
 
@@ -483,8 +494,7 @@ def test_ctrl_c_in_the_time_optimizer_stops_within_a_second(tmp_path):
         q = [-34.65, -169.14, 58.56, 0.0, 15.78, 0.0]
         """
     ))
-    script = textwrap.dedent(
-        """
+    script = """
         import sys, pumaga
         s = pumaga.load_scenario(sys.argv[1])
         try:
@@ -496,32 +506,11 @@ def test_ctrl_c_in_the_time_optimizer_stops_within_a_second(tmp_path):
             raise
         print("finished", flush=True)
         """
-    )
-    proc = subprocess.Popen(
-        [sys.executable, "-c", script, str(scenario)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(tmp_path),
-    )
-    try:
-        seen = []
-        while True:
-            line = proc.stderr.readline()
-            assert line, "".join(seen)
-            seen.append(line)
-            if line.startswith("pumaga: timing"):
-                break
-        t0 = time.perf_counter()
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
-        elapsed = time.perf_counter() - t0
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert "KeyboardInterrupt" in err, err
+    out, _, elapsed = sigint_when(script, scenario, tmp_path,
+                                  lambda line: line.startswith("pumaga: timing"))
     words = out.split()
     assert words[:2] == ["interrupted", "True"], out
     assert int(words[2]) >= 2 and words[3] == "True", out
-    assert "finished" not in out
-    print("SIGINT to exit", elapsed)
     assert elapsed < 2.0, elapsed
 
 

@@ -51,21 +51,7 @@ pub fn plan(
     let problem = padded.as_ref().unwrap_or(problem);
     let reachable = problem.reachable();
     let problem = reachable.as_ref().unwrap_or(problem);
-    let mut r = plan_method(problem, method, params, knots, control)?;
-    if let Some(c) = problem.limits.clearance.filter(|c| *c > 0.0) {
-        r.metrics.min_clearance += c;
-    }
-    Ok(r)
-}
-
-fn plan_method(
-    problem: &PlanningProblem,
-    method: Method,
-    params: &PlannerParams,
-    knots: Option<&[Vec<f64>]>,
-    control: &RunControl,
-) -> Result<PlanResult> {
-    match method {
+    let mut r = match method {
         Method::Path => plan_path(problem, &params.path, control),
         Method::Indirect => plan_indirect(problem, &params.path, &params.timing, control),
         Method::Trajectory => trajectory_with_front_end(problem, params, control),
@@ -90,7 +76,11 @@ fn plan_method(
                 control,
             )
         }
+    }?;
+    if let Some(c) = problem.limits.clearance.filter(|c| *c > 0.0) {
+        r.metrics.min_clearance += c;
     }
+    Ok(r)
 }
 
 /// The direct method of chapter 4 behind the joint-space front end of the path planner
