@@ -574,7 +574,7 @@ pub fn from_urdf_robot(
                 return Err(urdf_err(
                     format!("link `{}`", robot.links[base].name),
                     format!(
-                        "the tree below the base has {} leaves ({}): give the tip link",
+                        "the tree below the base has {} leaves ({}): give the tip link (`tip_link`)",
                         leaves.len(),
                         names.join(", ")
                     ),

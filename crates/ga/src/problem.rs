@@ -226,6 +226,15 @@ impl PlanningProblem {
         self.model.dof()
     }
 
+    /// Segment `i` in messages: its index, and its link's name when the model names links
+    /// (`3 (forearm_link)`).
+    fn segment_name(&self, i: usize) -> String {
+        match self.model.segment_link(i).filter(|l| !l.is_empty()) {
+            Some(link) => format!("{i} ({link})"),
+            None => i.to_string(),
+        }
+    }
+
     /// The joint position ranges, (min, max) per joint.
     pub fn joint_ranges(&self) -> Vec<(f64, f64)> {
         self.model
@@ -304,7 +313,9 @@ impl PlanningProblem {
                 format!("{q:?}"),
                 format!(
                     "in collision: segment {} meets obstacle {} (clearance {:.4} m)",
-                    c.segment, c.obstacle, c.distance
+                    self.segment_name(c.segment),
+                    c.obstacle,
+                    c.distance
                 ),
             ));
         }
@@ -316,7 +327,9 @@ impl PlanningProblem {
                     format!("{q:?}"),
                     format!(
                         "in self-collision: segments {} and {} (clearance {:.4} m)",
-                        s.segment, s.obstacle, s.distance
+                        self.segment_name(s.segment),
+                        self.segment_name(s.obstacle),
+                        s.distance
                     ),
                 ));
             }

@@ -79,6 +79,27 @@ pub struct Verification {
 }
 
 impl Verification {
+    /// The checks that failed, in words ("not collision-free, torque limit exceeded"); empty
+    /// when every check passed.
+    pub fn failures(&self) -> String {
+        let mut f = Vec::new();
+        if !self.collision_free {
+            f.push("not collision-free (conservative motion check)".to_string());
+        }
+        if !self.within_joint_limits {
+            f.push("outside the joint position limits".to_string());
+        }
+        if !self.endpoints_match {
+            f.push("does not start at the start and end at the goal".to_string());
+        }
+        for (name, ok) in &self.limits {
+            if !ok {
+                f.push(format!("{name} limit exceeded"));
+            }
+        }
+        f.join(", ")
+    }
+
     /// True when every check passed.
     pub fn passed(&self) -> bool {
         self.collision_free

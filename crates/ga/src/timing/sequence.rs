@@ -361,7 +361,7 @@ fn build_result(
         threads: rayon::current_num_threads(),
         solved,
         interrupted,
-        reason: (!solved).then(|| format!("verification failed: {verification:?}")),
+        reason: (!solved).then(|| format!("verification failed: {}", verification.failures())),
         metrics: crate::Metrics {
             d_s,
             d_e,

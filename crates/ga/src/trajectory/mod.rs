@@ -533,7 +533,7 @@ pub fn verify_cubic_sequence(
     r.t = Some(seq.knot_times().to_vec());
     r.solved = v.passed();
     if !r.solved {
-        r.reason = Some(format!("verification failed: {v:?}"));
+        r.reason = Some(format!("verification failed: {}", v.failures()));
     }
     r.verification = v;
     r.metrics.t_c = t0.elapsed().as_secs_f64();
