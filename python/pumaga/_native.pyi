@@ -386,8 +386,9 @@ def plan(
     or any method this build adds (default: the scenario's, else "path"). limits: dict of
     velocity/acceleration/jerk/torque/power ((dof,) arrays) and energy (float). seed fixes
     the result; threads sizes the worker pool (same result for any value). progress: a
-    callable(generation, best) called after every epoch of the path GA, or True to print
-    those reports to stderr (at most one line a second).
+    callable(generation, best) called after every epoch of every GA phase (path d_s, or
+    total time of the timing and trajectory GAs), or True to print those reports to stderr
+    with their phase (at most one line a second).
     ``**params``: planner tables as dicts (``path={...}``, ``timing={...}``), merged over a
     scenario's ``[planner]``. Raises ValueError for bad input (naming the argument or key),
     PlanningError when no solution is found (unless raise_on_failure=False),

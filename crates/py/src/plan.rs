@@ -56,11 +56,12 @@ fn scenario_json(s: &pumaga_ga::scenario::Scenario) -> serde_json::Value {
 ///   worker pool (default: all cores); the result does not depend on it.
 /// - `time_budget`: wall-clock seconds for the whole plan, every phase included (the result
 ///   then depends on the machine).
-/// - `progress`: a callable(generation, best) is called after the GA's initial population
-///   and after every epoch of the path GA (best d_s so far, m); an exception in it stops the
-///   run and is raised. True prints those reports to stderr (the first at once, then at most
-///   one a second). The callback runs on the planner's worker thread (holding the GIL);
-///   the time optimizer does not report progress.
+/// - `progress`: a callable(generation, best) is called after each GA's initial population
+///   and after every epoch of every GA phase (the path GA: best d_s so far, m; the time
+///   optimizer and the trajectory GA: best total time, s); an exception in it stops the run
+///   and is raised. True prints those reports to stderr with their phase (the first at once,
+///   then at most one a second). The callback runs on the planner's worker thread (holding
+///   the GIL).
 /// - `raise_on_failure`: raise `PlanningError` when no solution is found (default), else
 ///   return the unsolved result (`solved=False`, `reason`).
 /// - `self_collision`: check the model's self-collision pairs (default True / the
