@@ -166,6 +166,37 @@ pub fn plan_indirect(
     time_planned_path(problem, path, timing_params, control, t0)
 }
 
+/// Knot spacing (radians, joint space) of the last timing attempt of a planned path.
+const DENSE_KNOT_SPACING: f64 = 0.05;
+
+/// Times `knots` ([`time_path`]); when no timing of them meets the limits, an unsolved
+/// result that says why instead of an error.
+fn try_timing(
+    problem: &PlanningProblem,
+    knots: &[Vec<f64>],
+    params: &TimeOptimizerParams,
+    control: &RunControl,
+) -> Result<PlanResult> {
+    match time_path(problem, knots, params, control) {
+        Err(e @ Error::OutsideLimits { .. }) => Ok(no_timing(knots, control, e)),
+        Err(e @ Error::InvalidInput { .. }) if e.to_string().contains("`limits`") => {
+            Ok(no_timing(knots, control, e))
+        }
+        other => other,
+    }
+}
+
+fn no_timing(knots: &[Vec<f64>], control: &RunControl, e: Error) -> PlanResult {
+    PlanResult {
+        method: Method::Indirect,
+        seed: control.seed,
+        threads: rayon::current_num_threads(),
+        reason: Some(format!("the path could not be timed: {e}")),
+        q: knots.to_vec(),
+        ..PlanResult::default()
+    }
+}
+
 /// The timing half of [`plan_indirect`]: `path` (a path result) decimated, re-spread and
 /// timed; an unsolved path is returned as it is. `t_c` counts from `t0`.
 pub(crate) fn time_planned_path(
@@ -187,11 +218,22 @@ pub(crate) fn time_planned_path(
     )?;
     // One deadline for the plan: the timing gets what the path left (when nothing is left,
     // only its initial population, final scaling and verification run).
-    let mut r = time_path(problem, &knots, timing_params, control)?;
-    if !r.solved && !r.interrupted && knots.len() < path.q.len() && !control.should_stop() {
-        let full = time_path(problem, &path.q, timing_params, control)?;
-        if full.solved {
-            r = full;
+    let mut r = try_timing(problem, &knots, timing_params, control)?;
+    // Fewer knots can leave no feasible spline (one that overshoots a joint's range, or
+    // collides): then every configuration of the path, then the path densely subdivided (the
+    // spline hugs the verified polyline).
+    let mut fallbacks = Vec::new();
+    if knots.len() < path.q.len() {
+        fallbacks.push(path.q.clone());
+    }
+    fallbacks.push(subdivide_path(&path.q, DENSE_KNOT_SPACING)?);
+    for alt in fallbacks {
+        if r.solved || r.interrupted || control.should_stop() {
+            break;
+        }
+        let a = try_timing(problem, &alt, timing_params, control)?;
+        if a.solved {
+            r = a;
         }
     }
     r.method = Method::Indirect;

@@ -47,6 +47,22 @@ impl Limits {
         }
     }
 
+    /// The names of the limits set ("velocity", "torque", …; "clearance" included).
+    pub fn names(&self) -> Vec<&'static str> {
+        [
+            ("velocity", self.velocity.is_some()),
+            ("acceleration", self.acceleration.is_some()),
+            ("jerk", self.jerk.is_some()),
+            ("torque", self.torque.is_some()),
+            ("power", self.power.is_some()),
+            ("energy", self.energy.is_some()),
+            ("clearance", self.clearance.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(n, set)| set.then_some(n))
+        .collect()
+    }
+
     /// True when no kinematic or dynamic limit is set (the clearance margin aside).
     pub fn is_empty(&self) -> bool {
         self.velocity.is_none()

@@ -54,3 +54,27 @@ radius = 0.1
     assert!(e.contains("start") && e.contains("in collision"), "{e}");
     assert!(e.contains("_link)"), "the link is named: {e}");
 }
+
+/// A path that no timing can make meet the limits (gravity alone exceeds these torques) is an
+/// unsolved `indirect` result that says why, not an error; the message names the limits set.
+#[test]
+fn an_untimeable_path_is_an_unsolved_result_with_a_reason() {
+    use pumaga_ga::planner::{plan, Method, PlannerParams};
+    use pumaga_ga::RunControl;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let s = pumaga_ga::scenario::load_scenario(root.join("scenarios/thesis/example1_none.toml"))
+        .unwrap();
+    let mut p = s.problem.clone();
+    p.limits.torque = Some(vec![1e-3; 6]);
+    let mut params = PlannerParams::default();
+    params.path.ga.max_generations = 5;
+    params.timing.ga.max_generations = 5;
+    let r = plan(&p, Method::Indirect, &params, None, &RunControl::seed(0)).unwrap();
+    assert!(!r.solved);
+    let reason = r.reason.unwrap();
+    assert!(
+        reason.contains("could not be timed") && reason.contains("torque"),
+        "{reason}"
+    );
+    assert!(!reason.contains("Limits {"), "{reason}");
+}

@@ -783,7 +783,7 @@ pub fn optimize_timing(
     if !best_t.is_finite() {
         return Err(Error::invalid(
             "limits",
-            format!("{limits:?}"),
+            limits.names().join(", "),
             "no timing of this path meets the limits (e.g. gravity alone exceeds a torque \
              limit, or every spline tried leaves a joint's position range)",
         ));
