@@ -62,6 +62,32 @@ impl Error {
             reason: reason.into(),
         }
     }
+
+    /// The error with `prefix` put before the field it names (`ga.` + `population_size`),
+    /// for a validation nested in a larger table; errors naming no field are unchanged.
+    pub fn prefixed(self, prefix: &str) -> Self {
+        match self {
+            Error::InvalidInput {
+                field,
+                value,
+                reason,
+            } => Error::InvalidInput {
+                field: format!("{prefix}{field}"),
+                value,
+                reason,
+            },
+            Error::WrongLength {
+                field,
+                expected,
+                got,
+            } => Error::WrongLength {
+                field: format!("{prefix}{field}"),
+                expected,
+                got,
+            },
+            other => other,
+        }
+    }
 }
 
 /// Checks that `v` is finite; the error names `field`.

@@ -5,7 +5,7 @@
 use crate::convert::{arg_err, array1, array2_rows, f64_array, guard, to_py_err};
 use numpy::{PyArray1, PyArray2};
 use pumaga_core::{Error, Model};
-use pumaga_ga::sampling::{step_times, Motion, Samples, MAX_SAMPLES};
+use pumaga_ga::sampling::{step_times, Motion, Samples};
 use pumaga_ga::timing::SplineEnds;
 use pumaga_ga::PlanResult;
 use pyo3::exceptions::PyValueError;
@@ -66,17 +66,13 @@ impl PlanResultPy {
         })
     }
 
-    /// Samples of the motion at `times`, as a dict of arrays (scalar rows when `scalar`).
+    /// Samples as a dict of arrays (the first row alone, as (dof,) arrays, when `scalar`).
     fn samples_dict<'py>(
         &self,
         py: Python<'py>,
-        motion: &mut Motion,
-        times: &[f64],
+        s: &Samples,
         scalar: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let s = motion
-            .samples(self.model.as_ref(), times)
-            .map_err(to_py_err)?;
         let dof = self.dof;
         let d = PyDict::new(py);
         let rows = |v: &Vec<Vec<f64>>| -> Bound<'py, PyAny> {
@@ -298,19 +294,8 @@ impl PlanResultPy {
     /// that is not a positive number.
     fn sample<'py>(&self, py: Python<'py>, dt: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
-            let dt: f64 = dt
-                .extract()
-                .map_err(|_| arg_err("dt", format!("expected a number of seconds, got {dt}")))?;
-            let mut motion = self.timed("sample()")?;
-            let times = step_times(motion.duration(), dt).map_err(|_| {
-                arg_err(
-                    "dt",
-                    format!(
-                        "{dt} must be a positive number of seconds giving at most {MAX_SAMPLES} samples"
-                    ),
-                )
-            })?;
-            self.samples_dict(py, &mut motion, &times, false)
+            let s = self.step_samples(Some(dt), "sample()")?;
+            self.samples_dict(py, &s, false)
         })
     }
 
@@ -347,7 +332,10 @@ impl PlanResultPy {
                     format!("{v} s lies outside [0, {te}] s, the duration of the trajectory"),
                 ));
             }
-            self.samples_dict(py, &mut motion, &times, shape.is_empty())
+            let s = motion
+                .samples(self.model.as_ref(), &times)
+                .map_err(to_py_err)?;
+            self.samples_dict(py, &s, shape.is_empty())
         })
     }
 

@@ -77,10 +77,10 @@ impl Default for JointParams {
 }
 
 impl JointParams {
-    /// Checks every field.
+    /// Checks every field; errors name them within this table (`ga.islands`, `rrt.range`).
     pub fn validate(&self) -> Result<()> {
-        self.ga.validate()?;
-        self.rrt.validate()?;
+        self.ga.validate().map_err(|e| e.prefixed("ga."))?;
+        self.rrt.validate().map_err(|e| e.prefixed("rrt."))?;
         if self.seeds_per_island == 0 {
             return Err(Error::invalid("seeds_per_island", 0, "must be positive"));
         }

@@ -142,7 +142,7 @@ impl PathParams {
                 "must be a positive number of seconds",
             ));
         }
-        self.joint.validate()
+        self.joint.validate().map_err(|e| e.prefixed("joint."))
     }
 }
 

@@ -298,7 +298,7 @@ impl Scenario {
             let file = file.clone();
             move |e: Error| Error::Parse {
                 file: file.clone(),
-                message: prefixed(e, prefix).to_string(),
+                message: e.prefixed(prefix).to_string(),
             }
         };
         p.path.ga.validate().map_err(at("planner.path.ga."))?;
@@ -307,17 +307,6 @@ impl Scenario {
             .ga
             .validate()
             .map_err(at("planner.path.adjacency.ga."))?;
-        p.path
-            .joint
-            .ga
-            .validate()
-            .map_err(at("planner.path.joint.ga."))?;
-        p.path
-            .joint
-            .rrt
-            .validate()
-            .map_err(at("planner.path.joint.rrt."))?;
-        p.path.joint.validate().map_err(at("planner.path.joint."))?;
         p.path.validate().map_err(at("planner.path."))?;
         p.timing.ga.validate().map_err(at("planner.timing.ga."))?;
         p.trajectory
@@ -400,30 +389,5 @@ impl Scenario {
             file: self.path.display().to_string(),
             message,
         }
-    }
-}
-
-/// `e` with `prefix` put before the field it names.
-fn prefixed(e: Error, prefix: &str) -> Error {
-    match e {
-        Error::InvalidInput {
-            field,
-            value,
-            reason,
-        } => Error::InvalidInput {
-            field: format!("{prefix}{field}"),
-            value,
-            reason,
-        },
-        Error::WrongLength {
-            field,
-            expected,
-            got,
-        } => Error::WrongLength {
-            field: format!("{prefix}{field}"),
-            expected,
-            got,
-        },
-        other => other,
     }
 }
