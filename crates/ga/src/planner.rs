@@ -12,7 +12,7 @@ use crate::search::{plan_search, SearchKind};
 use crate::timing::time_path;
 use crate::trajectory::plan_trajectory_within;
 use pumaga_core::{Model, Result};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 pub use crate::method::Method;
 
@@ -85,7 +85,7 @@ pub fn plan(
 
 /// The direct method of chapter 4 behind the joint-space front end of the path planner
 /// ([`PathParams::front_end`](crate::path::PathParams)): when the front end finds a path,
-/// the trajectory GA gets [`PathParams::grid_creation_budget`](crate::path::PathParams) to
+/// the trajectory GA gets [`PathParams::grid_creation_steps`](crate::path::PathParams) to
 /// create its population on the grid, and if the grid cannot serve the problem, the front
 /// end's path is timed as the indirect method times its paths (the result says
 /// `indirect`).
@@ -95,13 +95,13 @@ fn trajectory_with_front_end(
     control: &RunControl,
 ) -> Result<PlanResult> {
     let t0 = Instant::now();
-    let direct = |creation_by| {
+    let direct = |creation_steps| {
         plan_trajectory_within(
             problem,
             &params.trajectory,
             &params.timing,
             control,
-            creation_by,
+            creation_steps,
         )
         .map(|r| r.result)
     };
@@ -121,8 +121,8 @@ fn trajectory_with_front_end(
         return direct(None);
     };
     if !control.should_stop() {
-        let budget = Duration::from_secs_f64(params.path.grid_creation_budget);
-        let r = direct(Some(Instant::now() + budget))?;
+        let steps = crate::path::creation_steps(&params.path, &problem.model);
+        let r = direct(Some(steps))?;
         if r.solved || r.interrupted {
             return Ok(r);
         }

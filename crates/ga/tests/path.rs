@@ -236,6 +236,7 @@ fn crossover_and_mutation_keep_paths_valid() {
         adj: &adj,
         params: PathParams::default(),
         control: None,
+        creation_steps: None,
     };
     let mut ws = pp.scratch();
     let mut rng = GaRng::seed_from_u64(7);

@@ -270,9 +270,9 @@ fn motionbenchmaker_panda_problems() {
 #[test]
 fn path_method_solves_random_puma_problems_through_its_front_end() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-    let with = |creation: f64| PlannerParams {
+    let with = |creation: usize| PlannerParams {
         path: pumaga_ga::path::PathParams {
-            grid_creation_budget: creation,
+            grid_creation_steps: Some(creation),
             ..Default::default()
         },
         ..PlannerParams::default()
@@ -286,9 +286,9 @@ fn path_method_solves_random_puma_problems_through_its_front_end() {
         let run = |params: &PlannerParams| {
             plan(&problem, Method::Path, params, None, &RunControl::seed(1)).unwrap()
         };
-        let front_only = run(&with(1e-9));
+        let front_only = run(&with(1));
         assert_valid(&problem, &front_only);
-        let both = run(&with(1.0));
+        let both = run(&with(4000));
         assert_valid(&problem, &both);
         assert_eq!(both.method, Method::Path);
         assert!(both.metrics.d_s <= front_only.metrics.d_s + 1e-12);
@@ -297,7 +297,7 @@ fn path_method_solves_random_puma_problems_through_its_front_end() {
         let mut timed = problem.clone();
         timed.limits = Limits::from_model(&timed.model);
         for method in [Method::Indirect, Method::Trajectory] {
-            let r = plan(&timed, method, &with(1e-9), None, &RunControl::seed(1)).unwrap();
+            let r = plan(&timed, method, &with(1), None, &RunControl::seed(1)).unwrap();
             assert!(r.solved, "{method}: {:?}", r.reason);
             assert!(r.verification.passed(), "{method}");
             assert!(r.metrics.t_e.is_some_and(|t| t > 0.0), "{method}");
@@ -310,14 +310,9 @@ fn path_method_solves_random_puma_problems_through_its_front_end() {
 #[test]
 fn path_front_end_same_result_on_any_thread_count() {
     let s = load_scenario(repo("scenarios/thesis/example1_plate3.toml")).unwrap();
-    // No creation budget that a slow machine could hit: the result depends on the seed only.
-    let params = PlannerParams {
-        path: pumaga_ga::path::PathParams {
-            grid_creation_budget: 1e3,
-            ..Default::default()
-        },
-        ..PlannerParams::default()
-    };
+    // The default parameters: the grid GA's creation budget is a count, so the result depends
+    // on the seed only.
+    let params = PlannerParams::default();
     let on = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -341,4 +336,34 @@ fn path_front_end_same_result_on_any_thread_count() {
         assert_eq!(a.q, b.q, "{t} threads");
         assert_eq!(a.history, b.history);
     }
+}
+
+#[test]
+fn trajectory_front_end_same_result_on_any_thread_count() {
+    // The direct method behind the front end: its grid GA's creations are bounded by a step
+    // count too, so machine speed and thread count change nothing.
+    let s = load_scenario(repo("scenarios/thesis/example1_sphere1.toml")).unwrap();
+    let mut problem = s.problem.clone();
+    problem.limits = Limits::from_model(&problem.model);
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                plan(
+                    &problem,
+                    Method::Trajectory,
+                    &PlannerParams::default(),
+                    None,
+                    &RunControl::seed(4),
+                )
+            })
+            .unwrap()
+    };
+    let a = on(1);
+    assert!(a.solved && a.verification.passed(), "{:?}", a.reason);
+    let b = on(2);
+    assert_eq!((a.method, &a.q, &a.t), (b.method, &b.q, &b.t));
+    assert_eq!(a.history, b.history);
 }

@@ -267,6 +267,7 @@ fn backtracking_then_extension_when_the_grid_is_cut() {
         adj: &adj,
         params: PathParams::default(),
         control: None,
+        creation_steps: None,
     };
     let mut ws = tp.scratch();
     let mut rng = GaRng::seed_from_u64(1);

@@ -9,17 +9,7 @@ pub mod workspace;
 pub use adjacency::{config_hash, Adjacency, AdjacencyParams, AdjacencyScratch, Node};
 pub use workspace::{increment_for, obstacle_size, Grid, WorkspaceParams};
 
-/// Why the workspace must not be extended again, if so: `control` stops the run, or the
-/// creation budget ending at `creation_by` is spent.
-pub(crate) fn extension_refused(
-    control: &crate::control::RunControl,
-    creation_by: Option<std::time::Instant>,
-) -> Option<String> {
-    if control.should_stop() {
-        Some(control.stop_reason())
-    } else if creation_by.is_some_and(|at| std::time::Instant::now() >= at) {
-        Some("the grid GA's creation budget was exhausted".into())
-    } else {
-        None
-    }
+/// Why the workspace must not be extended again, if so: `control` stops the run.
+pub(crate) fn extension_refused(control: &crate::control::RunControl) -> Option<String> {
+    control.should_stop().then(|| control.stop_reason())
 }

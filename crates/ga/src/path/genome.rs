@@ -87,6 +87,8 @@ pub struct PathScratch<'a, W = AdjacencyScratch> {
     pub(super) cands: Vec<(usize, usize)>,
     pub(super) tmp: PathGenome<'a>,
     pub(super) backtracks: u64,
+    /// Ramification steps taken by the creations run with this scratch (one island's).
+    pub(super) create_steps: usize,
 }
 
 impl<W> PathScratch<'_, W> {
@@ -105,6 +107,7 @@ impl<W> PathScratch<'_, W> {
             cands: Vec::new(),
             tmp: PathGenome::default(),
             backtracks: 0,
+            create_steps: 0,
         }
     }
 

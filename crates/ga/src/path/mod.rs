@@ -52,7 +52,7 @@ use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::{Error, Result};
 use serde::{Deserialize, Serialize};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Parameters of the path planner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -79,10 +79,12 @@ pub struct PathParams {
     pub front_end: bool,
     /// The front end's parameters.
     pub joint: joint::JointParams,
-    /// Seconds the grid GA may take to create its initial population once the front end
-    /// has found a path (a grid that cannot serve the problem then gives up quickly); the
-    /// plan's budget bounds the rest.
-    pub grid_creation_budget: f64,
+    /// Ramification steps (moves to an adjacent grid point) each island of the grid GA may
+    /// take to create its initial population, per workspace extension, once the front end
+    /// has found a path: a grid that cannot serve the problem then gives up quickly. A count,
+    /// not a time, so that the same seed gives the same result on any machine; the plan's
+    /// time budget bounds the rest. `None`: [`default_creation_steps`] of the robot.
+    pub grid_creation_steps: Option<usize>,
 }
 
 impl Default for PathParams {
@@ -107,7 +109,7 @@ impl Default for PathParams {
             refine_sweeps: 300,
             front_end: true,
             joint: joint::JointParams::default(),
-            grid_creation_budget: 2.0,
+            grid_creation_steps: None,
         }
     }
 }
@@ -135,11 +137,11 @@ impl PathParams {
         if self.max_create_steps == 0 {
             return Err(Error::invalid("max_create_steps", 0, "must be positive"));
         }
-        if !(self.grid_creation_budget.is_finite() && self.grid_creation_budget > 0.0) {
+        if self.grid_creation_steps == Some(0) {
             return Err(Error::invalid(
-                "grid_creation_budget",
-                self.grid_creation_budget,
-                "must be a positive number of seconds",
+                "grid_creation_steps",
+                0,
+                "must be at least 1",
             ));
         }
         self.joint.validate().map_err(|e| e.prefixed("joint."))
@@ -206,8 +208,8 @@ fn plan_path_inner(
     if front.interrupted || control.should_stop() {
         return Ok(front);
     }
-    let creation_by = Instant::now() + Duration::from_secs_f64(params.grid_creation_budget);
-    let grid = plan_grid(problem, params, control, Some(creation_by), result, t0)?;
+    let steps = creation_steps(params, &problem.model);
+    let grid = plan_grid(problem, params, control, Some(steps), result, t0)?;
     // A stop during the grid GA interrupts the plan, whichever path is returned.
     let interrupted = grid.interrupted || control.cancelled();
     let mut best = if grid.solved && grid.metrics.d_s <= front.metrics.d_s {
@@ -219,6 +221,26 @@ fn plan_path_inner(
     best.metrics.t_first = front.metrics.t_first;
     best.metrics.t_c = t0.elapsed().as_secs_f64();
     Ok(best)
+}
+
+/// The grid GA's creation steps per island when the front end has a path and
+/// [`PathParams::grid_creation_steps`] is not set: 4000 for a robot with the closed-form IK
+/// (enough for every thesis example, whose creations take fewer; a step costs microseconds),
+/// 200 for one that needs the numerical IK (a step solves several adjacencies iteratively,
+/// about 100 times the cost: a 7-joint arm would spend half a minute on 4000).
+pub fn default_creation_steps(model: &pumaga_core::Model) -> usize {
+    if pumaga_core::ik::PumaIk::new(model).is_ok() {
+        4000
+    } else {
+        200
+    }
+}
+
+/// [`PathParams::grid_creation_steps`], or its default for `model`.
+pub(crate) fn creation_steps(params: &PathParams, model: &pumaga_core::Model) -> usize {
+    params
+        .grid_creation_steps
+        .unwrap_or_else(|| default_creation_steps(model))
 }
 
 /// The joint-space front end: the GA of [`joint`] on RRT-Connect seeds, its best path
@@ -244,12 +266,13 @@ pub(crate) fn front_end(
 }
 
 /// The grid GA of §3.2 with its workspace extensions, the best path refined and verified;
-/// with `creation_by`, creations (and extensions) stop at that time.
+/// with `creation_steps`, each island's creations take at most that many ramification steps
+/// per extension.
 fn plan_grid(
     problem: &PlanningProblem,
     params: &PathParams,
     control: &RunControl,
-    creation_by: Option<Instant>,
+    creation_steps: Option<usize>,
     mut result: PlanResult,
     t0: Instant,
 ) -> Result<PlanResult> {
@@ -272,7 +295,7 @@ fn plan_grid(
     let mut last_reason = String::new();
     for ext in 0..=params.workspace.max_extensions {
         if ext > 0 {
-            if let Some(why) = crate::grid::extension_refused(control, creation_by) {
+            if let Some(why) = crate::grid::extension_refused(control) {
                 last_reason = why;
                 break;
             }
@@ -286,11 +309,9 @@ fn plan_grid(
             adj: &adj,
             params: *params,
             control: Some(control),
+            creation_steps,
         };
-        let mut ga = control.island_ga(&pp, params.ga, "path", true);
-        if let Some(at) = creation_by {
-            ga = ga.creation_deadline(at);
-        }
+        let ga = control.island_ga(&pp, params.ga, "path", true);
         match ga.run() {
             Ok(r) if r.is_feasible() => {
                 result.history = r.history.clone();

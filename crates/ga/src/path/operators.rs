@@ -18,6 +18,10 @@ pub struct PathGaProblem<'a, 'p> {
     pub params: PathParams,
     /// The run's control: its cancel flag and deadline also stop a creation under way.
     pub control: Option<&'a RunControl>,
+    /// Ramification steps each island's creations may take in all (`None`: unlimited); past
+    /// them a creation fails at once. A count, not a time, so that the population is the
+    /// same on any machine.
+    pub creation_steps: Option<usize>,
 }
 
 /// What the grid-chromosome operators (ramification, crossover at intersection
@@ -71,6 +75,7 @@ pub(crate) struct GridOps<'a, 'o, S> {
     pub(crate) adj: &'a S,
     pub(crate) params: &'o PathParams,
     pub(crate) control: Option<&'a RunControl>,
+    pub(crate) creation_steps: Option<usize>,
 }
 
 impl<'a, 'p> PathGaProblem<'a, 'p> {
@@ -79,6 +84,7 @@ impl<'a, 'p> PathGaProblem<'a, 'p> {
             adj: self.adj,
             params: &self.params,
             control: self.control,
+            creation_steps: self.creation_steps,
         }
     }
 }
@@ -236,10 +242,14 @@ impl<'a, S: StepSolver> GridOps<'a, '_, S> {
         while *g.cells.last().unwrap() != goal {
             steps += 1;
             if steps > self.params.max_create_steps
+                || self
+                    .creation_steps
+                    .is_some_and(|cap| ws.create_steps >= cap)
                 || self.control.is_some_and(RunControl::should_stop)
             {
                 return None;
             }
+            ws.create_steps += 1;
             let last = *g.cells.last().unwrap();
             ws.nbrs.clear();
             grid.neighbours(last, &mut ws.nbrs);

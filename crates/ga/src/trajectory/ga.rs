@@ -32,6 +32,9 @@ pub struct TrajectoryGaProblem<'a, 'p> {
     pub params: PathParams,
     /// The run's control: its cancel flag and deadline also stop a creation under way.
     pub control: Option<&'a RunControl>,
+    /// Ramification steps each island's creations may take in all (`None`: unlimited), as
+    /// [`PathGaProblem::creation_steps`](crate::path::PathGaProblem).
+    pub creation_steps: Option<usize>,
 }
 
 impl<'a, 'p> TrajectoryGaProblem<'a, 'p> {
@@ -40,6 +43,7 @@ impl<'a, 'p> TrajectoryGaProblem<'a, 'p> {
             adj: self.adj,
             params: &self.params,
             control: self.control,
+            creation_steps: self.creation_steps,
         }
     }
 

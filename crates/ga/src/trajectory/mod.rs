@@ -186,14 +186,15 @@ pub fn plan_trajectory_detailed(
     plan_trajectory_within(problem, params, timing, control, None)
 }
 
-/// [`plan_trajectory_detailed`]; with `creation_by`, the GA's creations (and the workspace
-/// extensions) stop at that time, so that a grid that cannot serve the problem gives up.
+/// [`plan_trajectory_detailed`]; with `creation_steps`, each island's creations take at most
+/// that many ramification steps per extension, so that a grid that cannot serve the problem
+/// gives up.
 pub(crate) fn plan_trajectory_within(
     problem: &PlanningProblem,
     params: &TrajectoryParams,
     timing: &TimeOptimizerParams,
     control: &RunControl,
-    creation_by: Option<Instant>,
+    creation_steps: Option<usize>,
 ) -> Result<TrajectoryReport> {
     let t0 = Instant::now();
     params.validate()?;
@@ -236,7 +237,7 @@ pub(crate) fn plan_trajectory_within(
     } else {
         for ext in 0..=params.workspace.max_extensions {
             if ext > 0 {
-                if let Some(why) = crate::grid::extension_refused(control, creation_by) {
+                if let Some(why) = crate::grid::extension_refused(control) {
                     last_reason = why;
                     break;
                 }
@@ -250,11 +251,9 @@ pub(crate) fn plan_trajectory_within(
                 adj: &adj,
                 params: pp,
                 control: Some(control),
+                creation_steps,
             };
-            let mut ga = control.island_ga(&tp, params.ga, "trajectory", true);
-            if let Some(at) = creation_by {
-                ga = ga.creation_deadline(at);
-            }
+            let ga = control.island_ga(&tp, params.ga, "trajectory", true);
             match ga.run() {
                 Ok(r) if r.is_feasible() => {
                     report.ga_time = r.best_objective;
