@@ -28,10 +28,12 @@ __all__ = [
     "Robot",
     "Scenario",
     "Scene",
+    "load_result",
     "load_scenario",
     "plan",
     "time_optimal",
     "_test_panic",
+    "_unpickle",
     "__version__",
 ]
 
@@ -130,15 +132,18 @@ class Robot:
     def has_closed_form_ik(self) -> bool:
         """True when ik() uses the Puma closed form."""
     def fk(self, q: _ArrayLike) -> _FloatArray:
-        """Tool pose (4, 4) at q (dof,)."""
+        """Tool pose (4, 4) at q (dof,); poses (N, 4, 4) for a batch q (N, dof)."""
     def frames(self, q: _ArrayLike) -> _FloatArray:
         """World frames of base and links, (dof + 1, 4, 4)."""
     def points(self, q: _ArrayLike) -> Dict[str, _FloatArray]:
         """World positions (3,) of the named points."""
     def jacobian(self, q: _ArrayLike, point: str = "tool") -> _FloatArray:
         """(3, dof) Jacobian of a named point, or (6, dof) geometric tool Jacobian for "tool"."""
-    def ik(self, pose: _ArrayLike, q_ref: Optional[_ArrayLike] = None) -> _FloatArray:
-        """IK solutions (k, dof) within the limits, nearest to q_ref first; ValueError if none."""
+    def ik(
+        self, pose: _ArrayLike, q_ref: Optional[_ArrayLike] = None
+    ) -> Union[_FloatArray, List[_FloatArray]]:
+        """IK solutions (k, dof) within the limits, nearest to q_ref first; ValueError if none.
+        For poses (N, 4, 4): a list of N such arrays (q_ref (dof,) or (N, dof))."""
     def rnea(
         self,
         q: _ArrayLike,
@@ -146,8 +151,9 @@ class Robot:
         qdd: _ArrayLike,
         gravity: Union[bool, _ArrayLike, None] = None,
     ) -> _FloatArray:
-        """Inverse dynamics τ = M q̈ + C q̇ + g, (dof,). gravity: None/True = the model's,
-        False = none, or a world acceleration (3,)."""
+        """Inverse dynamics τ = M q̈ + C q̇ + g, (dof,); (N, dof) for batches q, qd, qdd
+        (N, dof). gravity: None/True = the model's, False = none, or a world acceleration
+        (3,)."""
     def mass_matrix(self, q: _ArrayLike) -> _FloatArray:
         """Joint-space mass matrix (dof, dof)."""
     def gravity_torques(self, q: _ArrayLike) -> _FloatArray:
@@ -160,7 +166,8 @@ class Robot:
 
 @final
 class Scene:
-    """Obstacles. Indices follow spheres, capsules, plates, boxes, meshes, convex hulls."""
+    """Obstacles. Indices follow spheres, capsules, plates, boxes, meshes, convex hulls,
+    cylinders (flat end caps: {"a", "b", "radius"})."""
 
     def __new__(
         cls,
@@ -170,12 +177,14 @@ class Scene:
         boxes: Optional[Sequence[Mapping[str, Any]]] = None,
         meshes: Optional[Sequence[Mapping[str, Any]]] = None,
         convex_hulls: Optional[Sequence[Mapping[str, Any]]] = None,
+        cylinders: Optional[Sequence[Mapping[str, Any]]] = None,
     ) -> "Scene": ...
     @property
     def obstacles(self) -> List[Dict[str, Any]]:
         """Obstacles as dicts with a "type" key."""
-    def clearance(self, robot: Robot, q: _ArrayLike) -> float:
-        """Smallest robot–obstacle clearance at q, m (inf for an empty scene)."""
+    def clearance(self, robot: Robot, q: _ArrayLike) -> Union[float, _FloatArray]:
+        """Smallest robot–obstacle clearance at q, m (inf for an empty scene); an array (N,)
+        for a batch q (N, dof)."""
     def closest(self, robot: Robot, q: _ArrayLike) -> _Closest: ...
     def motion_is_free(
         self,
@@ -372,7 +381,7 @@ def plan(
     seed: Optional[int] = None,
     threads: Optional[int] = None,
     time_budget: Optional[float] = None,
-    progress: Union[bool, Callable[[int, float], Any], None] = False,
+    progress: Union[bool, Callable[[int, float], Any], None] = None,
     raise_on_failure: bool = True,
     self_collision: Optional[bool] = None,
     knots: Optional[_ArrayLike] = None,
@@ -399,17 +408,20 @@ def time_optimal(
     q_knots: _ArrayLike,
     limits: Union[Mapping[str, Any], PlanningProblem, Scenario, None] = None,
     robot: Optional[Robot] = None,
-    method: str = "spline-ga",
-    seed: int = 0,
+    method: Optional[str] = None,
+    seed: Optional[int] = None,
     *,
     threads: Optional[int] = None,
     time_budget: Optional[float] = None,
     raise_on_failure: bool = True,
-    timing: Optional[Mapping[str, Any]] = None,
+    **params: Mapping[str, Any],
 ) -> Result:
     """Minimum-time timing of the clamped spline through q_knots (k, dof) under limits.
 
-    method "spline-ga": the GA time optimizer (§3.4); torque/power/energy limits need a
-    robot. method "topp": only when this build offers it (ValueError otherwise)."""
+    method "spline-ga" (default): the GA time optimizer (§3.4); torque/power/energy limits
+    need a robot. method "topp": TOPP-RA (needs a robot). ``timing={...}``: the time
+    optimizer's parameters (``[planner.timing]``)."""
 
 def _test_panic() -> None: ...
+def _unpickle(kind: str, state: bytes) -> Any:
+    """Rebuilds a pickled pumaga object (used by pickle)."""

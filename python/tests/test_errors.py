@@ -34,12 +34,17 @@ def names(arg):
     ],
 )
 def test_bad_configuration(puma, q, arg):
+    # fk and Scene.clearance take batches (N, 6) too (test_batch.py).
+    batch = isinstance(q, np.ndarray) and q.shape == (2, 6)
     for f in (puma.fk, puma.frames, puma.points, puma.mass_matrix, puma.gravity_torques,
               puma.jacobian, puma.self_clearance, puma.within_limits, puma.potential_energy):
+        if batch and f == puma.fk:
+            continue
         with pytest.raises(ValueError, match=names(arg)):
             f(q)
-    with pytest.raises(ValueError, match=names(arg)):
-        pumaga.Scene(spheres=[[1, 1, 1, 0.1]]).clearance(puma, q)
+    if not batch:
+        with pytest.raises(ValueError, match=names(arg)):
+            pumaga.Scene(spheres=[[1, 1, 1, 0.1]]).clearance(puma, q)
     with pytest.raises(ValueError, match=names(arg)):
         pumaga.Scene().closest(puma, q)
 
@@ -96,7 +101,6 @@ def test_bad_dynamics_arguments(puma):
         ({"capsules": [[0, 0, 0, 1, 1, 1]]}, "capsules"),
         ({"capsules": [[0, 0, 0, 1, 1, 1, 0]]}, "capsules[0].radius"),
         ({"capsules": [{"a": [0, 0, 0], "b": [1, 1], "radius": 1}]}, "capsules[0].b"),
-        ({"plates": np.zeros((2, 12))}, "plates"),
         ({"plates": [{"corners": [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]]}]},
          "plates[0].corners[3]"),
         ({"plates": [{"corners": [[0, 0, 0], [1, 0, 0], [1, 1, 0.5], [0, 1, 0]]}]},
@@ -130,6 +134,13 @@ def test_bad_dynamics_arguments(puma):
 def test_bad_obstacles(kwargs, arg):
     with pytest.raises(ValueError, match=names(arg)):
         pumaga.Scene(**kwargs)
+
+
+def test_obstacles_of_the_wrong_type():
+    with pytest.raises(TypeError, match=names("plates")):
+        pumaga.Scene(plates=np.zeros((2, 12)))
+    with pytest.raises(TypeError, match=names("cylinders")):
+        pumaga.Scene(cylinders=42)
 
 
 def test_bad_motion_arguments(puma):

@@ -209,8 +209,11 @@ def test_sample_agrees_with_rnea(e1, indirect_result):
 
 
 def test_sample_errors(path_result, indirect_result):
-    for dt in (0, -0.1, float("nan"), float("inf"), "x", None):
+    for dt in (0, -0.1, float("nan"), float("inf")):
         with pytest.raises(ValueError, match=names("dt")):
+            indirect_result.sample(dt)
+    for dt in ("x", None):
+        with pytest.raises(TypeError, match=names("dt")):
             indirect_result.sample(dt)
     with pytest.raises(ValueError, match=names("dt")):
         indirect_result.sample(1e-12)  # too many samples
@@ -275,7 +278,7 @@ def test_no_solution_without_raising(e1):
 def test_bad_method(e1):
     with pytest.raises(ValueError, match=names("method") + ".*available: path"):
         pumaga.plan(e1, method="rrt")
-    with pytest.raises(ValueError, match=names("method")):
+    with pytest.raises(TypeError, match=names("method")):
         pumaga.plan(e1, method=3)
 
 
@@ -290,12 +293,16 @@ def test_bad_method(e1):
         ({"timing": {"ga": {"populaton_size": 3}}}, "timing.ga.populaton_size"),
         ({"path": {"ga": {"population_size": 0}}}, "path.population_size"),
         ({"timing": {"preset": "fast"}}, "timing.preset"),
-        ({"path": {"refine": object()}}, "path.refine"),
     ],
 )
 def test_bad_planner_params(e1, params, key):
     with pytest.raises(ValueError, match=names(key)):
         pumaga.plan(e1, **params)
+
+
+def test_planner_params_of_the_wrong_type(e1):
+    with pytest.raises(TypeError, match=names("path.refine")):
+        pumaga.plan(e1, path={"refine": object()})
 
 
 def test_planner_params_accept_numpy_and_none(e1):
@@ -315,9 +322,12 @@ def test_planner_params_accept_numpy_and_none(e1):
     ],
 )
 def test_bad_limits(e1, limits, arg):
-    with pytest.raises(ValueError, match=names(arg)):
+    # Values out of range: ValueError; values of the wrong type (a list for the dict, a
+    # string for a number): TypeError.
+    error = TypeError if limits == [1, 2, 3] or "energy" in limits else ValueError
+    with pytest.raises(error, match=names(arg)):
         pumaga.plan(e1, limits=limits)
-    with pytest.raises(ValueError, match=names(arg)):
+    with pytest.raises(error, match=names(arg)):
         pumaga.plan(e1.robot, e1.start, e1.goal, limits=limits)
 
 
@@ -342,26 +352,30 @@ def test_bad_configurations(e1):
         pumaga.plan(robot, s, g, scene)
     with pytest.raises(ValueError, match=names("start")):
         pumaga.plan(robot, goal=g)
-    with pytest.raises(ValueError, match=names("scene")):
+    with pytest.raises(TypeError, match=names("scene")):
         pumaga.plan(robot, s, g, scene=[[0, 0, 0, 1]])
 
 
 def test_bad_run_arguments(e1):
-    for kw, arg in [
-        ({"seed": -1}, "seed"),
-        ({"seed": "1"}, "seed"),
-        ({"seed": True}, "seed"),
-        ({"threads": 0}, "threads"),
-        ({"threads": 1.5}, "threads"),
-        ({"time_budget": -1.0}, "time_budget"),
-        ({"time_budget": float("nan")}, "time_budget"),
-        ({"progress": "yes"}, "progress"),
-        ({"knots": [[0, 0]]}, "knots"),
-        ({"start": e1.start}, "start"),
+    # Values of the right type out of range: ValueError; values of the wrong type: TypeError.
+    for kw, arg, error in [
+        ({"seed": -1}, "seed", ValueError),
+        ({"seed": "1"}, "seed", TypeError),
+        ({"seed": True}, "seed", TypeError),
+        ({"threads": 0}, "threads", ValueError),
+        ({"threads": 1.5}, "threads", TypeError),
+        ({"time_budget": -1.0}, "time_budget", ValueError),
+        ({"time_budget": float("nan")}, "time_budget", ValueError),
+        ({"time_budget": "10 s"}, "time_budget", TypeError),
+        ({"progress": "yes"}, "progress", TypeError),
+        ({"limits": [1.0] * 6}, "limits", TypeError),
+        ({"clearance": "wide"}, "clearance", TypeError),
+        ({"knots": [[0, 0]]}, "knots", ValueError),
+        ({"start": e1.start}, "start", ValueError),
     ]:
-        with pytest.raises(ValueError, match=names(arg)):
+        with pytest.raises(error, match=names(arg)):
             pumaga.plan(e1, **kw)
-    with pytest.raises(ValueError, match=names("target")):
+    with pytest.raises(TypeError, match=names("target")):
         pumaga.plan("scenarios/default.toml")
 
 
@@ -605,7 +619,7 @@ def test_time_optimal_errors(tse_wang):
         pumaga.time_optimal(knots, limits, path={})
     with pytest.raises(ValueError, match=names("timing.refine_starts")):
         pumaga.time_optimal(knots, limits, timing={"refine_starts": "x"})
-    with pytest.raises(ValueError, match=names("robot")):
+    with pytest.raises(TypeError, match=names("robot")):
         pumaga.time_optimal(knots, limits, robot="puma")
 
 
@@ -665,7 +679,7 @@ def test_clearance_margin_is_kept(repo):
     assert free.metrics["min_clearance"] < margin  # the margin changed the plan
     with pytest.raises(ValueError, match=names("clearance")):
         pumaga.plan(s, method="rrt_connect", clearance=2 * room)
-    with pytest.raises(ValueError, match=names("clearance")):
+    with pytest.raises(TypeError, match=names("clearance")):
         pumaga.plan(s, method="rrt_connect", clearance="wide")
     with pytest.raises(ValueError, match=names("limits.clearance")):
         pumaga.plan(s, method="rrt_connect", limits={"clearance": -1.0})

@@ -75,7 +75,7 @@ impl JointLimits {
 /// `T(i-1 → i) = origin · Motion(q + offset)`, with `Motion` a rotation about (revolute) or
 /// a translation along (prismatic) the local z axis. A modified-DH row is the special case
 /// built by [`Joint::from_mdh`]; URDF joints use a general `origin`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Joint {
     pub name: String,
     pub kind: JointKind,
@@ -192,7 +192,7 @@ pub struct Segment {
 }
 
 /// An immutable serial-chain robot model.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Model {
     pub name: String,
     /// Joints 1..=dof (index 0 is joint 1).

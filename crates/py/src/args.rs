@@ -1,7 +1,7 @@
 //! Conversion of `plan`'s and `time_optimal`'s scalar and array arguments (errors name the
 //! argument).
 
-use crate::convert::{arg_err, matrix};
+use crate::convert::{arg_err, matrix, type_err};
 use crate::problem::{limits_from_dict, PlanningProblem};
 use crate::scenario::Scenario;
 use pumaga_ga::Limits;
@@ -11,11 +11,11 @@ use pyo3::types::{PyBool, PyDict};
 /// An integer ≥ `min` (ValueError naming `field` otherwise).
 pub(crate) fn int_arg(obj: &Bound<'_, PyAny>, field: &str, min: u64) -> PyResult<u64> {
     if obj.cast::<PyBool>().is_ok() {
-        return Err(arg_err(field, format!("expected an integer, got {obj}")));
+        return Err(type_err(field, format!("expected an integer, got {obj}")));
     }
     let v: i128 = obj
         .extract()
-        .map_err(|_| arg_err(field, format!("expected an integer, got {obj}")))?;
+        .map_err(|_| type_err(field, format!("expected an integer, got {obj}")))?;
     if v < min as i128 || v > u64::MAX as i128 {
         return Err(arg_err(
             field,
@@ -35,7 +35,7 @@ pub(crate) fn limits_arg(obj: &Bound<'_, PyAny>, dof: usize) -> PyResult<Limits>
         return Ok(s.get().inner.problem.limits.clone());
     }
     let d = obj.cast::<PyDict>().map_err(|_| {
-        arg_err(
+        type_err(
             "limits",
             format!(
                 "expected a dict (velocity, acceleration, jerk, torque, power, energy), got {}",
@@ -65,7 +65,7 @@ pub(crate) fn time_budget_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option
     };
     let v: f64 = b
         .extract()
-        .map_err(|_| arg_err("time_budget", format!("expected seconds, got {b}")))?;
+        .map_err(|_| type_err("time_budget", format!("expected seconds, got {b}")))?;
     if !(v.is_finite() && v > 0.0) {
         return Err(arg_err(
             "time_budget",

@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArrayDyn};
 use pumaga_core::error::check_vector;
 use pumaga_core::nalgebra::{Matrix3, Point3, Rotation3, Translation3, Vector3};
 use pumaga_core::{Error, Pose};
-use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -27,6 +27,12 @@ pub fn to_py_err(e: Error) -> PyErr {
 /// `ValueError` whose message starts with the argument name.
 pub fn arg_err(field: &str, msg: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(format!("`{field}`: {msg}"))
+}
+
+/// A TypeError naming the argument: a value of the wrong type (a string for a number, a list
+/// for a dict, ...), as Python's own functions raise.
+pub fn type_err(field: &str, msg: impl std::fmt::Display) -> PyErr {
+    PyTypeError::new_err(format!("`{field}`: {msg}"))
 }
 
 fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
@@ -171,6 +177,86 @@ pub fn matrix(
 /// (within 1e-6).
 pub fn pose(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Pose> {
     let (_, m) = matrix(obj, field, Some(4), 4)?;
+    pose_from_rows(&m, field)
+}
+
+/// One pose (4, 4) or a batch (N, 4, 4), checked as [`pose`] (errors name `field[i]`);
+/// the flag says whether `obj` was a batch.
+pub fn poses(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<(Vec<Pose>, bool)> {
+    let (shape, data) = f64_array(obj, field)?;
+    match shape.as_slice() {
+        [4, 4] => Ok((vec![pose(obj, field)?], false)),
+        [_, 4, 4] => {
+            let mut out = Vec::with_capacity(shape[0]);
+            for (i, m) in data.chunks(16).enumerate() {
+                let f = format!("{field}[{i}]");
+                if let Some(k) = m.iter().position(|v| !v.is_finite()) {
+                    return Err(arg_err(
+                        &format!("{f}[{}][{}]", k / 4, k % 4),
+                        format!("{} must be a finite number", m[k]),
+                    ));
+                }
+                out.push(pose_from_rows(m, &f)?);
+            }
+            Ok((out, true))
+        }
+        _ => Err(arg_err(
+            field,
+            format!(
+                "expected shape (4, 4) or (N, 4, 4), got {}",
+                shape_str(&shape)
+            ),
+        )),
+    }
+}
+
+/// Configurations: one (dof,) or a batch (N, dof), row-major.
+pub struct Configs {
+    pub data: Vec<f64>,
+    pub rows: usize,
+    /// True when the argument was 2-D.
+    pub batch: bool,
+}
+
+impl Configs {
+    /// Row `i`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let n = self.data.len() / self.rows.max(1);
+        &self.data[i * n..(i + 1) * n]
+    }
+}
+
+/// One configuration (dof,) or a batch (N, dof) of finite floats; errors name `field`
+/// (`field[i][j]` for a bad entry).
+pub fn configs(obj: &Bound<'_, PyAny>, field: &str, dof: usize) -> PyResult<Configs> {
+    let (shape, data) = f64_array(obj, field)?;
+    if shape.len() == 1 {
+        check_vector(field, &data, dof).map_err(to_py_err)?;
+        return Ok(Configs {
+            data,
+            rows: 1,
+            batch: false,
+        });
+    }
+    if shape.len() != 2 || shape[1] != dof {
+        return Err(arg_err(
+            field,
+            format!(
+                "expected shape ({dof},) or (N, {dof}), got {}",
+                shape_str(&shape)
+            ),
+        ));
+    }
+    let (_, data) = matrix(obj, field, None, dof)?;
+    Ok(Configs {
+        data,
+        rows: shape[0],
+        batch: true,
+    })
+}
+
+/// The homogeneous pose of 16 row-major numbers, checked as [`pose`].
+fn pose_from_rows(m: &[f64], field: &str) -> PyResult<Pose> {
     let last = [m[12], m[13], m[14], m[15]];
     if last != [0.0, 0.0, 0.0, 1.0] {
         return Err(arg_err(
@@ -328,7 +414,7 @@ impl<'py> DictReader<'_, 'py> {
             (Some(v), _) => {
                 let x: f64 = v
                     .extract()
-                    .map_err(|_| arg_err(&field, format!("expected a number, got {v}")))?;
+                    .map_err(|_| type_err(&field, format!("expected a number, got {v}")))?;
                 if x.is_finite() {
                     Ok(x)
                 } else {

@@ -9,6 +9,7 @@
 mod args;
 mod convert;
 mod params;
+mod pickle;
 mod plan;
 mod problem;
 mod result;
@@ -54,6 +55,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(plan::time_optimal, m)?)?;
     m.add_function(wrap_pyfunction!(_test_panic, m)?)?;
+    m.add_function(wrap_pyfunction!(pickle::_unpickle, m)?)?;
     m.add("PlanningError", m.py().get_type::<PlanningError>())?;
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! the TOML tables of a scenario's `[planner]`, then [`PlannerParams`] (serde), with errors
 //! naming the dotted key.
 
-use crate::convert::{arg_err, to_py_err};
+use crate::convert::{arg_err, to_py_err, type_err};
 use pumaga_core::Error;
 use pumaga_ga::planner::PlannerParams;
 use pyo3::prelude::*;
@@ -47,7 +47,7 @@ pub(crate) fn py_to_toml(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Option
     if obj.hasattr("dtype")? && obj.hasattr("tolist")? {
         return py_to_toml(&obj.call_method0("tolist")?, field);
     }
-    Err(arg_err(
+    Err(type_err(
         field,
         format!(
             "unsupported value {obj} of type {} (expected a dict, list, bool, int, float or str)",

@@ -3,7 +3,7 @@
 //! thread with the GIL released while the calling thread watches for Ctrl-C.
 
 use crate::args::{int_arg, knots_arg, limits_arg, threads_arg, time_budget_arg};
-use crate::convert::{arg_err, f64_array, rename_field, to_py_err, vec_n};
+use crate::convert::{arg_err, f64_array, rename_field, to_py_err, type_err, vec_n};
 use crate::params::{merge, params_table, planner_params};
 use crate::problem::PlanningProblem as PyProblem;
 use crate::result::PlanResultPy;
@@ -111,7 +111,7 @@ pub fn plan(
                 None => CoreScene::empty(),
                 Some(s) => s
                     .cast::<Scene>()
-                    .map_err(|_| arg_err("scene", format!("expected a pumaga.Scene, got {s}")))?
+                    .map_err(|_| type_err("scene", format!("expected a pumaga.Scene, got {s}")))?
                     .get()
                     .scene
                     .clone(),
@@ -163,7 +163,7 @@ pub fn plan(
                     scenario: None,
                 }
             } else {
-                return Err(arg_err(
+                return Err(type_err(
                     "target",
                     format!(
                         "expected a Robot, Scenario or PlanningProblem, got {}",
@@ -181,7 +181,7 @@ pub fn plan(
         };
         let clearance = match clearance.filter(|c| !c.is_none()) {
             Some(c) => Some(c.extract::<f64>().map_err(|_| {
-                arg_err("clearance", format!("expected a number of metres, got {c}"))
+                type_err("clearance", format!("expected a number of metres, got {c}"))
             })?),
             None => None,
         };
@@ -213,7 +213,7 @@ pub fn plan(
             Some(m) => {
                 let name = m
                     .extract::<String>()
-                    .map_err(|_| arg_err("method", format!("expected a method name, got {m}")))?;
+                    .map_err(|_| type_err("method", format!("expected a method name, got {m}")))?;
                 Method::parse("method", &name).map_err(to_py_err)?
             }
             None => t.method,
@@ -307,13 +307,13 @@ pub fn time_optimal(
         let method: String = match method.filter(|m| !m.is_none()) {
             Some(m) => m
                 .extract()
-                .map_err(|_| arg_err("method", format!("expected a method name, got {m}")))?,
+                .map_err(|_| type_err("method", format!("expected a method name, got {m}")))?,
             None => "spline-ga".into(),
         };
         let robot = match robot.filter(|r| !r.is_none()) {
             Some(r) => Some(
                 r.cast::<Robot>()
-                    .map_err(|_| arg_err("robot", format!("expected a pumaga.Robot, got {r}")))?
+                    .map_err(|_| type_err("robot", format!("expected a pumaga.Robot, got {r}")))?
                     .clone(),
             ),
             None => None,
@@ -357,7 +357,7 @@ pub fn time_optimal(
         }
         let mut timing = match table.remove("timing") {
             Some(toml::Value::Table(t)) => t,
-            Some(_) => return Err(arg_err("timing", "expected a dict")),
+            Some(_) => return Err(type_err("timing", "expected a dict")),
             None => toml::Table::new(),
         };
         match method.as_str() {

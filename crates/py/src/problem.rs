@@ -1,7 +1,7 @@
 //! `pumaga.PlanningProblem`: a validated planning problem (robot + scene + start + goal + limits,
 //! OMPL style), the input the planners (`pumaga.plan`, `pumaga.time_optimal`) take.
 
-use crate::convert::{arg_err, array1, guard, to_py_err, vec_n};
+use crate::convert::{arg_err, array1, guard, to_py_err, type_err, vec_n};
 use crate::robot::Robot;
 use crate::scenario::limits_dict;
 use crate::scene::Scene;
@@ -68,13 +68,13 @@ pub(crate) fn limits_from_dict(d: &Bound<'_, PyDict>, dof: usize) -> PyResult<Li
     let energy = match d.get_item("energy")? {
         Some(v) if !v.is_none() => Some(
             v.extract::<f64>()
-                .map_err(|_| arg_err("limits.energy", format!("expected a number, got {v}")))?,
+                .map_err(|_| type_err("limits.energy", format!("expected a number, got {v}")))?,
         ),
         _ => None,
     };
     let clearance = match d.get_item("clearance")? {
         Some(v) if !v.is_none() => Some(v.extract::<f64>().map_err(|_| {
-            arg_err(
+            type_err(
                 "limits.clearance",
                 format!("expected a number of metres, got {v}"),
             )
@@ -195,6 +195,17 @@ impl PlanningProblem {
             let q = vec_n(q, "q", self.problem.dof())?;
             self.problem.check_configuration("q", &q).map_err(to_py_err)
         })
+    }
+
+    /// Pickle support (an exact binary state; see `pickle.rs`).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (&'static str, Bound<'py, pyo3::types::PyBytes>),
+    )> {
+        crate::pickle::reduce_problem(py, &self.problem)
     }
 
     fn __repr__(&self) -> String {

@@ -2,7 +2,7 @@
 //! [`PlanResult`] of every planner (configurations, knot times, metrics of thesis §3.5.1 /
 //! §4.3, verification, GA convergence) with numpy accessors, sampling and JSON.
 
-use crate::convert::{arg_err, array1, array2_rows, f64_array, guard, to_py_err};
+use crate::convert::{arg_err, array1, array2_rows, f64_array, guard, to_py_err, type_err};
 use numpy::{PyArray1, PyArray2};
 use pumaga_core::{Error, Model};
 use pumaga_ga::sampling::{step_times, Motion, Samples};
@@ -114,7 +114,7 @@ impl PlanResultPy {
             None => DEFAULT_DT,
             Some(dt) => dt
                 .extract()
-                .map_err(|_| arg_err("dt", format!("expected a number of seconds, got {dt}")))?,
+                .map_err(|_| type_err("dt", format!("expected a number of seconds, got {dt}")))?,
         };
         let mut motion = self.timed(what)?;
         let times = step_times(motion.duration(), dt)
@@ -420,7 +420,7 @@ impl PlanResultPy {
     /// The result as JSON, the schema of the CLI's result.json: "scenario" (when planned
     /// from one), method, seed, threads, solved, interrupted, reason, metrics, q, t,
     /// interpolation, verification, history. Non-finite numbers are written as null.
-    #[pyo3(signature = (indent=Some(2)))]
+    #[pyo3(signature = (indent=Some(2)), text_signature = "(self, /, indent=2)")]
     fn to_json(&self, indent: Option<usize>) -> PyResult<String> {
         let v = self.json_value();
         let text = match indent {
@@ -435,6 +435,17 @@ impl PlanResultPy {
             }
         };
         text.map_err(|e| to_py_err(Error::invalid("result", "", e.to_string())))
+    }
+
+    /// Pickle support (an exact binary state; see `pickle.rs`).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (&'static str, Bound<'py, pyo3::types::PyBytes>),
+    )> {
+        crate::pickle::reduce_result(py, self)
     }
 
     fn __repr__(&self) -> String {

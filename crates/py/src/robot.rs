@@ -1,7 +1,8 @@
 //! `pumaga.Robot`: kinematics, inverse kinematics and dynamics of a robot model.
 
 use crate::convert::{
-    array1, array2, array2_rows, detached, guard, pose_array, poses_array, to_py_err, vec3, vec_n,
+    arg_err, array1, array2, array2_rows, configs, detached, guard, pose_array, poses, poses_array,
+    to_py_err, vec3, vec_n, Configs,
 };
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pumaga_core::collision::{self, MotionBound};
@@ -12,7 +13,7 @@ use pumaga_core::urdf::{self, UrdfOptions};
 use pumaga_core::{dynamics, robot_file, Error, JointKind, Model, Pose};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict};
+use pyo3::types::{PyBool, PyDict, PyList};
 use std::path::PathBuf;
 
 /// A robot model (immutable). Units: SI and radians.
@@ -264,13 +265,25 @@ impl Robot {
         self.puma_ik.is_some()
     }
 
-    /// Tool pose (4×4 homogeneous matrix, world frame) at configuration `q` (dof,).
-    fn fk<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        guard(|| Ok(pose_array(py, &self.forward(q)?.tool)))
+    /// Tool pose (4×4 homogeneous matrix, world frame) at configuration `q` (dof,); for a
+    /// batch `q` (N, dof) the poses (N, 4, 4).
+    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        guard(|| {
+            let qs = configs(q, "q", self.model.dof())?;
+            if !qs.batch {
+                return Ok(pose_array(py, &self.forward(q)?.tool).into_any());
+            }
+            let tools = detached(py, || {
+                let mut data = Data::new(&self.model);
+                (0..qs.rows)
+                    .map(|i| {
+                        kinematics::forward(&self.model, &mut data, qs.row(i))?;
+                        Ok(data.tool)
+                    })
+                    .collect::<Result<Vec<Pose>, Error>>()
+            })?;
+            Ok(poses_array(py, &tools).into_any())
+        })
     }
 
     /// World frames of the base (frame 0) and every link, shape (dof + 1, 4, 4).
@@ -321,7 +334,9 @@ impl Robot {
     }
 
     /// Inverse kinematics of the world tool pose `pose` (4×4): the solutions within the
-    /// joint limits as a (k, dof) array, nearest to `q_ref` first (default: zeros).
+    /// joint limits as a (k, dof) array, nearest to `q_ref` first (default: zeros). For a
+    /// batch of poses (N, 4, 4) a list of N such arrays (`q_ref` (dof,) or (N, dof));
+    /// an unreachable pose raises ValueError naming `pose[i]`.
     ///
     /// Puma-like models use the closed form (§2.2.3, eq. 2.19–2.29; up to 8 branches). Other
     /// models use damped least squares from several deterministic starts (q_ref first) and
@@ -334,22 +349,54 @@ impl Robot {
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         q_ref: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         guard(|| {
             let n = self.model.dof();
-            let target = crate::convert::pose(pose, "pose")?;
-            let q_ref = match q_ref {
-                Some(q) if !q.is_none() => self.config(q, "q_ref")?,
-                _ => vec![0.0; n],
+            let (targets, batch) = poses(pose, "pose")?;
+            let refs = match q_ref {
+                Some(q) if !q.is_none() => configs(q, "q_ref", n)?,
+                _ => Configs {
+                    data: vec![0.0; n],
+                    rows: 1,
+                    batch: false,
+                },
             };
-            let sols = detached(py, || self.solve_ik(&target, &q_ref))?;
-            Ok(array2_rows(py, &sols, n))
+            if !batch {
+                if refs.batch {
+                    return Err(arg_err("q_ref", "a batch (N, dof) needs poses (N, 4, 4)"));
+                }
+                let sols = detached(py, || self.solve_ik(&targets[0], refs.row(0)))?;
+                return Ok(array2_rows(py, &sols, n).into_any());
+            }
+            if refs.batch && refs.rows != targets.len() {
+                return Err(arg_err(
+                    "q_ref",
+                    format!("{} rows for {} poses", refs.rows, targets.len()),
+                ));
+            }
+            let all = py.detach(|| {
+                targets
+                    .iter()
+                    .enumerate()
+                    .map(|(i, t)| {
+                        let r = refs.row(if refs.batch { i } else { 0 });
+                        self.solve_ik(t, r).map_err(|e| (i, e))
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            });
+            let all = all.map_err(|(i, e)| arg_err(&format!("pose[{i}]"), e))?;
+            let list = PyList::empty(py);
+            for sols in &all {
+                list.append(array2_rows(py, sols, n))?;
+            }
+            Ok(list.into_any())
         })
     }
 
     /// Inverse dynamics (Newton–Euler, eq. 2.30–2.38): joint torques (forces for prismatic
     /// joints) τ = M(q) q̈ + C(q, q̇) q̇ + g(q), shape (dof,). `gravity` is True (the model's
-    /// gravity), False (none) or a world-frame acceleration (3,) in m/s².
+    /// gravity), False (none) or a world-frame acceleration (3,) in m/s². Batches: q, qd
+    /// and qdd of shape (N, dof) give τ of shape (N, dof).
     #[pyo3(signature = (q, qd, qdd, gravity=None))]
     fn rnea<'py>(
         &self,
@@ -358,11 +405,26 @@ impl Robot {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
         gravity: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         guard(|| {
-            let q = self.config(q, "q")?;
-            let qd = self.config(qd, "qd")?;
-            let qdd = self.config(qdd, "qdd")?;
+            let n = self.model.dof();
+            let q = configs(q, "q", n)?;
+            let qd = configs(qd, "qd", n)?;
+            let qdd = configs(qdd, "qdd", n)?;
+            for (c, name) in [(&qd, "qd"), (&qdd, "qdd")] {
+                if (c.batch, c.rows) != (q.batch, q.rows) {
+                    return Err(arg_err(
+                        name,
+                        format!(
+                            "must have the shape of `q`: {} rows{}, got {}{}",
+                            q.rows,
+                            if q.batch { " (a batch)" } else { "" },
+                            c.rows,
+                            if c.batch { " (a batch)" } else { "" }
+                        ),
+                    ));
+                }
+            }
             let g = match gravity {
                 None => self.model.gravity,
                 Some(g) if g.is_none() => self.model.gravity,
@@ -372,11 +434,19 @@ impl Robot {
                     Err(_) => vec3(g, "gravity")?,
                 },
             };
-            let mut data = dynamics::Data::new(&self.model);
-            let mut tau = vec![0.0; self.model.dof()];
-            dynamics::rnea_with_gravity(&self.model, &mut data, &q, &qd, &qdd, &g, &mut tau)
-                .map_err(to_py_err)?;
-            Ok(array1(py, &tau))
+            let tau = detached(py, || {
+                let mut data = dynamics::Data::new(&self.model);
+                let mut tau = vec![0.0; q.data.len()];
+                for (i, t) in tau.chunks_mut(n.max(1)).enumerate() {
+                    let (a, b, c) = (q.row(i), qd.row(i), qdd.row(i));
+                    dynamics::rnea_with_gravity(&self.model, &mut data, a, b, c, &g, t)?;
+                }
+                Ok(tau)
+            })?;
+            if q.batch {
+                return Ok(array2(py, q.rows, n, |r, c| tau[r * n + c]).into_any());
+            }
+            Ok(array1(py, &tau).into_any())
         })
     }
 
@@ -450,6 +520,17 @@ impl Robot {
                 .zip(&q)
                 .all(|(j, &v)| j.limits.contains(v)))
         })
+    }
+
+    /// Pickle support (an exact binary state; see `pickle.rs`).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (&'static str, Bound<'py, pyo3::types::PyBytes>),
+    )> {
+        crate::pickle::reduce_robot(py, self)
     }
 
     fn __repr__(&self) -> String {

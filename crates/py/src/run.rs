@@ -2,7 +2,7 @@
 //! progress sink calling Python), Ctrl-C watched on the calling thread, and the result or
 //! the pending exception.
 
-use crate::convert::{arg_err, panic_err, to_py_err};
+use crate::convert::{arg_err, panic_err, to_py_err, type_err};
 use crate::result::PlanResultPy;
 use crate::PlanningError;
 use pumaga_core::Error;
@@ -46,7 +46,7 @@ pub(crate) fn progress_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ProgressA
     if obj.is_callable() {
         return Ok(ProgressArg::Callable(obj.clone().unbind()));
     }
-    Err(arg_err(
+    Err(type_err(
         "progress",
         format!("expected True, False or a callable(generation, best), got {obj}"),
     ))

@@ -77,6 +77,13 @@ pub fn table_to_py<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py,
 pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<Scenario> {
     guard(|| {
         let inner = scenario::load_scenario(&path).map_err(to_py_err)?;
+        Scenario::from_core(py, inner)
+    })
+}
+
+impl Scenario {
+    /// Wraps a parsed scenario.
+    pub(crate) fn from_core(py: Python<'_>, inner: CoreScenario) -> PyResult<Scenario> {
         let problem = PlanningProblem::from_core(py, inner.problem.clone())?;
         let robot = problem.robot(py);
         let scene = problem.scene(py);
@@ -86,7 +93,7 @@ pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<Scenario> {
             scene,
             inner,
         })
-    })
+    }
 }
 
 #[pymethods]
@@ -181,6 +188,17 @@ impl Scenario {
     #[getter]
     fn planner<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         table_to_py(py, &self.inner.planner)
+    }
+
+    /// Pickle support (an exact binary state; see `pickle.rs`).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (&'static str, Bound<'py, pyo3::types::PyBytes>),
+    )> {
+        crate::pickle::reduce_scenario(py, &self.inner)
     }
 
     fn __repr__(&self) -> String {

@@ -1,13 +1,13 @@
 //! `pumaga.Scene`: obstacles and collision queries of a robot against them.
 
 use crate::convert::{
-    arg_err, array1, array2, detached, dict_items, guard, matrix, point3, rename_field, to_py_err,
-    vec3, DictReader,
+    arg_err, array1, array2, configs, detached, dict_items, guard, matrix, point3, rename_field,
+    to_py_err, type_err, vec3, DictReader,
 };
 use crate::robot::Robot;
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::geometry::{BoxObstacle, Capsule, Obstacle, Plate, Scene as CoreScene, Sphere};
-use pumaga_core::kinematics::Data;
+use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::{Point3, Translation3};
 use pumaga_core::robot_file::{rotation_from_rpy, rpy_from_rotation};
 use pumaga_core::{Error, Pose};
@@ -101,6 +101,37 @@ fn capsule_items(obj: &Bound<'_, PyAny>, out: &mut Vec<Obstacle>) -> PyResult<()
     Ok(())
 }
 
+/// `cylinders`: dicts with the end-face centres "a", "b" (m) and "radius" (m).
+fn cylinder_items(obj: &Bound<'_, PyAny>, out: &mut Vec<Obstacle>) -> PyResult<()> {
+    for (i, d) in required_dicts(obj, "cylinders")?.iter().enumerate() {
+        let f = format!("cylinders[{i}]");
+        let r = DictReader {
+            dict: d,
+            field: f.clone(),
+        };
+        r.only(&["a", "b", "radius"])?;
+        let a = point3(&r.req("a")?, &r.name("a"))?;
+        let b = point3(&r.req("b")?, &r.name("b"))?;
+        let radius = r.f64("radius", None)?;
+        let length = (b - a).norm();
+        if !(length > 0.0) {
+            return Err(arg_err(
+                &r.name("b"),
+                "equals `a`: the end faces of a cylinder must differ",
+            ));
+        }
+        let c = Obstacle::cylinder(
+            Point3::from((a.coords + b.coords) / 2.0),
+            (b - a) / length,
+            radius,
+            length,
+        )
+        .map_err(|e| to_py_err(rename_field(e, "cylinder", &f)))?;
+        out.push(c);
+    }
+    Ok(())
+}
+
 fn required_dicts<'py>(obj: &Bound<'py, PyAny>, field: &str) -> PyResult<Vec<Bound<'py, PyDict>>> {
     match dict_items(obj).map_err(|e| arg_err(field, e))? {
         Some(ds) => Ok(ds),
@@ -109,7 +140,7 @@ fn required_dicts<'py>(obj: &Bound<'py, PyAny>, field: &str) -> PyResult<Vec<Bou
             if obj.len().ok() == Some(0) {
                 Ok(Vec::new())
             } else {
-                Err(arg_err(field, "expected a list of dicts"))
+                Err(type_err(field, "expected a list of dicts"))
             }
         }
     }
@@ -297,11 +328,13 @@ impl Scene {
     ///   P3 with P4 = P2 + P3 − P1}, plus "half_thickness" (default 0.01 m);
     /// - `boxes`: list of {"center", "half_extents", "rpy" (default 0)};
     /// - `meshes`: list of {"vertices": (n, 3), "triangles": (m, 3) vertex indices};
-    /// - `convex_hulls`: list of {"points": (n, 3)}.
+    /// - `convex_hulls`: list of {"points": (n, 3)};
+    /// - `cylinders` (flat end caps): list of {"a", "b" (end-face centres), "radius"}.
     ///
     /// Bad input raises ValueError naming the argument (e.g. `plates[1].corners[2]`).
     #[new]
-    #[pyo3(signature = (spheres=None, capsules=None, plates=None, boxes=None, meshes=None, convex_hulls=None))]
+    #[pyo3(signature = (spheres=None, capsules=None, plates=None, boxes=None, meshes=None,
+                        convex_hulls=None, cylinders=None))]
     fn py_new(
         spheres: Option<&Bound<'_, PyAny>>,
         capsules: Option<&Bound<'_, PyAny>>,
@@ -309,17 +342,19 @@ impl Scene {
         boxes: Option<&Bound<'_, PyAny>>,
         meshes: Option<&Bound<'_, PyAny>>,
         convex_hulls: Option<&Bound<'_, PyAny>>,
+        cylinders: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         guard(|| {
             let mut obs = Vec::new();
             type Reader = fn(&Bound<'_, PyAny>, &mut Vec<Obstacle>) -> PyResult<()>;
-            let groups: [(Option<&Bound<'_, PyAny>>, Reader); 6] = [
+            let groups: [(Option<&Bound<'_, PyAny>>, Reader); 7] = [
                 (spheres, sphere_items),
                 (capsules, capsule_items),
                 (plates, plate_items),
                 (boxes, box_items),
                 (meshes, mesh_items),
                 (convex_hulls, hull_items),
+                (cylinders, cylinder_items),
             ];
             for (arg, read) in groups {
                 if let Some(a) = arg.filter(|a| !a.is_none()) {
@@ -346,12 +381,31 @@ impl Scene {
     }
 
     /// Smallest clearance (m) between the robot's capsules and the obstacles at `q`:
-    /// surface-to-surface distance, negative when penetrating, inf for an empty scene.
-    fn clearance(&self, robot: &Bound<'_, Robot>, q: &Bound<'_, PyAny>) -> PyResult<f64> {
+    /// surface-to-surface distance, negative when penetrating, inf for an empty scene. For a
+    /// batch `q` (N, dof) an array (N,).
+    fn clearance<'py>(
+        &self,
+        py: Python<'py>,
+        robot: &Bound<'py, Robot>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         guard(|| {
             let r = robot.get();
-            let d = r.forward(q)?;
-            Ok(collision::clearance(&r.model, &d, &self.scene).distance)
+            let qs = configs(q, "q", r.model.dof())?;
+            let out = detached(py, || {
+                let mut d = Data::new(&r.model);
+                (0..qs.rows)
+                    .map(|i| {
+                        kinematics::forward(&r.model, &mut d, qs.row(i))?;
+                        Ok(collision::clearance(&r.model, &d, &self.scene).distance)
+                    })
+                    .collect::<Result<Vec<f64>, pumaga_core::Error>>()
+            })?;
+            if qs.batch {
+                Ok(array1(py, &out).into_any())
+            } else {
+                Ok(out[0].into_pyobject(py)?.into_any())
+            }
         })
     }
 
@@ -443,6 +497,17 @@ impl Scene {
 
     fn __len__(&self) -> usize {
         self.scene.len()
+    }
+
+    /// Pickle support (an exact binary state; see `pickle.rs`).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (&'static str, Bound<'py, pyo3::types::PyBytes>),
+    )> {
+        crate::pickle::reduce_scene(py, self)
     }
 
     fn __repr__(&self) -> String {

@@ -18,12 +18,13 @@ use crate::error::{Error, Result};
 use crate::model::Pose;
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::shape::{ConvexPolyhedron, TriMesh};
+use serde::{Deserialize, Serialize};
 
 type P3 = Point3<f64>;
 type V3 = Vector3<f64>;
 
 /// A sphere obstacle (thesis §2.5.1).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Sphere {
     pub center: P3,
     pub radius: f64,
@@ -31,7 +32,7 @@ pub struct Sphere {
 
 /// A cylisphere obstacle (thesis §2.5.2): all points within `radius` of the segment [a, b].
 /// Equal endpoints give a sphere.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Capsule {
     pub a: P3,
     pub b: P3,
@@ -41,7 +42,7 @@ pub struct Capsule {
 /// An exact cylinder obstacle with flat end caps: the points within `radius` of its axis
 /// whose coordinate along the axis lies within ±`length`/2 of `center`. Its capsule
 /// ([`Cylinder::capsule`]) is the cylisphere of §2.5.2 that contains it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Cylinder {
     pub center: P3,
     /// Unit vector along the axis.
@@ -54,7 +55,7 @@ pub struct Cylinder {
 /// A quadrilateral plane obstacle (thesis §2.5.3): a parallelogram grown by its half thickness
 /// e_p (a rounded slab, see the module docs). Built with [`Plate::from_three_points`] or
 /// [`Plate::from_corners`]; the fields are private so that they stay consistent.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Plate {
     corners: [P3; 4],
     pub(super) half_thickness: f64,
@@ -76,7 +77,7 @@ pub struct Plate {
 }
 
 /// A box obstacle: a cuboid with half extents along the axes of `pose`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BoxObstacle {
     /// World pose of the box centre and axes.
     pub pose: Pose,
@@ -85,19 +86,19 @@ pub struct BoxObstacle {
 }
 
 /// The convex hull of a point set (a parry `ConvexPolyhedron`, world coordinates).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ConvexHull {
     pub(super) shape: ConvexPolyhedron,
 }
 
 /// A triangle mesh surface (a parry `TriMesh`, world coordinates), e.g. a scanned work cell.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Mesh {
     pub(super) shape: TriMesh,
 }
 
 /// Any obstacle of a [`Scene`](super::Scene).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum Obstacle {
     Sphere(Sphere),
     Capsule(Capsule),

@@ -29,7 +29,7 @@
 use pumaga_core::{Error, Result};
 
 /// End conditions of a [`ClampedSpline`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum SplineEnds {
     /// Zero velocity at both ends (thesis eq. 3.19, system eq. 3.34–3.36).
     #[default]
