@@ -14,9 +14,13 @@ use std::path::{Path, PathBuf};
 /// The file whose presence marks a complete set of outputs; written last.
 pub const RESULT: &str = "result.json";
 
+/// The summary of a run of several scenarios (one JSON line each); written last.
+pub const SUMMARY: &str = "summary.jsonl";
+
 /// Every file `plan` writes ([`RESULT`] first); only these are ever removed.
-pub const OUTPUTS: [&str; 6] = [
+pub const OUTPUTS: [&str; 7] = [
     RESULT,
+    SUMMARY,
     "trajectory.csv",
     "trajectory.yaml",
     "scene.png",

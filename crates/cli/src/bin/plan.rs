@@ -2,18 +2,24 @@
 //! `trajectory.csv` and `trajectory.yaml`, the ROS `JointTrajectory` of the same samples)
 //! into the output directory.
 //!
-//! Usage: `cargo run --release --bin plan -- <scenario.toml> [--method M] [--seed N]
-//! [--threads N] [--time-budget S] [--out DIR] [--quiet] [--json]`
+//! Usage: `cargo run --release --bin plan -- <scenario.toml|folder>... [--method M]
+//! [--seed N] [--threads N] [--jobs N] [--time-budget S] [--out DIR] [--quiet] [--json]`
 //!
 //! Exit codes: 0 solved, 2 bad input, 3 no solution, 128 + the signal's number when stopped
 //! by a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
 //!
 //! The output folder is a transaction ([`pumaga_cli::output`]): opened and locked before
 //! planning, the previous run's files removed, `result.json` written last.
+//!
+//! Several scenarios (more than one path, or a folder, which stands for the `*.toml` files
+//! directly in it in name order): each is planned as alone into `<out>/<file stem>/`, `--jobs`
+//! at a time, each on its own rayon pool of [`PlanArgs::threads_per_job`] threads, and
+//! `<out>/summary.jsonl` gets one line per scenario in input order, written last.
 
 use clap::Parser;
 use pumaga_cli::args::PlanArgs;
-use pumaga_cli::output::{OutDir, RESULT};
+use pumaga_cli::batch::{expand, Input, Line};
+use pumaga_cli::output::{OutDir, RESULT, SUMMARY};
 use pumaga_cli::signals::{self, Stop};
 use pumaga_cli::{errln, outln, plot};
 use pumaga_ga::planner::{plan, sample_result, Method};
@@ -21,9 +27,9 @@ use pumaga_ga::sampling::Samples;
 use pumaga_ga::scenario::{load_scenario, Scenario};
 use pumaga_ga::{PlanResult, RunControl};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -77,6 +83,7 @@ fn run(
     cli: &PlanArgs,
     scenario: &Scenario,
     cancel: Arc<AtomicBool>,
+    progress: bool,
 ) -> Result<(PlanResult, Option<Samples>), (u8, String)> {
     let seed = cli.seed.unwrap_or(scenario.seed);
     let method = match &cli.method {
@@ -97,7 +104,7 @@ fn run(
     let bad = |e: pumaga_core::Error| (EXIT_BAD_INPUT, scenario.locate(method, e).to_string());
     let params = scenario.planner_params().map_err(bad)?;
     let mut control = RunControl::seed(seed).with_cancel(cancel.clone());
-    if let Some(p) = progress_reporter(cli.quiet, params.path.ga.max_generations) {
+    if let Some(p) = progress_reporter(!progress, params.path.ga.max_generations) {
         control = control.with_progress(p);
     }
     if let Some(b) = cli.time_budget {
@@ -239,11 +246,82 @@ fn print_summary(
     }
 }
 
+/// One scenario planned and its files written.
+struct Planned {
+    scenario: Scenario,
+    result: PlanResult,
+    /// The text of result.json.
+    text: String,
+    /// trajectory.csv and trajectory.yaml were written.
+    timed: bool,
+    plots: Vec<PathBuf>,
+}
+
+/// Loads the scenario at `path`, plans it and writes its files into `out` (result.json
+/// last). Errors: the exit code and the message.
+fn plan_into(
+    cli: &PlanArgs,
+    path: &Path,
+    out: &OutDir,
+    stop: &Stop,
+    progress: bool,
+) -> Result<Planned, (u8, String)> {
+    let scenario = load_scenario(path).map_err(|e| (EXIT_BAD_INPUT, e.to_string()))?;
+    if let Some(w) = scenario.self_collision_warning() {
+        errln!("plan: warning: {w}");
+    }
+    let (mut result, samples) = run(cli, &scenario, stop.cancel.clone(), progress)?;
+    // A signal that arrived after the search still cut the plan short (its later phases).
+    stop.notify();
+    result.interrupted |= stop.signal().is_some();
+    let text = result_json(&scenario, &result);
+    // Every other file first, result.json last: its presence marks a complete set.
+    if let Some(samples) = &samples {
+        let bad = |e: String| (EXIT_BAD_INPUT, e);
+        samples
+            .write_csv(&out.path("trajectory.csv"))
+            .map_err(|e| bad(e.to_string()))?;
+        let names: Vec<String> = (scenario.problem.model.joints.iter())
+            .map(|j| j.name.clone())
+            .collect();
+        samples
+            .joint_trajectory(&names)
+            .and_then(|jt| jt.write_yaml(&out.path("trajectory.yaml")))
+            .map_err(|e| bad(e.to_string()))?;
+    }
+    let plots = write_plots(out, &scenario, &result, samples.as_ref());
+    out.write(RESULT, text.as_bytes())
+        .map_err(|e| (EXIT_BAD_INPUT, e))?;
+    Ok(Planned {
+        scenario,
+        result,
+        text,
+        timed: samples.is_some(),
+        plots,
+    })
+}
+
+/// The exit code of a planned scenario: the signal's, 3 unsolved, 0 solved.
+fn exit_code(stop: &Stop, result: &PlanResult) -> u8 {
+    if result.interrupted {
+        stop.exit_code()
+    } else if !result.solved {
+        EXIT_NO_SOLUTION
+    } else {
+        0
+    }
+}
+
 fn main() -> ExitCode {
     let cli = PlanArgs::parse();
     if let Err(e) = cli.check() {
         return fail(EXIT_BAD_INPUT, e);
     }
+    // One scenario file: planned into --out itself, as it always was.
+    let path = match cli.scenarios.as_slice() {
+        [one] if !one.is_dir() => one.clone(),
+        _ => return batch(&cli),
+    };
     let out = match OutDir::open(&cli.out) {
         Ok(o) => o,
         Err(e) => return fail(EXIT_BAD_INPUT, e),
@@ -257,13 +335,6 @@ fn main() -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(EXIT_BAD_INPUT, format!("signal handlers: {e}")),
     };
-    let scenario = match load_scenario(&cli.scenario) {
-        Ok(s) => s,
-        Err(e) => return fail(EXIT_BAD_INPUT, e),
-    };
-    if let Some(w) = scenario.self_collision_warning() {
-        errln!("plan: warning: {w}");
-    }
     if let Some(n) = cli.threads {
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -272,45 +343,157 @@ fn main() -> ExitCode {
             return fail(EXIT_BAD_INPUT, format!("--threads: {e}"));
         }
     }
-    let (mut result, samples) = match run(&cli, &scenario, stop.cancel.clone()) {
-        Ok(r) => r,
+    let planned = match plan_into(&cli, &path, &out, &stop, !cli.quiet) {
+        Ok(p) => p,
         Err((code, msg)) => return fail(code, msg),
     };
-    // A signal that arrived after the search still cut the plan short (its later phases).
-    stop.notify();
-    result.interrupted |= stop.signal().is_some();
-    let text = result_json(&scenario, &result);
-    // Every other file first, result.json last: its presence marks a complete set.
-    if let Some(samples) = &samples {
-        if let Err(e) = samples.write_csv(&out.path("trajectory.csv")) {
-            return fail(EXIT_BAD_INPUT, e);
+    let result = &planned.result;
+    if cli.json {
+        outln!("{}", planned.text);
+    } else {
+        print_summary(
+            &out,
+            &planned.scenario,
+            result,
+            planned.timed,
+            &planned.plots,
+        );
+    }
+    match exit_code(&stop, result) {
+        0 => ExitCode::SUCCESS,
+        EXIT_NO_SOLUTION => fail(
+            EXIT_NO_SOLUTION,
+            result.reason.as_deref().unwrap_or("no solution"),
+        ),
+        code => ExitCode::from(code),
+    }
+}
+
+/// Plans one scenario of a batch into `<out>/<dir>/`.
+fn batch_one(cli: &PlanArgs, path: &Path, dir: &Path, stop: &Stop, progress: bool) -> Line {
+    let out = match OutDir::open(dir) {
+        Ok(o) => o,
+        Err(e) => return Line::error(cli, path, Some(dir), EXIT_BAD_INPUT, &e),
+    };
+    match plan_into(cli, path, &out, stop, progress) {
+        Ok(p) => Line::planned(path, dir, &p.result, exit_code(stop, &p.result)),
+        Err((code, msg)) => Line::error(cli, path, Some(dir), code, &msg),
+    }
+}
+
+/// Several scenarios: see the module documentation and `plan --help`.
+fn batch(cli: &PlanArgs) -> ExitCode {
+    let out = match OutDir::open(&cli.out) {
+        Ok(o) => o,
+        Err(e) => return fail(EXIT_BAD_INPUT, e),
+    };
+    let stop = match Stop::install(|sig| {
+        errln!(
+            "\nplan: {}: interrupted, finishing the running scenarios with their best verified \
+             results so far, the others are not started (again to abort)",
+            signals::name(sig)
+        );
+    }) {
+        Ok(s) => s,
+        Err(e) => return fail(EXIT_BAD_INPUT, format!("signal handlers: {e}")),
+    };
+    let inputs = expand(&cli.scenarios);
+    let total = inputs.len();
+    let lines: Mutex<Vec<Option<Line>>> = Mutex::new((0..total).map(|_| None).collect());
+    let finished = AtomicUsize::new(0);
+    let report = |line: &Line, path: &Path| {
+        let k = finished.fetch_add(1, Ordering::SeqCst) + 1;
+        if !cli.quiet || line.code != 0 {
+            errln!(
+                "plan: [{k}/{total}] {}: {}",
+                path.display(),
+                line.describe()
+            );
         }
-        let names: Vec<String> = (scenario.problem.model.joints.iter())
-            .map(|j| j.name.clone())
-            .collect();
-        if let Err(e) = samples
-            .joint_trajectory(&names)
-            .and_then(|jt| jt.write_yaml(&out.path("trajectory.yaml")))
-        {
-            return fail(EXIT_BAD_INPUT, e);
+    };
+    let mut work = Vec::new();
+    for (i, input) in inputs.iter().enumerate() {
+        match input {
+            Input::File { path, dir } => work.push((i, path.as_path(), out.path(dir))),
+            Input::Bad { path, error } => {
+                let msg = format!("{}: {error}", path.display());
+                let line = Line::error(cli, path, None, EXIT_BAD_INPUT, &msg);
+                report(&line, path);
+                lines.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(line);
+            }
         }
     }
-    let plots = write_plots(&out, &scenario, &result, samples.as_ref());
-    if let Err(e) = out.write(RESULT, text.as_bytes()) {
+    let jobs = cli.jobs.min(work.len()).max(1);
+    let threads = cli.threads_per_job(jobs);
+    // Progress bars of one plan at a time only.
+    let progress = jobs == 1 && !cli.quiet;
+    let pools: Result<Vec<rayon::ThreadPool>, _> = (0..jobs)
+        .map(|j| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                // A plan runs on the pool, as it runs on the main thread alone.
+                .stack_size(8 << 20)
+                .thread_name(move |t| format!("plan-job{j}-{t}"))
+                .build()
+        })
+        .collect();
+    let pools = match pools {
+        Ok(p) => p,
+        Err(e) => return fail(EXIT_BAD_INPUT, format!("--threads: {e}")),
+    };
+    let next = AtomicUsize::new(0);
+    let (work, next, lines_ref, report, stop_ref) = (&work, &next, &lines, &report, &stop);
+    std::thread::scope(|s| {
+        for pool in &pools {
+            s.spawn(move || loop {
+                if stop_ref.cancel.load(Ordering::SeqCst) {
+                    break;
+                }
+                let Some((i, path, dir)) = work.get(next.fetch_add(1, Ordering::SeqCst)) else {
+                    break;
+                };
+                let line = pool.install(|| batch_one(cli, path, dir, stop_ref, progress));
+                report(&line, path);
+                lines_ref.lock().unwrap_or_else(|e| e.into_inner())[*i] = Some(line);
+            });
+        }
+    });
+    let lines: Vec<Line> = lines
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .flatten()
+        .collect();
+    let mut text = String::new();
+    for l in &lines {
+        text += &serde_json::to_string(&l.json).unwrap_or_default();
+        text.push('\n');
+    }
+    if let Err(e) = out.write(SUMMARY, text.as_bytes()) {
         return fail(EXIT_BAD_INPUT, e);
     }
     if cli.json {
-        outln!("{text}");
+        for l in &lines {
+            outln!("{}", serde_json::to_string(&l.json).unwrap_or_default());
+        }
     } else {
-        print_summary(&out, &scenario, &result, samples.is_some(), &plots);
+        for l in &lines {
+            outln!(
+                "{}  {}  -> {}",
+                l.json["scenario"].as_str().unwrap_or("-"),
+                l.describe(),
+                l.json["out"].as_str().unwrap_or("-")
+            );
+        }
+        outln!("written    {}", out.path(SUMMARY).display());
     }
-    if result.interrupted {
+    stop.notify();
+    if stop.signal().is_some() {
         ExitCode::from(stop.exit_code())
-    } else if !result.solved {
-        fail(
-            EXIT_NO_SOLUTION,
-            result.reason.as_deref().unwrap_or("no solution"),
-        )
+    } else if lines.iter().any(|l| l.code == EXIT_BAD_INPUT) {
+        ExitCode::from(EXIT_BAD_INPUT)
+    } else if lines.iter().any(|l| l.code == EXIT_NO_SOLUTION) {
+        ExitCode::from(EXIT_NO_SOLUTION)
     } else {
         ExitCode::SUCCESS
     }
