@@ -28,7 +28,20 @@ echo "== Python: fresh virtual environment, wheel build, pytest"
 rm -rf .venv
 python3 -m venv .venv
 .venv/bin/python -m pip install --quiet --upgrade pip
-.venv/bin/python -m pip install --quiet "maturin>=1.7,<2" "pytest>=7" "numpy>=1.21" "matplotlib>=3.5"
+.venv/bin/python -m pip install --quiet "maturin>=1.7,<2" "pytest>=7" "numpy>=1.21" "matplotlib>=3.5" \
+    "meshcat>=0.3.2" "mypy>=1.8" "ray>=2.9" "distributed>=2023.1"
+# The viewer's browser test (python/tests/test_viz.py) needs a headless Chromium (WebGL by
+# SwiftShader); install it where we can, else that test is skipped.
+if ! command -v chromium >/dev/null 2>&1 && ! command -v chromium-browser >/dev/null 2>&1 \
+        && ! command -v google-chrome >/dev/null 2>&1; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+        echo "== installing chromium for the viewer's browser test"
+        (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null) \
+            || echo "== chromium could not be installed: the browser test will be skipped"
+    else
+        echo "== no chromium here: the viewer's browser test will be skipped"
+    fi
+fi
 rm -rf target/wheels
 .venv/bin/maturin build --release --quiet --out target/wheels
 .venv/bin/python -m pip install --quiet --force-reinstall target/wheels/pumaga-*.whl

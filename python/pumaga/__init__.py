@@ -18,9 +18,16 @@ Units are SI and radians throughout; arrays go in and come out as numpy float64 
 - Export to a robot stack: ``Result.to_joint_trajectory(dt)`` (the fields of ROS
   ``trajectory_msgs/JointTrajectory``), ``.to_csv(path, dt)``, ``.to_yaml(path, dt)``;
   ``Robot.joint_names``; :func:`load_result` / ``Result.from_json`` read a result back.
+- :func:`plan_batch` — many problems at once: on the local cores, any
+  ``concurrent.futures.Executor``, a Ray cluster (``executor="ray"``) or a Dask
+  ``distributed.Client``; every object pickles, results come back in order.
 - :func:`time_optimal` — minimum-time timing of a sequence of knots under limits.
 - :class:`PlanningError` — raised by the planners when they find no valid plan.
 - :mod:`pumaga.plot` — optional matplotlib helpers (``pip install pumaga[plot]``).
+- :mod:`pumaga.viz` — optional 3-D viewer on meshcat (``pip install pumaga[viz]``):
+  ``Viewer(robot, scene)`` (``display(q)``, ``show_path(result)``, ``play(result)``) and
+  ``to_html(path, robot, result, scene)``, a self-contained HTML page that plays the motion;
+  ``python -m pumaga.view result.json scenario.toml -o motion.html`` from the shell.
 
 Errors: invalid input raises ``ValueError`` naming the argument; a missing file raises
 ``FileNotFoundError``; an internal error raises ``RuntimeError`` (never a Rust panic).
@@ -40,6 +47,7 @@ from ._native import (
     plan,
     time_optimal,
 )
+from .batch import plan_batch
 
 __all__ = [
     "PlanningError",
@@ -52,5 +60,6 @@ __all__ = [
     "load_result",
     "load_scenario",
     "plan",
+    "plan_batch",
     "time_optimal",
 ]

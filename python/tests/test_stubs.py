@@ -32,7 +32,8 @@ def test_stub_module_names_match():
     assert runtime <= declared, runtime - declared
     exported = {n for n in declared if not n.startswith("_") or n == "__version__"}
     assert exported <= runtime, exported - runtime
-    assert set(pumaga.__all__) <= runtime
+    # Everything pumaga exports is the extension's, but for the pure-Python helpers.
+    assert set(pumaga.__all__) <= runtime | {"plan_batch"}
 
 
 @pytest.mark.parametrize("cls", ["Robot", "Scene", "PlanningProblem", "Scenario", "Result"])
@@ -42,3 +43,19 @@ def test_stub_class_members_match(cls):
     runtime = {n for n in dir(getattr(_native, cls)) if not n.startswith("_")}
     declared_public = {n for n in declared if not n.startswith("_")}
     assert runtime == declared_public, (runtime ^ declared_public)
+
+
+def test_stubs_agree_with_the_runtime_by_mypy_stubtest(tmp_path):
+    """mypy's stubtest: every signature, default and name of _native.pyi against the
+    compiled module (run from outside the source tree, on the installed package)."""
+    pytest.importorskip("mypy", reason="mypy is not installed (pip install mypy)")
+    import subprocess
+    import sys
+
+    (tmp_path / "none.ini").write_text("[mypy]\n")
+    r = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "pumaga._native", "--mypy-config-file",
+         str(tmp_path / "none.ini"), "--concise"],
+        cwd=str(tmp_path), capture_output=True, text=True, timeout=600,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
