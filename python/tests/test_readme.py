@@ -16,8 +16,11 @@ def python_blocks():
     return re.findall(r"^```python\n(.*?)^```", text, flags=re.S | re.M)
 
 
-def test_readme_python_blocks_run():
+def test_readme_python_blocks_run(tmp_path, monkeypatch):
     blocks = python_blocks()
-    assert len(blocks) >= 2, "README has no Python quick start"
+    assert len(blocks) >= 3, "README has no Python quick start"
+    monkeypatch.chdir(tmp_path)  # the files the examples write land here
     for code in blocks:
         exec(compile(code, str(README), "exec"), {})
+    for name in ("motion.csv", "profiles.png", "motion.html"):
+        assert (tmp_path / name).stat().st_size > 0, name

@@ -4,7 +4,7 @@
 use pumaga_cli::example2::example2;
 use pumaga_ga::planner::{plan, sample_result, Method, PlannerParams};
 use pumaga_ga::scenario::load_scenario;
-use pumaga_ga::timing::{optimize_timing, ClampedSpline, EndConditions, SplineEnds};
+use pumaga_ga::timing::{optimize_timing, ClampedSpline, EndConditions, Interpolation, SplineEnds};
 use pumaga_ga::{PlanResult, RunControl};
 use std::time::Instant;
 
@@ -106,6 +106,7 @@ fn sample_result_follows_zero_velocity_acceleration_ends() {
     let knots = line_knots(&pb.start, &pb.goal, 4);
     let mut params = PlannerParams::default();
     params.timing.ends = EndConditions::ZeroVelocityAcceleration;
+    params.timing.interpolation = Interpolation::ClampedCubic;
     let r = plan(
         pb,
         Method::Timing,

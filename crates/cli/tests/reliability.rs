@@ -434,7 +434,8 @@ fn a_signal_after_the_search_keeps_the_path() {
     let f = scenario(
         &dir,
         "timing",
-        "[planner.timing.ga]\nmax_generations = 1000000\nstall_generations = 1000000\n",
+        "[planner.timing]\ninterpolation = \"clamped_cubic\"\n\
+         [planner.timing.ga]\nmax_generations = 1000000\nstall_generations = 1000000\n",
     );
     let out = dir.join("out");
     let mut child = plan()

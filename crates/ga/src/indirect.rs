@@ -177,21 +177,29 @@ fn try_timing(
     params: &TimeOptimizerParams,
     control: &RunControl,
 ) -> Result<PlanResult> {
+    let untimeable = |e: Error| Ok(no_timing(problem, knots, control, e));
     match time_path(problem, knots, params, control) {
-        Err(e @ Error::OutsideLimits { .. }) => Ok(no_timing(knots, control, e)),
-        Err(e @ Error::InvalidInput { .. }) if e.to_string().contains("`limits`") => {
-            Ok(no_timing(knots, control, e))
-        }
+        // The spline GA's limits unmet, or TOPP-RA's profile infeasible.
+        Err(e @ (Error::OutsideLimits { .. } | Error::Unreachable { .. })) => untimeable(e),
+        Err(e @ Error::InvalidInput { .. }) if e.to_string().contains("`limits`") => untimeable(e),
         other => other,
     }
 }
 
-fn no_timing(knots: &[Vec<f64>], control: &RunControl, e: Error) -> PlanResult {
+fn no_timing(
+    problem: &PlanningProblem,
+    knots: &[Vec<f64>],
+    control: &RunControl,
+    e: Error,
+) -> PlanResult {
     PlanResult {
         method: Method::Indirect,
         seed: control.seed,
         threads: rayon::current_num_threads(),
-        reason: Some(format!("the path could not be timed: {e}")),
+        reason: Some(format!(
+            "the path could not be timed within the {} limits: {e}",
+            problem.limits.names().join(", ")
+        )),
         q: knots.to_vec(),
         ..PlanResult::default()
     }

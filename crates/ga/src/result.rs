@@ -135,7 +135,9 @@ impl Interpolation {
 impl From<crate::timing::Interpolation> for Interpolation {
     fn from(i: crate::timing::Interpolation) -> Self {
         match i {
-            crate::timing::Interpolation::ClampedCubic => Interpolation::ClampedCubic,
+            crate::timing::Interpolation::ClampedCubic | crate::timing::Interpolation::Auto => {
+                Interpolation::ClampedCubic
+            }
             crate::timing::Interpolation::Topp => Interpolation::Topp,
         }
     }

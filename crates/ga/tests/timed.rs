@@ -187,10 +187,12 @@ fn topp_result_resamples_within_limits_and_matches_t_e() {
         pumaga_ga::indirect::subdivide_path(&[pb.start.clone(), pb.goal.clone()], len / 10.0)
             .unwrap();
     assert!(line.len() == 11 || line.len() == 12, "{}", line.len());
+    let mut spline = PlannerParams::default();
+    spline.timing.interpolation = Interpolation::ClampedCubic;
     let c = plan(
         pb,
         Method::Timing,
-        &PlannerParams::default(),
+        &spline,
         Some(&line),
         &RunControl::seed(0),
     )

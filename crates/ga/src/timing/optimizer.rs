@@ -85,9 +85,13 @@ impl From<SplineEnds> for EndConditions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Interpolation {
+    /// `Topp` when the problem limits only velocity, acceleration and torque (the shorter
+    /// time, in a fraction of the GA's compute time), else `ClampedCubic`
+    /// ([`Interpolation::for_limits`]).
+    #[default]
+    Auto,
     /// The clamped cubic spline timed by the GA time optimizer (§3.4): continuous
     /// acceleration, every limit (jerk, power, energy included).
-    #[default]
     ClampedCubic,
     /// The time-optimal parameterisation (TOPP-RA) of the spline path through the same
     /// configurations: shortest time, discontinuous acceleration; velocity, acceleration and
@@ -96,11 +100,26 @@ pub enum Interpolation {
 }
 
 impl Interpolation {
-    /// The name in scenarios and `result.json`: "clamped_cubic" or "topp".
+    /// The name in scenarios and `result.json`: "auto", "clamped_cubic" or "topp".
     pub fn name(self) -> &'static str {
         match self {
+            Interpolation::Auto => "auto",
             Interpolation::ClampedCubic => "clamped_cubic",
             Interpolation::Topp => "topp",
+        }
+    }
+
+    /// The interpolation used under `limits`: `Auto` resolved (TOPP-RA handles velocity,
+    /// acceleration and torque limits, not jerk, power or energy), the others as they are.
+    pub fn for_limits(self, limits: &crate::Limits) -> Interpolation {
+        match self {
+            Interpolation::Auto
+                if limits.jerk.is_none() && limits.power.is_none() && limits.energy.is_none() =>
+            {
+                Interpolation::Topp
+            }
+            Interpolation::Auto => Interpolation::ClampedCubic,
+            other => other,
         }
     }
 }
@@ -180,7 +199,7 @@ impl Default for TimeOptimizerParams {
             verify_factor: 8,
             topp_bound: true,
             topp_grid_intervals: 2000,
-            interpolation: Interpolation::ClampedCubic,
+            interpolation: Interpolation::Auto,
             topp_margin: 1e-3,
             decimation_tolerance: 0.02,
             knot_spacing: 0.0,

@@ -160,8 +160,8 @@ fn time_knots(
     params: &TimeOptimizerParams,
     control: &RunControl,
 ) -> Result<Timed> {
-    match params.interpolation {
-        Interpolation::ClampedCubic => optimize_timing(
+    match params.interpolation.for_limits(&problem.limits) {
+        Interpolation::ClampedCubic | Interpolation::Auto => optimize_timing(
             knots,
             Some(&problem.model),
             &problem.limits,
