@@ -19,6 +19,9 @@ use pyo3::types::PyBytes;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use std::path::PathBuf;
 
+/// What `__reduce__` returns: the rebuilding function and its arguments (kind, state).
+pub(crate) type Reduced<'py> = (Bound<'py, PyAny>, (&'static str, Bound<'py, PyBytes>));
+
 #[derive(Serialize, Deserialize)]
 struct ProblemState {
     model: Model,
@@ -97,40 +100,28 @@ fn reduce<'py, T: Serialize>(
     py: Python<'py>,
     kind: &'static str,
     state: &T,
-) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyBytes>))> {
+) -> PyResult<Reduced<'py>> {
     let f = py.import("pumaga._native")?.getattr("_unpickle")?;
     Ok((f, (kind, PyBytes::new(py, &encode(state)?))))
 }
 
 /// The reduced form of a robot.
-pub(crate) fn reduce_robot<'py>(
-    py: Python<'py>,
-    r: &Robot,
-) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyBytes>))> {
+pub(crate) fn reduce_robot<'py>(py: Python<'py>, r: &Robot) -> PyResult<Reduced<'py>> {
     reduce(py, "Robot", &r.model)
 }
 
 /// The reduced form of a scene.
-pub(crate) fn reduce_scene<'py>(
-    py: Python<'py>,
-    s: &Scene,
-) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyBytes>))> {
+pub(crate) fn reduce_scene<'py>(py: Python<'py>, s: &Scene) -> PyResult<Reduced<'py>> {
     reduce(py, "Scene", &s.scene.obstacles())
 }
 
 /// The reduced form of a planning problem.
-pub(crate) fn reduce_problem<'py>(
-    py: Python<'py>,
-    p: &CoreProblem,
-) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyBytes>))> {
+pub(crate) fn reduce_problem<'py>(py: Python<'py>, p: &CoreProblem) -> PyResult<Reduced<'py>> {
     reduce(py, "PlanningProblem", &ProblemState::of(p))
 }
 
 /// The reduced form of a scenario.
-pub(crate) fn reduce_scenario<'py>(
-    py: Python<'py>,
-    s: &CoreScenario,
-) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyBytes>))> {
+pub(crate) fn reduce_scenario<'py>(py: Python<'py>, s: &CoreScenario) -> PyResult<Reduced<'py>> {
     let state = ScenarioState {
         name: s.name.clone(),
         description: s.description.clone(),
@@ -147,10 +138,7 @@ pub(crate) fn reduce_scenario<'py>(
 }
 
 /// The reduced form of a result.
-pub(crate) fn reduce_result<'py>(
-    py: Python<'py>,
-    r: &PlanResultPy,
-) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyBytes>))> {
+pub(crate) fn reduce_result<'py>(py: Python<'py>, r: &PlanResultPy) -> PyResult<Reduced<'py>> {
     let state = ResultState {
         r: r.r.clone(),
         model: r.model.clone(),

@@ -191,13 +191,7 @@ impl Scenario {
     }
 
     /// Pickle support (an exact binary state; see `pickle.rs`).
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (&'static str, Bound<'py, pyo3::types::PyBytes>),
-    )> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::pickle::Reduced<'py>> {
         crate::pickle::reduce_scenario(py, &self.inner)
     }
 

@@ -114,7 +114,7 @@ fn cylinder_items(obj: &Bound<'_, PyAny>, out: &mut Vec<Obstacle>) -> PyResult<(
         let b = point3(&r.req("b")?, &r.name("b"))?;
         let radius = r.f64("radius", None)?;
         let length = (b - a).norm();
-        if !(length > 0.0) {
+        if length.is_nan() || length <= 0.0 {
             return Err(arg_err(
                 &r.name("b"),
                 "equals `a`: the end faces of a cylinder must differ",
@@ -500,13 +500,7 @@ impl Scene {
     }
 
     /// Pickle support (an exact binary state; see `pickle.rs`).
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (&'static str, Bound<'py, pyo3::types::PyBytes>),
-    )> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::pickle::Reduced<'py>> {
         crate::pickle::reduce_scene(py, self)
     }
 
