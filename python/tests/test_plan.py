@@ -506,6 +506,8 @@ def test_ctrl_c_in_the_time_optimizer_stops_within_a_second(tmp_path):
         q = [59.09, -145.38, 13.03, 1.13, 31.68, 0.0]
         [goal]
         q = [-34.65, -169.14, 58.56, 0.0, 15.78, 0.0]
+        [planner.timing]
+        interpolation = "clamped_cubic"   # the GA time optimizer (TOPP-RA takes no time)
         """
     ))
     script = """
