@@ -121,7 +121,7 @@ fn trajectory_with_front_end(
         return direct(None);
     };
     if !control.should_stop() {
-        let steps = crate::path::creation_steps(&params.path, &problem.model);
+        let steps = crate::path::creation_steps(&params.path, &problem.model, true);
         let r = direct(Some(steps))?;
         if r.solved || r.interrupted {
             return Ok(r);

@@ -288,7 +288,7 @@ fn path_method_solves_random_puma_problems_through_its_front_end() {
         };
         let front_only = run(&with(1));
         assert_valid(&problem, &front_only);
-        let both = run(&with(4000));
+        let both = run(&with(20000));
         assert_valid(&problem, &both);
         assert_eq!(both.method, Method::Path);
         assert!(both.metrics.d_s <= front_only.metrics.d_s + 1e-12);
@@ -307,6 +307,15 @@ fn path_method_solves_random_puma_problems_through_its_front_end() {
     }
 }
 
+/// Runs `f` in a rayon pool of `threads` threads.
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
 #[test]
 fn path_front_end_same_result_on_any_thread_count() {
     let s = load_scenario(repo("scenarios/thesis/example1_plate3.toml")).unwrap();
@@ -314,20 +323,16 @@ fn path_front_end_same_result_on_any_thread_count() {
     // on the seed only.
     let params = PlannerParams::default();
     let on = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                plan(
-                    &s.problem,
-                    Method::Path,
-                    &params,
-                    None,
-                    &RunControl::seed(2),
-                )
-            })
-            .unwrap()
+        in_pool(threads, || {
+            plan(
+                &s.problem,
+                Method::Path,
+                &params,
+                None,
+                &RunControl::seed(2),
+            )
+        })
+        .unwrap()
     };
     let a = on(1);
     assert_valid(&s.problem, &a);
@@ -345,21 +350,18 @@ fn trajectory_front_end_same_result_on_any_thread_count() {
     let s = load_scenario(repo("scenarios/thesis/example1_sphere1.toml")).unwrap();
     let mut problem = s.problem.clone();
     problem.limits = Limits::from_model(&problem.model);
+    let params = PlannerParams::default();
     let on = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                plan(
-                    &problem,
-                    Method::Trajectory,
-                    &PlannerParams::default(),
-                    None,
-                    &RunControl::seed(4),
-                )
-            })
-            .unwrap()
+        in_pool(threads, || {
+            plan(
+                &problem,
+                Method::Trajectory,
+                &params,
+                None,
+                &RunControl::seed(4),
+            )
+        })
+        .unwrap()
     };
     let a = on(1);
     assert!(a.solved && a.verification.passed(), "{:?}", a.reason);

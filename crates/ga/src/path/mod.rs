@@ -208,7 +208,7 @@ fn plan_path_inner(
     if front.interrupted || control.should_stop() {
         return Ok(front);
     }
-    let steps = creation_steps(params, &problem.model);
+    let steps = creation_steps(params, &problem.model, false);
     let grid = plan_grid(problem, params, control, Some(steps), result, t0)?;
     // A stop during the grid GA interrupts the plan, whichever path is returned.
     let interrupted = grid.interrupted || control.cancelled();
@@ -224,23 +224,30 @@ fn plan_path_inner(
 }
 
 /// The grid GA's creation steps per island when the front end has a path and
-/// [`PathParams::grid_creation_steps`] is not set: 4000 for a robot with the closed-form IK
-/// (enough for every thesis example, whose creations take fewer; a step costs microseconds),
-/// 200 for one that needs the numerical IK (a step solves several adjacencies iteratively,
-/// about 100 times the cost: a 7-joint arm would spend half a minute on 4000).
-pub fn default_creation_steps(model: &pumaga_core::Model) -> usize {
-    if pumaga_core::ik::PumaIk::new(model).is_ok() {
-        4000
-    } else {
-        200
+/// [`PathParams::grid_creation_steps`] is not set. With the closed-form IK: 20000 for the
+/// path GA (more than the thesis examples' creations take; a step costs microseconds) and
+/// 4000 for the direct trajectory GA (`direct`; each of its steps also solves the §4.1 step
+/// problem, several times the cost). With the numerical IK: 200 (a step solves several
+/// adjacencies iteratively, about 100 times the cost: a 7-joint arm would spend half a minute
+/// on 4000).
+pub fn default_creation_steps(model: &pumaga_core::Model, direct: bool) -> usize {
+    match (pumaga_core::ik::PumaIk::new(model).is_ok(), direct) {
+        (true, false) => 20000,
+        (true, true) => 4000,
+        (false, _) => 200,
     }
 }
 
-/// [`PathParams::grid_creation_steps`], or its default for `model`.
-pub(crate) fn creation_steps(params: &PathParams, model: &pumaga_core::Model) -> usize {
+/// [`PathParams::grid_creation_steps`], or its default for `model` (`direct`: for the direct
+/// trajectory GA).
+pub(crate) fn creation_steps(
+    params: &PathParams,
+    model: &pumaga_core::Model,
+    direct: bool,
+) -> usize {
     params
         .grid_creation_steps
-        .unwrap_or_else(|| default_creation_steps(model))
+        .unwrap_or_else(|| default_creation_steps(model, direct))
 }
 
 /// The joint-space front end: the GA of [`joint`] on RRT-Connect seeds, its best path
