@@ -7,7 +7,7 @@ use crate::method::Method;
 
 use crate::problem::PlanningProblem;
 use crate::result::PlanResult;
-use crate::timing::{time_path, TimeOptimizerParams};
+use crate::timing::{time_path, Interpolation, TimeOptimizerParams};
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::kinematics::Data;
 use pumaga_core::{Error, Result};
@@ -240,6 +240,20 @@ pub(crate) fn time_planned_path(
             break;
         }
         let a = try_timing(problem, &alt, timing_params, control)?;
+        if a.solved {
+            r = a;
+        }
+    }
+    // "auto" chose TOPP-RA and no knot set verified: the spline GA, which inserts knots
+    // where the motion collides, on the path's configurations.
+    let auto_topp = timing_params.interpolation == Interpolation::Auto
+        && timing_params.interpolation.for_limits(&problem.limits) == Interpolation::Topp;
+    if auto_topp && !r.solved && !r.interrupted && !control.should_stop() {
+        let spline = TimeOptimizerParams {
+            interpolation: Interpolation::ClampedCubic,
+            ..timing_params.clone()
+        };
+        let a = try_timing(problem, &path.q, &spline, control)?;
         if a.solved {
             r = a;
         }

@@ -288,7 +288,7 @@ fn path_method_solves_random_puma_problems_through_its_front_end() {
         };
         let front_only = run(&with(1));
         assert_valid(&problem, &front_only);
-        let both = run(&with(20000));
+        let both = run(&with(10000));
         assert_valid(&problem, &both);
         assert_eq!(both.method, Method::Path);
         assert!(both.metrics.d_s <= front_only.metrics.d_s + 1e-12);

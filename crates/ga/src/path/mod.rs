@@ -224,7 +224,7 @@ fn plan_path_inner(
 }
 
 /// The grid GA's creation steps per island when the front end has a path and
-/// [`PathParams::grid_creation_steps`] is not set. With the closed-form IK: 20000 for the
+/// [`PathParams::grid_creation_steps`] is not set. With the closed-form IK: 10000 for the
 /// path GA (more than the thesis examples' creations take; a step costs microseconds) and
 /// 4000 for the direct trajectory GA (`direct`; each of its steps also solves the §4.1 step
 /// problem, several times the cost). With the numerical IK: 200 (a step solves several
@@ -232,7 +232,7 @@ fn plan_path_inner(
 /// on 4000).
 pub fn default_creation_steps(model: &pumaga_core::Model, direct: bool) -> usize {
     match (pumaga_core::ik::PumaIk::new(model).is_ok(), direct) {
-        (true, false) => 20000,
+        (true, false) => 10000,
         (true, true) => 4000,
         (false, _) => 200,
     }
