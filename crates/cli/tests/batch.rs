@@ -13,24 +13,8 @@ fn tempdir(name: &str) -> PathBuf {
     d
 }
 
-/// Thesis Example 1 without obstacles (a plan of well under a second), with `extra` lines
-/// (top-level keys first) and `tables`.
-fn scenario(dir: &Path, name: &str, seed: u64, method: &str, tables: &str) -> PathBuf {
-    std::fs::create_dir_all(dir).unwrap();
-    let text = format!(
-        "name = \"{name}\"\nmethod = \"{method}\"\nseed = {seed}\n\
-         units = {{ angle = \"deg\", length = \"m\" }}\n\
-         [robot]\nbuiltin = \"puma560\"\n\
-         [start]\nq = [59.09, -145.38, 13.03, 1.13, 31.68, 0.0]\n\
-         [goal]\nq = [-34.65, -169.14, 58.56, 0.0, 15.78, 0.0]\n{tables}"
-    );
-    let f = dir.join(format!("{name}.toml"));
-    std::fs::write(&f, text).unwrap();
-    f
-}
-
-/// A path plan that would run for hours without a signal or a budget.
-const ENDLESS: &str = "[planner.path.ga]\nmax_generations = 1000000\npopulation_size = 40\n";
+mod common;
+use common::{example1_scenario as scenario, ENDLESS};
 
 /// Unsolvable: the grid GA alone, one creation step allowed.
 const NO_SOLUTION: &str =

@@ -21,21 +21,13 @@ fn tempdir(name: &str) -> PathBuf {
 }
 
 /// Thesis Example 1 without obstacles (a plan of well under a second), with `extra` tables.
-fn scenario(dir: &Path, name: &str, extra: &str) -> PathBuf {
-    let text = format!(
-        "name = \"{name}\"\nmethod = \"path\"\nseed = 0\n\
-         units = {{ angle = \"deg\", length = \"m\" }}\n\
-         [robot]\nbuiltin = \"puma560\"\n\
-         [start]\nq = [59.09, -145.38, 13.03, 1.13, 31.68, 0.0]\n\
-         [goal]\nq = [-34.65, -169.14, 58.56, 0.0, 15.78, 0.0]\n{extra}"
-    );
-    let f = dir.join(format!("{name}.toml"));
-    std::fs::write(&f, text).unwrap();
-    f
-}
+mod common;
+use common::ENDLESS;
 
-/// A path plan that would run for hours without a signal or a budget.
-const ENDLESS: &str = "[planner.path.ga]\nmax_generations = 1000000\npopulation_size = 40\n";
+/// Example 1 without obstacles, method `path`, seed 0, with `extra` tables.
+fn scenario(dir: &Path, name: &str, extra: &str) -> PathBuf {
+    common::example1_scenario(dir, name, 0, "path", extra)
+}
 
 fn plan() -> Command {
     Command::new(env!("CARGO_BIN_EXE_plan"))
