@@ -169,10 +169,23 @@ fn time_knots(
             control,
         )
         .map(Timed::Spline),
-        Interpolation::Topp => topp_knots(problem, knots, params).map(|(t, checks)| Timed::Topp {
-            timing: Box::new(t),
-            checks,
-        }),
+        Interpolation::Topp => {
+            let t0 = std::time::Instant::now();
+            let (t, checks) = topp_knots(problem, knots, params)?;
+            // One report: TOPP-RA has no generations (its best is the trajectory time).
+            control.report(&crate::control::Progress {
+                phase: "topp",
+                generation: 1,
+                island_best: &[],
+                best: t.duration,
+                elapsed: t0.elapsed(),
+                evaluations: 1,
+            });
+            Ok(Timed::Topp {
+                timing: Box::new(t),
+                checks,
+            })
+        }
     }
 }
 
