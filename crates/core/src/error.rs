@@ -66,13 +66,19 @@ impl Error {
     /// The error with `prefix` put before the field it names (`ga.` + `population_size`),
     /// for a validation nested in a larger table; errors naming no field are unchanged.
     pub fn prefixed(self, prefix: &str) -> Self {
+        self.map_field(|field| format!("{prefix}{field}"))
+    }
+
+    /// The error with the field it names replaced by `f(field)`; errors naming no field are
+    /// unchanged.
+    pub fn map_field(self, f: impl FnOnce(String) -> String) -> Self {
         match self {
             Error::InvalidInput {
                 field,
                 value,
                 reason,
             } => Error::InvalidInput {
-                field: format!("{prefix}{field}"),
+                field: f(field),
                 value,
                 reason,
             },
@@ -81,7 +87,7 @@ impl Error {
                 expected,
                 got,
             } => Error::WrongLength {
-                field: format!("{prefix}{field}"),
+                field: f(field),
                 expected,
                 got,
             },

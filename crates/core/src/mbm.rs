@@ -112,20 +112,11 @@ impl MbmObstacle {
     /// key.
     pub fn to_obstacle(&self, cylinders: CylinderModel, field: &str) -> Result<Obstacle> {
         let pose = self.pose(field)?;
-        let renamed = |e: Error| match e {
-            Error::InvalidInput {
-                field: f,
-                value,
-                reason,
-            } => {
-                let key = f.split_once('.').map_or(f.as_str(), |(_, k)| k).to_string();
-                Error::InvalidInput {
-                    field: format!("{field}.{key}"),
-                    value,
-                    reason,
-                }
-            }
-            other => other,
+        let renamed = |e: Error| {
+            e.map_field(|f| {
+                let key = f.split_once('.').map_or(f.as_str(), |(_, k)| k);
+                format!("{field}.{key}")
+            })
         };
         match self {
             MbmObstacle::Box { half_extents, .. } => {

@@ -317,31 +317,10 @@ pub fn array2<'py>(
 /// Renames the field of an error: a `prefix`-led field becomes `replacement`-led
 /// (`plate.corners[2]` → `plates[1].corners[2]`).
 pub fn rename_field(e: Error, prefix: &str, replacement: &str) -> Error {
-    let fix = |f: String| match f.strip_prefix(prefix) {
+    e.map_field(|f| match f.strip_prefix(prefix) {
         Some(rest) => format!("{replacement}{rest}"),
         None => f,
-    };
-    match e {
-        Error::InvalidInput {
-            field,
-            value,
-            reason,
-        } => Error::InvalidInput {
-            field: fix(field),
-            value,
-            reason,
-        },
-        Error::WrongLength {
-            field,
-            expected,
-            got,
-        } => Error::WrongLength {
-            field: fix(field),
-            expected,
-            got,
-        },
-        other => other,
-    }
+    })
 }
 
 /// Items of a collection argument: a single dict, or a list/tuple (or any iterable) of
