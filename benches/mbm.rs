@@ -10,8 +10,10 @@
 //!
 //! Usage: cargo run --release -p pumaga-bench --bin mbm -- ROBOT [--budget S] [--threads N]
 //!        [--seed K] [--per-set N] [--sets a,b] [--attempts N] [--shortcut-trials N]
+//!        [--range RAD] [--cylinders capsule|exact]
 //! ROBOT is `panda` or `ur5`. Problems whose start or goal VAMP itself finds invalid are
-//! skipped, as in VAMP's own benchmark; the cylinders are capsules, as VAMP checks them.
+//! skipped, as in VAMP's own benchmark. Cylinders are exact, as MotionBenchMaker and MoveIt
+//! define them (`--cylinders capsule`: the capsules around them, as VAMP checks them).
 
 use pumaga_core::mbm::{data_dir, load_mbm, CylinderModel};
 use pumaga_core::urdf::{load_urdf, load_urdf_with_srdf, UrdfOptions};
@@ -37,6 +39,7 @@ struct Args {
     seed: u64,
     per_set: usize,
     sets: Option<Vec<String>>,
+    cylinders: CylinderModel,
     rrt: RrtParams,
 }
 
@@ -48,6 +51,7 @@ fn parse_args() -> Result<Args, String> {
         seed: 0,
         per_set: usize::MAX,
         sets: None,
+        cylinders: CylinderModel::Exact,
         rrt: RrtParams::default(),
     };
     let mut it = std::env::args().skip(1);
@@ -83,6 +87,20 @@ fn parse_args() -> Result<Args, String> {
                 a.rrt.shortcut_trials = value("--shortcut-trials")?
                     .parse()
                     .map_err(|e| format!("--shortcut-trials: {e}"))?
+            }
+            "--range" => {
+                a.rrt.range = Some(
+                    value("--range")?
+                        .parse()
+                        .map_err(|e| format!("--range: {e}"))?,
+                )
+            }
+            "--cylinders" => {
+                a.cylinders = match value("--cylinders")?.as_str() {
+                    "capsule" => CylinderModel::Capsule,
+                    "exact" => CylinderModel::Exact,
+                    v => return Err(format!("--cylinders: `{v}` is not capsule or exact")),
+                }
             }
             "--sets" => a.sets = Some(value("--sets")?.split(',').map(String::from).collect()),
             r if !r.starts_with('-') && a.robot.is_empty() => a.robot = r.to_string(),
@@ -155,7 +173,7 @@ fn run(a: &Args) -> Result<(), String> {
             .filter(|p| p.vamp_valid != Some(false))
             .take(a.per_set)
         {
-            let scene = p.scene(CylinderModel::Capsule).map_err(|e| e.to_string())?;
+            let scene = p.scene(a.cylinders).map_err(|e| e.to_string())?;
             let line = match PlanningProblem::new(
                 model.clone(),
                 scene,

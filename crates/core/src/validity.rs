@@ -69,6 +69,12 @@ pub const MAX_MOTION_EVALUATIONS: usize = 50_000;
 /// Round-off allowance (metres) subtracted from every clearance bound of the motion check.
 const SLACK: f64 = 1e-9;
 
+/// Joint-space length (radians) per bisection level of the fast rejection of
+/// [`ValidityChecker::motion_valid`], and the configurations it tries (fractions of the
+/// motion).
+const PROBE_SPACING: f64 = 0.5;
+const PROBES: [f64; 7] = [0.5, 0.25, 0.75, 0.125, 0.375, 0.625, 0.875];
+
 /// How far beyond the predicted contact a probe looks (see [`ValidityChecker::motion_valid`]).
 const PROBE_FACTOR: f64 = 1.5;
 
@@ -217,6 +223,8 @@ pub struct ValidityData {
     speed: Vec<f64>,
     last: Vec<(f64, f64)>,
     probed: Vec<f64>,
+    /// Per motion unit of a moving group: the obstacle nearest at its last evaluation.
+    nearest: Vec<usize>,
     /// Group evaluations (probes included) of the last motion check.
     pub evaluations: usize,
 }
@@ -245,6 +253,7 @@ impl ValidityData {
             speed: vec![0.0; nu],
             last: vec![(f64::NAN, f64::NAN); nu],
             probed: vec![f64::INFINITY; nu],
+            nearest: vec![0; nu],
             evaluations: 0,
         }
     }
@@ -644,8 +653,10 @@ impl ValidityChecker {
     /// and every configuration of the motion clear by more than the margin, certified by
     /// conservative advancement (see the module documentation for the method and for the
     /// guarantee relative to [`crate::collision::motion_is_free`]). The end configuration is
-    /// checked first. Rejects after [`MAX_MOTION_EVALUATIONS`]; false for configurations of
-    /// the wrong length or with non-finite values. Leaves the number of group evaluations in
+    /// checked first, then configurations along the motion (its midpoint from 0.5 rad of
+    /// joint-space length on, the quarter points from 1 rad, the eighths from 2 rad), which
+    /// rejects most colliding motions at once. Rejects after [`MAX_MOTION_EVALUATIONS`];
+    /// false for configurations of the wrong length or with non-finite values. Leaves the number of group evaluations in
     /// [`ValidityData::evaluations`].
     pub fn motion_valid(&self, data: &mut ValidityData, qa: &[f64], qb: &[f64]) -> bool {
         data.evaluations = 0;
@@ -655,6 +666,30 @@ impl ValidityChecker {
         let n = self.dof;
         for j in 0..n {
             data.dq[j] = qb[j] - qa[j];
+        }
+        // Fast rejection: configurations along the motion in bisection order, one level per
+        // doubling of its length beyond PROBE_SPACING.
+        let len = data.dq.iter().map(|d| d * d).sum::<f64>().sqrt();
+        for (k, &sp) in PROBES.iter().enumerate() {
+            let level = if k == 0 {
+                1.0
+            } else if k < 3 {
+                2.0
+            } else {
+                4.0
+            };
+            if !(len >= PROBE_SPACING * level) {
+                break;
+            }
+            for ((q, a), d) in data.q.iter_mut().zip(qa).zip(&data.dq) {
+                *q = a + sp * d;
+            }
+            let q = std::mem::take(&mut data.q);
+            let ok = self.config_valid(data, &q);
+            data.q = q;
+            if !ok {
+                return false;
+            }
         }
         let nm = self.moving.len();
         let nu = nm + self.units.len();
@@ -919,15 +954,32 @@ impl ValidityChecker {
     fn eval_unit(&self, data: &mut ValidityData, u: usize, enough: f64, stop: f64) -> f64 {
         let nm = self.moving.len();
         if u < nm {
+            // Branch and bound: the obstacle nearest at the unit's last evaluation first, then
+            // an obstacle whose lower bound exceeds the least clearance so far is skipped.
             let g = self.moving[u];
+            let no = self.shapes.len();
+            let first = data.nearest[u];
             let mut least = f64::INFINITY;
-            for o in 0..self.shapes.len() {
-                let d = self.group_obstacle(data, g, o, enough, stop, true);
+            let mut arg = first;
+            for i in 0..no {
+                let o = if i == 0 {
+                    first
+                } else if i <= first {
+                    i - 1
+                } else {
+                    i
+                };
+                let d = self.group_obstacle(data, g, o, enough.min(least), stop, true);
                 if !(d > stop) {
+                    data.nearest[u] = o;
                     return d;
                 }
-                least = least.min(d);
+                if d < least {
+                    least = d;
+                    arg = o;
+                }
             }
+            data.nearest[u] = arg;
             least
         } else {
             self.unit_bound(data, u - nm, enough, stop)
@@ -976,7 +1028,7 @@ impl ValidityChecker {
                 let (a, b) = data.world[i];
                 let far =
                     (closest_on_segment(&a, &b, &cb).1 - cb).norm() - self.segs[i].radius - rb;
-                if far > enough {
+                if far > enough.min(least) {
                     least = least.min(far);
                     k = e;
                     continue;

@@ -195,6 +195,32 @@ proptest! {
         let pc = segment_box(&c, &c, &bx);
         prop_assert!((pc.distance + h).abs() < 1e-6, "{}", pc.distance);
     }
+
+    /// A point (a sphere's centre, a zero-length segment) against a rotated box: parry's
+    /// point query gives the distance outside, the closed-form depth inside, and the witness
+    /// on the box is the closest point.
+    #[test]
+    fn point_box_matches_parry(p in pt(), c in pt(), axis in pt(), angle in -3.0..3.0f64,
+                               hx in 0.02..0.4f64, hy in 0.02..0.4f64, hz in 0.02..0.4f64) {
+        let rot = UnitQuaternion::from_scaled_axis(
+            axis.coords.try_normalize(1e-9).unwrap_or(Vector3::z()) * angle);
+        let iso = Isometry3::from_parts(Translation3::from(c.coords), rot);
+        let pose = Pose::from_parts(Translation3::from(c.coords), rot.to_rotation_matrix());
+        let he = Vector3::new(hx, hy, hz);
+        let bx = BoxObstacle::new(pose, he).unwrap();
+        let prox = segment_box(&p, &p, &bx);
+        let cub = parry3d_f64::shape::Cuboid::new(he);
+        let pq = parry3d_f64::query::PointQuery::project_point(&cub, &iso, &p, true);
+        if pq.is_inside {
+            let local = pose.inverse_transform_point(&p);
+            let depth = (he - local.coords.abs()).min();
+            prop_assert!((prox.distance + depth).abs() < 1e-9, "{} vs −{}", prox.distance, depth);
+        } else {
+            let d = (p - pq.point).norm();
+            prop_assert!((prox.distance - d).abs() < 1e-9, "{} vs {}", prox.distance, d);
+            prop_assert!((prox.on_obstacle - pq.point).norm() < 1e-9);
+        }
+    }
 }
 
 /// The SAT depth of an axis-aligned cube at `c` with half side `h` is the least separating

@@ -32,8 +32,9 @@ use std::time::Instant;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RrtParams {
-    /// Longest extension step, radians (Euclidean in joint space); `None`: a fifth of the
-    /// diagonal of the joint-limit box (OMPL's default range).
+    /// Longest extension step, radians (Euclidean in joint space); default 1 rad. `None`: a
+    /// fifth of the diagonal of the joint-limit box (OMPL's default range, 2.6 rad on a
+    /// Panda, 6.2 rad on a UR5: long steps that are mostly blocked in clutter).
     pub range: Option<f64>,
     /// Samples one attempt may draw before it gives up.
     pub max_samples: usize,
@@ -41,15 +42,20 @@ pub struct RrtParams {
     pub attempts: usize,
     /// Random shortcut trials of the path shortening.
     pub shortcut_trials: usize,
+    /// A shortcut is tried only if it would shorten the path by at least this fraction of
+    /// its length: once the path is nearly taut, the motion checks of ever smaller gains
+    /// would cost most of the shortening.
+    pub shortcut_min_gain: f64,
 }
 
 impl Default for RrtParams {
     fn default() -> Self {
         RrtParams {
-            range: None,
+            range: Some(1.0),
             max_samples: 100_000,
             attempts: 2,
             shortcut_trials: 200,
+            shortcut_min_gain: 1e-3,
         }
     }
 }
@@ -71,6 +77,14 @@ impl RrtParams {
         }
         if self.attempts == 0 {
             return Err(Error::invalid("attempts", 0, "must be positive"));
+        }
+        let g = self.shortcut_min_gain;
+        if !(g.is_finite() && (0.0..1.0).contains(&g)) {
+            return Err(Error::invalid(
+                "shortcut_min_gain",
+                g,
+                "must be a fraction of the path length in [0, 1)",
+            ));
         }
         Ok(())
     }
@@ -297,12 +311,14 @@ fn default_range(limits: &[(f64, f64)]) -> f64 {
 /// Shortens a free path in joint space: drops every waypoint whose neighbours see each other
 /// (a free direct motion), then `trials` random shortcuts between two points on the path
 /// (each on a segment, chosen uniformly by arc length), each taken when the direct motion is
-/// free and shorter. Every motion of the result is certified free.
+/// free and shorter by at least `min_gain` times the path's length. Every motion of the
+/// result is certified free.
 pub fn shorten(
     checker: &ValidityChecker,
     data: &mut ValidityData,
     path: &mut Vec<Vec<f64>>,
     trials: usize,
+    min_gain: f64,
     rng: &mut GaRng,
     control: &RunControl,
 ) {
@@ -350,7 +366,7 @@ pub fn shorten(
         let b = lerp(&path[j], &path[j + 1], tj);
         // Length of the replaced stretch against the shortcut.
         let old = dist(&a, &path[i + 1]) + seg[i + 1..j].iter().sum::<f64>() + dist(&path[j], &b);
-        if dist(&a, &b) >= old - 1e-9 {
+        if dist(&a, &b) >= old - (min_gain * total).max(1e-9) {
             continue;
         }
         if !checker.motion_valid(data, &a, &b) {
@@ -427,6 +443,7 @@ pub fn search(
                     &mut data,
                     &mut q,
                     params.shortcut_trials,
+                    params.shortcut_min_gain,
                     &mut rng,
                     control,
                 );

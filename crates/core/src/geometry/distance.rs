@@ -598,6 +598,8 @@ fn segment_box_separated(a: &P3, b: &P3, pa: &P3, pb: &P3, x: &BoxObstacle) -> P
             best = (d2, t, *p, c);
         }
     }
+    // A point (a sphere's centre): its clamp is the closest point of the box.
+    let edges = if pa == pb { 0 } else { 2 };
     let corner = |i: usize, j: usize, k: usize| {
         P3::new(
             if i == 0 { -he.x } else { he.x },
@@ -605,7 +607,7 @@ fn segment_box_separated(a: &P3, b: &P3, pa: &P3, pb: &P3, x: &BoxObstacle) -> P
             if k == 0 { -he.z } else { he.z },
         )
     };
-    for u in 0..2 {
+    for u in 0..edges {
         for v in 0..2 {
             for (e0, e1) in [
                 (corner(0, u, v), corner(1, u, v)),

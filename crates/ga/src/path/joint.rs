@@ -211,6 +211,7 @@ impl<'a> JointPathProblem<'a> {
             &mut ws.data,
             &mut q,
             p.shortcut_trials,
+            p.shortcut_min_gain,
             rng,
             self.control,
         );

@@ -170,8 +170,13 @@ impl SplinePath {
                 } else {
                     t0
                 };
+                // Newton on the arc length, to round-off (2–3 iterations from the table).
+                let tol = 1e-14 * self.end().max(1.0);
                 for _ in 0..6 {
                     let err = l0 + self.length(t0, t) - s;
+                    if err.abs() <= tol {
+                        break;
+                    }
                     let v = self.speed(t);
                     if v <= 1e-12 {
                         break;
