@@ -27,10 +27,13 @@
 //! advancement as [`crate::collision::motion_is_free`] does, with the same speed bounds
 //! ([`MotionBound`]) but per group: each link group, and each pair of link groups, advances
 //! on its own from its lower bound on the clearance, recomputed only when the motion reaches
-//! it, so far links are looked at once or twice per motion. Conservative advancement slows
-//! down geometrically as a link approaches an obstacle; when a group's clearance shrinks, the
-//! check probes the configuration where the observed approach rate predicts contact (times
-//! 1.5) and rejects at once if that configuration violates the margin.
+//! it, so far links are looked at once or twice per motion; the kinematics computed for one
+//! unit serve every other unit due before that unit's new frontier. Before advancing, a few
+//! configurations along a long motion are checked in bisection order, which rejects most
+//! colliding motions at once. Conservative advancement slows down geometrically as a link
+//! approaches an obstacle; when a group's clearance shrinks, the check probes the
+//! configuration where the observed approach rate predicts contact (times 1.5) and rejects at
+//! once if that configuration violates the margin.
 //!
 //! **Contract.** For a margin above [`MotionOptions::default`]'s tolerance (1e-6 m), every
 //! motion `motion_valid` accepts, `motion_is_free` with default options (self-collision on)
@@ -39,8 +42,9 @@
 //! longer than ours: each of our step functions `s ↦ s + (b(s) − margin) / v` lies below
 //! `s ↦ s + c(s) / v_i` of each of its segments and pairs (b ≤ c, v ≥ v_i), and those are
 //! non-decreasing in s (c is v_i-Lipschitz), so its advancement, driven by their minimum,
-//! passes one of our evaluation points with each step: it needs at most as many steps as we
-//! made evaluations. `motion_valid` gives up (rejects) after
+//! passes one of our evaluation points with each step (a unit evaluated before its frontier
+//! keeps the farther of the two frontiers, which only adds points): it needs at most as many
+//! steps as we made evaluations. `motion_valid` gives up (rejects) after
 //! [`MAX_MOTION_EVALUATIONS`], half of `motion_is_free`'s default step limit.
 //!
 //! [`MotionOptions::default`]: crate::collision::MotionOptions
@@ -749,6 +753,26 @@ impl ValidityChecker {
             } else {
                 f64::INFINITY
             };
+            // The frames at s are computed: every other unit due before u's new frontier is
+            // evaluated here too, which spares the kinematics of its own frontier.
+            let horizon = next.min(1.0);
+            for k in 0..nu {
+                if k == u || !(data.frontier[k] < horizon) {
+                    continue;
+                }
+                data.evaluations += 1;
+                let vk = data.speed[k];
+                let bk = self.eval_unit(data, k, stop + vk * (1.0 - s), stop) - SLACK;
+                if !(bk > self.margin) {
+                    return false;
+                }
+                let nk = s + (bk - self.margin) / vk;
+                if nk >= 1.0 {
+                    data.frontier[k] = f64::INFINITY;
+                } else if nk > data.frontier[k] {
+                    data.frontier[k] = nk;
+                }
+            }
             if next >= 1.0 {
                 data.frontier[u] = f64::INFINITY;
                 continue;
