@@ -226,9 +226,17 @@ fn run(a: &Args) -> Result<(), String> {
                                 Ok(r) if r.solved => (true, r.metrics.t_e.unwrap_or(f64::NAN)),
                                 _ => (false, f64::NAN),
                             };
+                            let why = match &timed {
+                                Ok(r) if r.solved => String::new(),
+                                Ok(r) => format!(
+                                    r#","timing_reason":{:?}"#,
+                                    r.reason.clone().unwrap_or_default()
+                                ),
+                                Err(e) => format!(r#","timing_reason":{:?}"#, e.to_string()),
+                            };
                             let t_e = if t_e.is_finite() { t_e.to_string() } else { "null".into() };
                             format!(
-                                r#"{{"set":"{set}","index":{},"usable":true,"solved":{ok},"t_first":{},"t_plan":{t_plan},"t_verify":{t_verify},"timed":{timed_ok},"t_e":{t_e},"t_time":{t_time},"raw_length":{},"length":{},"waypoints":{},"samples":{}}}"#,
+                                r#"{{"set":"{set}","index":{},"usable":true,"solved":{ok},"t_first":{},"t_plan":{t_plan},"t_verify":{t_verify},"timed":{timed_ok},"t_e":{t_e},"t_time":{t_time},"raw_length":{},"length":{},"waypoints":{},"samples":{}{why}}}"#,
                                 p.index,
                                 r.t_first.unwrap_or(t_plan),
                                 joint_length(&best.raw),

@@ -433,3 +433,81 @@ fn decimation_keeps_the_path_verified() {
     assert_eq!(decimate_path(pb, &path.q, 0.0).unwrap(), path.q);
     assert!(decimate_path(pb, &path.q, -1.0).is_err());
 }
+
+#[test]
+fn spline_overshooting_a_joint_limit_gets_knots_until_it_stays_within() {
+    // Joint 1 climbs to just below its upper limit at the middle knot and stays there while
+    // joint 5 moves: the chord-length spline through the knots (TOPP's path) leaves the limit
+    // on the second segment. Knots are inserted until it stays within, and the timing is
+    // verified.
+    let model = pumaga_core::robots::puma560();
+    let hi = model.joints[0].limits.max;
+    let knots_below = |gap: f64| {
+        vec![
+            vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            vec![hi - gap, 0.0, 0.0, 0.0, 0.0, 0.0],
+            vec![hi - gap, 0.0, 0.0, 0.0, 1.0, 0.0],
+        ]
+    };
+    let chord_spline = |k: &[Vec<f64>]| {
+        let h: Vec<f64> = k
+            .windows(2)
+            .map(|w| {
+                w[0].iter()
+                    .zip(&w[1])
+                    .map(|(x, y)| (x - y) * (x - y))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect();
+        ClampedSpline::new(k, &h).unwrap()
+    };
+    let at_limit = chord_spline(&knots_below(0.0));
+    let (_, top) = at_limit.segment_range(1, 0);
+    let gap = 0.25 * (top - hi);
+    assert!(gap > 1e-4, "test set-up: no overshoot ({top} vs {hi})");
+    let knots = knots_below(gap);
+    let spline = chord_spline(&knots);
+    let t1 = spline.knot_times()[1];
+    let dur = spline.duration();
+    let sampled = (0..=2000)
+        .map(|k| {
+            let mut q = [0.0; 6];
+            spline.position(t1 + (dur - t1) * k as f64 / 2000.0, &mut q);
+            q[0]
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (lo_1, hi_1) = spline.segment_range(1, 0);
+    assert!(
+        sampled > hi,
+        "test set-up: the spline stays within ({sampled} vs {hi})"
+    );
+    assert!(
+        hi_1 >= sampled && hi_1 - sampled < 1e-6 && lo_1 >= hi - gap - 1e-12,
+        "range {lo_1}..{hi_1}, sampled {sampled}, limit {hi}"
+    );
+    let (a, c) = (knots[0].clone(), knots[2].clone());
+    let pb = PlanningProblem::new(
+        model,
+        Scene::empty(),
+        a,
+        c,
+        Limits {
+            velocity: Some(vec![2.0; 6]),
+            acceleration: Some(vec![5.0; 6]),
+            ..Limits::default()
+        },
+    )
+    .unwrap();
+    let p = TimeOptimizerParams {
+        interpolation: Interpolation::Topp,
+        ..TimeOptimizerParams::default()
+    };
+    let r = time_path(&pb, &knots, &p, &RunControl::seed(0)).unwrap();
+    assert!(r.solved, "{:?}", r.reason);
+    assert!(r.verification.within_joint_limits);
+    assert!(r.q.len() > knots.len(), "no knot was inserted");
+    let smp = sample_result(&pb.model, &r, 4001).unwrap().unwrap();
+    let top = smp.q.iter().map(|q| q[0]).fold(f64::NEG_INFINITY, f64::max);
+    assert!(top <= hi, "{top} > {hi}");
+}

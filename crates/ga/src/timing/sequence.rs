@@ -189,6 +189,20 @@ fn time_knots(
     }
 }
 
+/// The segments of `spline` along which a joint leaves its position limits (a cubic through
+/// knots at or near a limit can overshoot it).
+fn outside_limits(problem: &PlanningProblem, spline: &ClampedSpline) -> Vec<usize> {
+    let joints = &problem.model.joints;
+    (0..spline.segments())
+        .filter(|&j| {
+            joints.iter().enumerate().any(|(i, joint)| {
+                let (lo, hi) = spline.segment_range(j, i);
+                lo < joint.limits.min || hi > joint.limits.max
+            })
+        })
+        .collect()
+}
+
 /// Inserts the midpoint of the joint-linear chord of every segment in `segments` (indices
 /// into `knots.windows(2)`).
 fn insert_midpoints(knots: &[Vec<f64>], segments: &[usize]) -> Vec<Vec<f64>> {
@@ -213,8 +227,9 @@ fn insert_midpoints(knots: &[Vec<f64>], segments: &[usize]) -> Vec<Vec<f64>> {
 /// * `params.interpolation`: `ClampedCubic` — the GA time optimizer of §3.4
 ///   ([`optimize_timing`]); `Topp` — TOPP-RA along the chord-length spline path through the
 ///   knots (velocity, acceleration and torque limits only; see [`TimeOptimizerParams`]).
-/// * When the verified spline motion collides ([`spline_collisions`]), the midpoint of the
-///   joint-linear chord of each colliding segment is inserted as a knot and the sequence is
+/// * When the verified spline motion collides ([`spline_collisions`]) or leaves the joint
+///   position limits, the midpoint of the joint-linear chord of each such segment is
+///   inserted as a knot and the sequence is
 ///   re-timed, at most `params.knot_insertion_rounds` times and while the knots stay within
 ///   4 × `configs.len()` + 16 (the chords themselves should be
 ///   collision-free — true for a verified path and for [`decimate_path`]'s output — so the
@@ -250,7 +265,12 @@ pub fn time_path(
     let mut round = 0;
     loop {
         let timed = time_knots(problem, &knots, &params, control)?;
-        let (motion, colliding) = spline_collisions(problem, timed.spline())?;
+        let (motion, mut colliding) = spline_collisions(problem, timed.spline())?;
+        for j in outside_limits(problem, timed.spline()) {
+            if !colliding.contains(&j) {
+                colliding.push(j);
+            }
+        }
         // Knot-count cap: the GA's cost grows with the square of the number of knots.
         let capped = knots.len() + colliding.len() > 4 * configs.len() + 16;
         let expired = control.should_stop();

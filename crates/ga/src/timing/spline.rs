@@ -514,6 +514,35 @@ impl ClampedSpline {
         }
     }
 
+    /// Least and greatest position of joint `i` on segment `j` (closed form: the ends and the
+    /// interior roots of q̇).
+    pub fn segment_range(&self, j: usize, i: usize) -> (f64, f64) {
+        let [a, b, c, d] = self.coef[j * self.dof + i];
+        let h = self.h[j];
+        let pos = |tau: f64| a + tau * (b + tau * (c + tau * d));
+        let (p0, p1) = (pos(0.0), pos(h));
+        let (mut lo, mut hi) = (p0.min(p1), p0.max(p1));
+        // q̇ = b + 2c τ + 3d τ².
+        let mut roots = [f64::NAN; 2];
+        if d != 0.0 {
+            let disc = c * c - 3.0 * b * d;
+            if disc >= 0.0 {
+                let r = disc.sqrt();
+                roots = [(-c + r) / (3.0 * d), (-c - r) / (3.0 * d)];
+            }
+        } else if c != 0.0 {
+            roots[0] = -b / (2.0 * c);
+        }
+        for tau in roots {
+            if tau > 0.0 && tau < h {
+                let p = pos(tau);
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        (lo, hi)
+    }
+
     /// Per-joint maxima over the whole spline into caller buffers (each length `dof`):
     /// max |q̇|, max |q̈|, max |q⃛| (unchecked lengths, as [`ClampedSpline::evaluate`]).
     /// Allocation-free.
