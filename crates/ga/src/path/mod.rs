@@ -83,7 +83,8 @@ pub struct PathParams {
     /// take to create its initial population, per workspace extension, once the front end
     /// has found a path: a grid that cannot serve the problem then gives up quickly. A count,
     /// not a time, so that the same seed gives the same result on any machine; the plan's
-    /// time budget bounds the rest. `None`: [`default_creation_steps`] of the robot.
+    /// time budget bounds the rest. `None`: [`default_creation_steps`] of the robot; for the
+    /// path GA on a robot without the closed-form IK, no grid GA after the front end.
     pub grid_creation_steps: Option<usize>,
 }
 
@@ -208,6 +209,12 @@ fn plan_path_inner(
     if front.interrupted || control.should_stop() {
         return Ok(front);
     }
+    // Without the closed-form IK every grid adjacency solves an iterative IK: the grid GA
+    // then follows the front end only when asked for (`grid_creation_steps` set).
+    if params.grid_creation_steps.is_none() && pumaga_core::ik::PumaIk::new(&problem.model).is_err()
+    {
+        return Ok(front);
+    }
     let steps = creation_steps(params, &problem.model, false);
     let grid = plan_grid(problem, params, control, Some(steps), result, t0)?;
     // A stop during the grid GA interrupts the plan, whichever path is returned.
@@ -229,7 +236,7 @@ fn plan_path_inner(
 /// 4000 for the direct trajectory GA (`direct`; each of its steps also solves the §4.1 step
 /// problem, several times the cost). With the numerical IK: 200 (a step solves several
 /// adjacencies iteratively, about 100 times the cost: a 7-joint arm would spend half a minute
-/// on 4000).
+/// on 4000); the path GA then skips the grid GA unless the steps are set.
 pub fn default_creation_steps(model: &pumaga_core::Model, direct: bool) -> usize {
     match (pumaga_core::ik::PumaIk::new(model).is_ok(), direct) {
         (true, false) => 10000,
