@@ -116,7 +116,8 @@ fn trajectory_with_front_end(
         threads: rayon::current_num_threads(),
         ..PlanResult::default()
     };
-    let Some(front) = front_end(problem, &params.path, control, base, t0)?.filter(|f| f.solved)
+    let Some(front) =
+        front_end(problem, &params.path, control, base, t0, false)?.filter(|f| f.solved)
     else {
         return direct(None);
     };

@@ -133,7 +133,10 @@ fn a_cylisphere_with_equal_ends_is_rejected() {
 /// `limits`).
 #[test]
 fn planning_errors_name_the_file_and_the_scenario_key() {
-    let s = parse(&example1("[planner.path.workspace]\nmax_points = 10\n")).unwrap();
+    let s = parse(&example1(
+        "[planner.path]\ngrid = true\n[planner.path.workspace]\nmax_points = 10\n",
+    ))
+    .unwrap();
     for method in [Method::Path, Method::Indirect] {
         let e = plan(
             &s.problem,
@@ -219,7 +222,7 @@ fn unreachable_obstacles_change_nothing() {
 #[test]
 fn huge_populations_hold_the_budget_and_honour_cancellation() {
     let s = parse(&example1(
-        "[planner.path.ga]\npopulation_size = 1000000\nislands = 1\n",
+        "[planner.path]\ngrid = true\n[planner.path.ga]\npopulation_size = 1000000\nislands = 1\n",
     ))
     .unwrap();
     let params = s.planner_params().unwrap();

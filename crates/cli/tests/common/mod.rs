@@ -3,8 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-/// A path plan that would run for hours without a signal or a budget.
-pub const ENDLESS: &str = "[planner.path.ga]\nmax_generations = 1000000\npopulation_size = 40\n";
+/// A path plan that would run for hours without a signal or a budget (the grid GA after the
+/// front end, a million generations).
+pub const ENDLESS: &str =
+    "[planner.path]\ngrid = true\n[planner.path.ga]\nmax_generations = 1000000\npopulation_size = 40\n";
 
 /// Thesis Example 1 without obstacles (a plan of well under a second) written to
 /// `<dir>/<name>.toml` with `method` and `seed`, then `tables` (TOML tables) appended.

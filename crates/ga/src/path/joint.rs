@@ -444,11 +444,15 @@ pub fn plan_joint(
     control: &RunControl,
     seed: u64,
     t0: Instant,
+    report: bool,
 ) -> Result<Option<JointOutcome>> {
     params.validate()?;
-    // Progress is reported by the phase that follows (the grid GA or the timing).
+    // Unless `report`, progress is left to the GA phase that follows (the grid GA or the
+    // trajectory GA).
     let mut quiet = control.clone();
-    quiet.progress = None;
+    if !report {
+        quiet.progress = None;
+    }
     let jp = JointPathProblem::new(problem, checker, *params, &quiet, t0);
     match quiet
         .island_ga_seeded(&jp, params.ga, "path (joint space)", true, seed)

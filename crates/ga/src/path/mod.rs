@@ -40,7 +40,7 @@ mod relax;
 pub use genome::{chord_length, PathGenome, PathScratch};
 pub use operators::PathGaProblem;
 pub(crate) use operators::{GridOps, StepSolver};
-pub use refine::refine_path;
+pub use refine::{refine_path, MotionChecker, SearchChecks};
 
 use crate::control::RunControl;
 use crate::engine::{GaParams, Termination};
@@ -74,17 +74,20 @@ pub struct PathParams {
     pub refine: bool,
     /// Sweeps of the joint-space relaxation of the refinement.
     pub refine_sweeps: usize,
-    /// Run the joint-space front end ([`joint`]: RRT-Connect seeds, joint-space GA) before
-    /// the grid GA; the shorter verified path of the two is returned.
+    /// Run the joint-space front end ([`joint`]: RRT-Connect seeds, joint-space GA, then the
+    /// off-grid refinement); false: the thesis' grid GA alone.
     pub front_end: bool,
+    /// After the front end, also run the grid GA of §3.2 (the thesis' method) and return the
+    /// shorter verified path of the two: shorter paths on problems the grid serves, at the
+    /// cost of its creations and generations (seconds rather than tens of milliseconds).
+    pub grid: bool,
     /// The front end's parameters.
     pub joint: joint::JointParams,
     /// Ramification steps (moves to an adjacent grid point) each island of the grid GA may
     /// take to create its initial population, per workspace extension, once the front end
     /// has found a path: a grid that cannot serve the problem then gives up quickly. A count,
     /// not a time, so that the same seed gives the same result on any machine; the plan's
-    /// time budget bounds the rest. `None`: [`default_creation_steps`] of the robot; for the
-    /// path GA on a robot without the closed-form IK, no grid GA after the front end.
+    /// time budget bounds the rest. `None`: [`default_creation_steps`] of the robot.
     pub grid_creation_steps: Option<usize>,
 }
 
@@ -109,6 +112,7 @@ impl Default for PathParams {
             refine: true,
             refine_sweeps: 300,
             front_end: true,
+            grid: false,
             joint: joint::JointParams::default(),
             grid_creation_steps: None,
         }
@@ -199,20 +203,14 @@ fn plan_path_inner(
         ..PlanResult::default()
     };
     let front = if params.front_end {
-        front_end(problem, params, control, result.clone(), t0)?
+        front_end(problem, params, control, result.clone(), t0, !params.grid)?
     } else {
         None
     };
     let Some(front) = front.filter(|f| f.solved || f.interrupted) else {
         return plan_grid(problem, params, control, None, result, t0);
     };
-    if front.interrupted || control.should_stop() {
-        return Ok(front);
-    }
-    // Without the closed-form IK every grid adjacency solves an iterative IK: the grid GA
-    // then follows the front end only when asked for (`grid_creation_steps` set).
-    if params.grid_creation_steps.is_none() && pumaga_core::ik::PumaIk::new(&problem.model).is_err()
-    {
+    if !params.grid || front.interrupted || control.should_stop() {
         return Ok(front);
     }
     let steps = creation_steps(params, &problem.model, false);
@@ -236,7 +234,7 @@ fn plan_path_inner(
 /// 4000 for the direct trajectory GA (`direct`; each of its steps also solves the §4.1 step
 /// problem, several times the cost). With the numerical IK: 200 (a step solves several
 /// adjacencies iteratively, about 100 times the cost: a 7-joint arm would spend half a minute
-/// on 4000); the path GA then skips the grid GA unless the steps are set.
+/// on 4000).
 pub fn default_creation_steps(model: &pumaga_core::Model, direct: bool) -> usize {
     match (pumaga_core::ik::PumaIk::new(model).is_ok(), direct) {
         (true, false) => 10000,
@@ -258,23 +256,41 @@ pub(crate) fn creation_steps(
 }
 
 /// The joint-space front end: the GA of [`joint`] on RRT-Connect seeds, its best path
-/// verified; `None` when it found no path.
+/// refined off the grid ([`PathParams::refine`]; kept only if it stays verified) and
+/// verified; `None` when it found no path. `report`: its GA reports progress (when no GA
+/// phase follows).
 pub(crate) fn front_end(
     problem: &PlanningProblem,
     params: &PathParams,
     control: &RunControl,
     mut result: PlanResult,
     t0: Instant,
+    report: bool,
 ) -> Result<Option<PlanResult>> {
     let checker = problem.validity_checker()?;
     // A stream of its own: the grid GA's draws stay those of the seed.
     let seed = control.seed ^ 0x6A09_E667_F3BC_C908;
-    let Some(out) = joint::plan_joint(problem, &checker, &params.joint, control, seed, t0)? else {
+    let Some(out) = joint::plan_joint(problem, &checker, &params.joint, control, seed, t0, report)?
+    else {
         return Ok(None);
     };
     result.history = out.history;
     result.interrupted = out.interrupted;
-    let mut r = verified_path_result(problem, result, out.path, t0)?;
+    let mut r = None;
+    if params.refine && !result.interrupted {
+        // The refinement's motion checks are the search checks.
+        let checks = refine::SearchChecks {
+            problem,
+            checker: &checker,
+        };
+        let mut path = out.path.clone();
+        refine_path(&checks, &mut path, params.refine_sweeps, control);
+        r = Some(verified_path_result(problem, result.clone(), path, t0)?).filter(|r| r.solved);
+    }
+    let mut r = match r {
+        Some(r) => r,
+        None => verified_path_result(problem, result, out.path, t0)?,
+    };
     r.metrics.t_first = out.t_first;
     Ok(Some(r))
 }

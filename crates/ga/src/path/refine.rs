@@ -4,8 +4,56 @@
 
 use super::relax;
 use crate::control::RunControl;
-use crate::grid::Adjacency;
+use crate::grid::{Adjacency, AdjacencyScratch};
+use crate::problem::PlanningProblem;
 use crate::result::{path_lengths, METRIC_RESOLUTION};
+use pumaga_core::validity::{ValidityChecker, ValidityData};
+
+/// A conservative check of joint-linear motions, with per-thread scratch memory: what the
+/// refinement needs from the grid's adjacency or from the search checks.
+pub trait MotionChecker: Sync {
+    /// Per-thread scratch memory.
+    type Scratch: Send;
+    /// The problem whose motions are checked.
+    fn problem(&self) -> &PlanningProblem;
+    /// Fresh scratch memory.
+    fn scratch(&self) -> Self::Scratch;
+    /// Whether the joint-linear motion from `a` to `b` is certified free.
+    fn motion_free(&self, ws: &mut Self::Scratch, a: &[f64], b: &[f64]) -> bool;
+}
+
+impl MotionChecker for Adjacency<'_> {
+    type Scratch = AdjacencyScratch;
+    fn problem(&self) -> &PlanningProblem {
+        Adjacency::problem(self)
+    }
+    fn scratch(&self) -> AdjacencyScratch {
+        Adjacency::scratch(self)
+    }
+    fn motion_free(&self, ws: &mut AdjacencyScratch, a: &[f64], b: &[f64]) -> bool {
+        Adjacency::motion_free(self, ws, a, b)
+    }
+}
+
+/// The search checks ([`ValidityChecker::motion_valid`]: clear by its margin, accepted by
+/// `motion_is_free` too) of a problem.
+pub struct SearchChecks<'a> {
+    pub problem: &'a PlanningProblem,
+    pub checker: &'a ValidityChecker,
+}
+
+impl MotionChecker for SearchChecks<'_> {
+    type Scratch = ValidityData;
+    fn problem(&self) -> &PlanningProblem {
+        self.problem
+    }
+    fn scratch(&self) -> ValidityData {
+        ValidityData::new(self.checker)
+    }
+    fn motion_free(&self, ws: &mut ValidityData, a: &[f64], b: &[f64]) -> bool {
+        self.checker.motion_valid(ws, a, b)
+    }
+}
 
 /// Off-grid refinement of a verified configuration sequence: shortcuts (replace a chain of up
 /// to 8 motions by the direct joint-linear motion when that is shorter, measured on the
@@ -16,8 +64,8 @@ use crate::result::{path_lengths, METRIC_RESOLUTION};
 ///
 /// `control`'s cancel flag and deadline stop the refinement (keeping what it has, every
 /// accepted change verified): checked before every shortcut and after every relaxation sweep.
-pub fn refine_path(
-    adj: &Adjacency,
+pub fn refine_path<M: MotionChecker>(
+    adj: &M,
     configs: &mut Vec<Vec<f64>>,
     sweeps: usize,
     control: &RunControl,

@@ -8,7 +8,7 @@
 //! depend on the thread count. The sweeps stop after two quiet sweeps in a row (summed gain
 //! below 1e-6) or when the caller's stop test, made after every sweep, says so.
 
-use crate::grid::{Adjacency, AdjacencyScratch};
+use super::refine::MotionChecker;
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use rayon::prelude::*;
@@ -30,17 +30,17 @@ const RELAX_CLEARANCE: f64 = 0.002;
 const EPS: f64 = 1e-7;
 
 /// Buffers of the moves one thread runs.
-struct RelaxWs {
+struct RelaxWs<S> {
     d: Data,
-    adj: AdjacencyScratch,
+    adj: S,
     qm: Vec<f64>,
     pm: Vec<Point3<f64>>,
     q: Vec<f64>,
     p: Vec<Point3<f64>>,
 }
 
-impl RelaxWs {
-    fn new(adj: &Adjacency) -> Self {
+impl<S> RelaxWs<S> {
+    fn new<M: MotionChecker<Scratch = S>>(adj: &M) -> Self {
         let model = &adj.problem().model;
         let (n, m) = (model.dof(), model.significant_points.len());
         RelaxWs {
@@ -104,9 +104,9 @@ struct Config {
 /// move is rejected or skipped). A move is accepted only if it stays within the joint
 /// limits, keeps [`RELAX_CLEARANCE`] and both adjacent motions pass the conservative check.
 #[allow(clippy::needless_range_loop)] // the joint index runs over q, g and the neighbours
-fn relax_move(
-    adj: &Adjacency,
-    rw: &mut RelaxWs,
+fn relax_move<M: MotionChecker>(
+    adj: &M,
+    rw: &mut RelaxWs<M::Scratch>,
     sweep: usize,
     a: &Config,
     c: &mut Config,
@@ -243,8 +243,8 @@ impl Config {
 /// (adaptive step per configuration), alternating with smoothing steps halfway toward the
 /// midpoint of its neighbours, for at most `sweeps` red–black sweeps (module doc). `stop`
 /// is tested after every sweep. Returns the number of sweeps run.
-pub(super) fn relax(
-    adj: &Adjacency,
+pub(super) fn relax<M: MotionChecker>(
+    adj: &M,
     configs: &mut Vec<Vec<f64>>,
     sweeps: usize,
     stop: &dyn Fn() -> bool,
@@ -312,18 +312,18 @@ pub(super) fn relax(
 }
 
 /// A thread's [`RelaxWs`] during one half-sweep, returned to the pool when dropped.
-struct Scratch<'a> {
-    pool: &'a Mutex<Vec<RelaxWs>>,
-    ws: Option<RelaxWs>,
+struct Scratch<'a, S> {
+    pool: &'a Mutex<Vec<RelaxWs<S>>>,
+    ws: Option<RelaxWs<S>>,
 }
 
-impl Scratch<'_> {
-    fn ws(&mut self) -> &mut RelaxWs {
+impl<S> Scratch<'_, S> {
+    fn ws(&mut self) -> &mut RelaxWs<S> {
         self.ws.as_mut().expect("held until dropped")
     }
 }
 
-impl Drop for Scratch<'_> {
+impl<S> Drop for Scratch<'_, S> {
     fn drop(&mut self) {
         if let Some(ws) = self.ws.take() {
             self.pool.lock().unwrap_or_else(|e| e.into_inner()).push(ws);
@@ -334,8 +334,8 @@ impl Drop for Scratch<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::AdjacencyParams;
     use crate::grid::WorkspaceParams;
+    use crate::grid::{Adjacency, AdjacencyParams};
     use crate::path::initial_grid;
     use crate::scenario::load_scenario;
     use crate::PlanningProblem;
