@@ -200,13 +200,12 @@ fn real_robot_scenarios_are_well_posed() {
     }
 }
 
-/// `plan` solves the UR5 scenario with the path method (a short GA run).
+/// `plan` solves the UR5 scenario with the path method.
 #[test]
 fn ur5_table_scenario_plans() {
     let out = tempdir("ur5");
     std::fs::create_dir_all(&out).unwrap();
-    // A copy in a temporary directory: the URDF and SRDF paths made absolute, fewer
-    // generations.
+    // A copy in a temporary directory: the URDF and SRDF paths made absolute.
     let src = std::fs::read_to_string(repo().join("scenarios/ur5_table.toml")).unwrap();
     let urdf = repo().join("robots/urdf/ur5_primitives.urdf");
     let urdf = urdf.canonicalize().unwrap();
@@ -223,7 +222,7 @@ fn ur5_table_scenario_plans() {
     );
     assert!(src.contains(srdf.to_str().unwrap()));
     let f = out.join("ur5.toml");
-    std::fs::write(&f, src + "\n[planner.path.ga]\nmax_generations = 10\n").unwrap();
+    std::fs::write(&f, src).unwrap();
     let o = plan(&[
         f.to_str().unwrap(),
         "--method",
