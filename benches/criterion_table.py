@@ -39,6 +39,18 @@ GROUPS = {
         ("motion_check_puma560_small_step_3_spheres", "motion check, small step (3 spheres)", ""),
         ("motion_check_puma560_start_to_goal_3_spheres",
          "motion check, Example 1 start → goal (3 spheres)", ""),
+        ("validity_panda_table_pick/config_valid",
+         "search check of a valid configuration: spherized Panda (59 spheres, 690 pairs), "
+         "MBM table_pick scene 0 (12 obstacles)", ""),
+        ("validity_panda_table_pick/config_valid_by_clearance",
+         "the same by FK + clearance + self-clearance", ""),
+        ("validity_panda_table_pick/config_invalid", "search check of an invalid configuration", ""),
+        ("validity_panda_table_pick/motion_free",
+         "search motion check, free 0.5 rad motion (ValidityChecker::motion_valid)", ""),
+        ("validity_panda_table_pick/motion_free_by_motion_is_free", "the same by motion_is_free", ""),
+        ("validity_panda_table_pick/motion_colliding", "search motion check, colliding motion", ""),
+        ("validity_panda_table_pick/motion_colliding_by_motion_is_free",
+         "the same by motion_is_free", ""),
     ],
     "planners": [
         ("planners/adjacent_configuration_example1_sphere1",
