@@ -660,8 +660,8 @@ impl ValidityChecker {
     /// checked first, then configurations along the motion (its midpoint from 0.5 rad of
     /// joint-space length on, the quarter points from 1 rad, the eighths from 2 rad), which
     /// rejects most colliding motions at once. Rejects after [`MAX_MOTION_EVALUATIONS`];
-    /// false for configurations of the wrong length or with non-finite values. Leaves the number of group evaluations in
-    /// [`ValidityData::evaluations`].
+    /// false for configurations of the wrong length or with non-finite values. Leaves the
+    /// number of group evaluations in [`ValidityData::evaluations`].
     pub fn motion_valid(&self, data: &mut ValidityData, qa: &[f64], qb: &[f64]) -> bool {
         data.evaluations = 0;
         if !self.within_limits(qa) || !self.config_valid(data, qb) {
