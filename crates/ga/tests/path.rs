@@ -446,3 +446,27 @@ fn urdf_robot_uses_the_numerical_ik() {
     assert!(r.solved, "{:?}", r.reason);
     assert!(r.metrics.d_e > 0.0);
 }
+
+/// The default path (front end and refinement) repeats no configuration, and TOPP-RA times
+/// it under velocity and acceleration limits (the README's quick start).
+#[test]
+fn default_path_has_no_repeated_configuration_and_times_by_topp() {
+    let p = example1(true);
+    let r = plan_path(&p, &PathParams::default(), &RunControl::seed(0)).unwrap();
+    assert!(r.solved, "{:?}", r.reason);
+    for (k, w) in r.q.windows(2).enumerate() {
+        assert!(w[0] != w[1], "configurations {k} and {} are the same", k + 1);
+    }
+    let mut timed = p.clone();
+    timed.limits = Limits {
+        velocity: Some(deg([100.0, 95.0, 100.0, 150.0, 130.0, 110.0])),
+        acceleration: Some(deg([45.0, 40.0, 75.0, 70.0, 90.0, 80.0])),
+        ..Limits::default()
+    };
+    let params = pumaga_ga::timing::TimeOptimizerParams {
+        interpolation: pumaga_ga::timing::Interpolation::Topp,
+        ..Default::default()
+    };
+    let t = pumaga_ga::timing::time_path(&timed, &r.q, &params, &RunControl::seed(0)).unwrap();
+    assert!(t.solved, "{:?}", t.reason);
+}

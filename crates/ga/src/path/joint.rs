@@ -340,6 +340,10 @@ impl GaProblem for JointPathProblem<'_> {
             && self.valid(ws, &g[k - 1], &g[k + 1])
         {
             g.remove(k);
+            // A path that went out and back: its two ends now meet.
+            if g.len() > 2 && g[k - 1] == g[k] {
+                g.remove(k);
+            }
             return true;
         }
         self.perturb(ws, g, k, rng)
