@@ -455,7 +455,11 @@ fn default_path_has_no_repeated_configuration_and_times_by_topp() {
     let r = plan_path(&p, &PathParams::default(), &RunControl::seed(0)).unwrap();
     assert!(r.solved, "{:?}", r.reason);
     for (k, w) in r.q.windows(2).enumerate() {
-        assert!(w[0] != w[1], "configurations {k} and {} are the same", k + 1);
+        assert!(
+            w[0] != w[1],
+            "configurations {k} and {} are the same",
+            k + 1
+        );
     }
     let mut timed = p.clone();
     timed.limits = Limits {
