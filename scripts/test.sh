@@ -21,7 +21,10 @@ else
     echo "== clippy is not installed here: lints not checked"
 fi
 
-echo "== cargo test --workspace"
+# The property tests (proptest) draw their cases from a fixed seed here, so that a run is
+# reproducible; `cargo test` without it explores fresh cases.
+export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261222}"
+echo "== cargo test --workspace (proptest seed $PROPTEST_RNG_SEED)"
 cargo test --workspace --locked
 
 echo "== Python: fresh virtual environment, wheel build, pytest"

@@ -477,7 +477,9 @@ proptest! {
         let target = fk(&m, &q);
         let start: Vec<f64> = q.iter().zip(du).map(|(a, d)| a + d).collect();
         // A local solver converges within the basin of the start: keep the start in the same
-        // closed-form branch (shoulder, elbow, wrist sign) as the target configuration.
+        // closed-form branch (shoulder, elbow, wrist sign) as the target configuration. The
+        // branch is only a proxy of the basin: about 2 in 10⁵ such starts (measured over 10⁵
+        // draws) end on a joint limit at a local minimum instead (documented at `solve_pose`).
         prop_assume!(branch_of(&m, &q) == branch_of(&m, &start));
         let mut ws = IkScratch::new(&m);
         let sol = solve_pose(&m, &mut ws, &target, &start, &NumIkOptions::default()).unwrap().to_vec();
