@@ -12,7 +12,6 @@ use pumaga_core::ik::PumaIk;
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Vector3;
 use pumaga_core::robots::puma560;
-use pumaga_core::urdf::{load_urdf_with_srdf, UrdfOptions};
 use pumaga_core::validity::{ValidityChecker, ValidityData, DEFAULT_MARGIN};
 use pumaga_core::Model;
 use rand::{Rng, SeedableRng};
@@ -346,15 +345,7 @@ fn validity_benches(c: &mut Criterion) {
     validity_group(c, "puma560_10_primitives", &m, &ten_primitives(), 0.3);
     match pumaga_core::mbm::data_dir() {
         Some(dir) => {
-            let r = dir.join("robots");
-            let panda = load_urdf_with_srdf(
-                r.join("panda_spherized.urdf"),
-                r.join("panda.srdf"),
-                None,
-                None,
-                &UrdfOptions::default(),
-            )
-            .unwrap();
+            let panda = pumaga_core::mbm::robot_model(&dir, "panda").unwrap();
             let set = pumaga_core::mbm::load_mbm(dir.join("mbm_panda.json")).unwrap();
             let problem = &set.problems["table_pick"][0];
             let scene = problem

@@ -5,7 +5,7 @@
 //! minimum-time trajectory along the shortened path: TOPP-RA through the library's timing,
 //! verified, its t_e and the seconds it took), read by `benches/mbm.py`.
 //!
-//! Timing limits: the URDF's velocity limits and the acceleration limits [`ACCELERATION`]
+//! Timing limits: the URDF's velocity limits and `pumaga_core::mbm::acceleration_limits`
 //! (Panda: Franka's datasheet; UR5: none published, 5 rad/s² assumed).
 //!
 //! Usage: cargo run --release -p pumaga-bench --bin mbm -- ROBOT [--budget S] [--threads N]
@@ -15,8 +15,7 @@
 //! skipped, as in VAMP's own benchmark. Cylinders are exact, as MotionBenchMaker and MoveIt
 //! define them (`--cylinders capsule`: the capsules around them, as VAMP checks them).
 
-use pumaga_core::mbm::{data_dir, load_mbm, CylinderModel};
-use pumaga_core::urdf::{load_urdf, load_urdf_with_srdf, UrdfOptions};
+use pumaga_core::mbm::{acceleration_limits, data_dir, load_mbm, robot_model, CylinderModel};
 use pumaga_ga::control::RunControl;
 use pumaga_ga::indirect::subdivide_path;
 use pumaga_ga::result::verify_path;
@@ -25,12 +24,6 @@ use pumaga_ga::timing::{time_path, Interpolation, TimeOptimizerParams};
 use pumaga_ga::{Limits, PlanningProblem};
 use std::process::ExitCode;
 use std::time::Instant;
-
-/// Acceleration limits of the timing, rad/s² (see the module documentation).
-const ACCELERATION: [(&str, &[f64]); 2] = [
-    ("panda", &[15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]),
-    ("ur5", &[5.0; 6]),
-];
 
 struct Args {
     robot: String,
@@ -115,43 +108,10 @@ fn parse_args() -> Result<Args, String> {
 
 fn run(a: &Args) -> Result<(), String> {
     let dir = data_dir().ok_or("no MotionBenchMaker data: set PUMAGA_MBM_DIR")?;
-    let robots = dir.join("robots");
-    let urdf = robots.join(format!("{}_spherized.urdf", a.robot));
-    let model = if a.robot == "panda" {
-        load_urdf_with_srdf(
-            urdf,
-            robots.join("panda.srdf"),
-            None,
-            None,
-            &UrdfOptions::default(),
-        )
-        .map_err(|e| e.to_string())?
-    } else {
-        // ur5.srdf disables no pair of the force-torque sensor link, which overlaps
-        // wrist_2_link in every configuration: VAMP's list of checked link pairs is used.
-        let mut m =
-            load_urdf(urdf, None, None, &UrdfOptions::default()).map_err(|e| e.to_string())?;
-        let text = std::fs::read_to_string(robots.join("selfpairs_ur5.json"))
-            .map_err(|e| format!("selfpairs_ur5.json: {e}"))?;
-        let pairs: Vec<(String, String)> =
-            serde_json::from_str(&text).map_err(|e| format!("selfpairs_ur5.json: {e}"))?;
-        let links = &m.segment_links;
-        let n = m.segments.len();
-        m.self_collision_pairs = (0..n)
-            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-            .filter(|&(i, j)| {
-                pairs.contains(&(links[i].clone(), links[j].clone()))
-                    || pairs.contains(&(links[j].clone(), links[i].clone()))
-            })
-            .collect();
-        m
-    };
+    let model = robot_model(&dir, &a.robot).map_err(|e| e.to_string())?;
     let limits = Limits {
         velocity: Limits::from_model(&model).velocity,
-        acceleration: ACCELERATION
-            .iter()
-            .find(|(r, _)| *r == a.robot)
-            .map(|(_, v)| v.to_vec()),
+        acceleration: acceleration_limits(&a.robot).map(<[f64]>::to_vec),
         ..Limits::default()
     };
     let timing = TimeOptimizerParams {

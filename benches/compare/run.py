@@ -3,6 +3,13 @@
 BIT*) and TOPP-RA timing, on the same robot model, obstacles and collision checker.
 
     python3 benches/compare/run.py --seeds 0-4 --out benches/compare/results.md
+    python3 benches/compare/run.py --mbm panda,ur5 --per-set 10 --seeds 0 --bitstar-time 2
+
+With --mbm, the problems are MotionBenchMaker's (`pumaga.mbm_problems`: the spherized robots,
+VAMP's self-collision pairs, exact cylinders, the URDF velocity limits and the stated
+acceleration limits), the first --per-set of every set whose start and goal VAMP accepts,
+read in place from the data directory; the table has a row per set and planner (section
+`compare_mbm` of benches/README.md).
 
 The table goes to standard output, to --out, and into the section `compare` of
 benches/README.md (`--section NAME` for another section, `--no-readme` for none), with the
@@ -15,9 +22,9 @@ maturin when the sources are newer than the newest wheel in target/wheels), and 
 inside it.
 
 Every planner gets the same problem (a pumaga scenario file). pumaga's planners run in
-process through `pumaga.plan(scenario, method=...)`. OMPL plans in joint space with pumaga's
-clearance as its state validity checker and pumaga's conservative `Scene.motion_is_free` as
-its motion validator. Every returned path, OMPL's and pumaga's, is verified again here:
+process through `pumaga.plan(scenario, method=...)`. OMPL plans in joint space with the checks pumaga's planners
+search with (`PlanningProblem.validity_checker()`: `is_valid` as its state validity checker,
+the conservative `motion_is_valid` as its motion validator), called from Python. Every returned path, OMPL's and pumaga's, is verified again here:
 joint limits, exact endpoints and `motion_is_free` (conservative advancement, continuous) of
 every joint-linear motion; a timed pumaga result is re-checked on its samples. Lengths are
 measured the same way for everyone: d_s / d_e summed over the joint-linear path resampled so
@@ -153,7 +160,8 @@ THESIS_ENVS = [
 ]
 ROBOT_ENVS = ["ur5_table", "panda_shelf"]
 DEFAULT_ENVS = THESIS_ENVS + ROBOT_ENVS
-PUMAGA_METHODS = ["path", "indirect", "trajectory", "astar", "uniform_cost", "greedy"]
+PUMAGA_METHODS = ["rrt_connect", "path", "indirect", "trajectory", "astar", "uniform_cost", "greedy"]
+MBM_PLANNERS = ["rrt_connect", "path", "indirect", "trajectory", "rrtconnect", "bitstar"]
 TIMED_METHODS = {"indirect", "trajectory"}
 # The graph searches do not depend on the seed (the adjacency solver's random restarts are
 # seeded by the lattice key): by default they run once, with the first seed.
@@ -177,19 +185,28 @@ def resolve_env(name: str) -> Path:
 
 
 class Env:
-    """A scenario loaded through pumaga's Python module."""
+    """A problem through pumaga's Python module: a scenario file, or a `PlanningProblem`
+    (`problem`, named `name`, in the table's row `group`)."""
 
-    def __init__(self, path: Path):
-        self.path = path
-        self.name = path.stem
-        s = pumaga.load_scenario(str(path))
-        self.scenario = s
-        self.robot = s.robot
-        self.scene = s.scene
-        self.start = np.asarray(s.start, dtype=float)
-        self.goal = np.asarray(s.goal, dtype=float)
-        self.limits = s.limits
-        self.self_collision = s.self_collision
+    def __init__(self, path: Path | None = None, *, problem=None, name: str = "", group: str = ""):
+        if problem is None:
+            assert path is not None
+            s = pumaga.load_scenario(str(path))
+            self.scenario = s
+            problem = s.problem
+            name = path.stem
+        else:
+            # pumaga.plan takes a PlanningProblem where it takes a Scenario.
+            self.scenario = problem
+        self.name = name
+        self.group = group or name
+        self.robot = problem.robot
+        self.scene = problem.scene
+        self.start = np.asarray(problem.start, dtype=float)
+        self.goal = np.asarray(problem.goal, dtype=float)
+        self.limits = problem.limits
+        self.self_collision = problem.self_collision
+        self.checker = problem.validity_checker()
         self.sig = list(self.robot.significant_points)
         self.joint_limits = np.asarray(self.robot.joint_limits, dtype=float)
 
@@ -198,16 +215,14 @@ class Env:
         return np.array([p[n] for n in self.sig])
 
     def valid(self, q) -> bool:
-        """OMPL's state validity: joint limits, clearance > 0 to every obstacle (and between
-        the self-collision pairs), the same robot model as pumaga's planners."""
-        q = np.asarray(q, dtype=float)
-        if not self.robot.within_limits(q):
-            return False
-        if self.scene.clearance(self.robot, q) <= 0.0:
-            return False
-        if self.self_collision and self.robot.self_clearance(q) <= 0.0:
-            return False
-        return True
+        """OMPL's state validity: the check pumaga's planners search with (joint limits,
+        every obstacle and self-collision pair farther than the planners' margin)."""
+        return self.checker.is_valid(np.asarray(q, dtype=float))
+
+    def motion_valid(self, qa, qb) -> bool:
+        """OMPL's motion validator: the conservative motion check pumaga's planners search
+        with (whatever it accepts, `motion_free` accepts)."""
+        return self.checker.motion_is_valid(np.asarray(qa, dtype=float), np.asarray(qb, dtype=float))
 
     def motion_free(self, qa, qb) -> bool:
         """pumaga's conservative (continuous) check of the joint-linear motion qa → qb."""
@@ -427,7 +442,7 @@ def run_ompl(env: Env, planner: str, seed: int, bitstar_time: float, rrt_time: f
 
     class Validator(ob.MotionValidator):
         def checkMotion(self, s1, s2, *rest):
-            return env.motion_free(to_q(s1), to_q(s2))
+            return env.motion_valid(to_q(s1), to_q(s2))
 
     validator = Validator(si)
     si.setMotionValidator(validator)
@@ -503,6 +518,7 @@ def one_run(env: Env, planner: str, seed: int, a) -> dict:
         "d_e": None,
         "t_e": None,
         "t_e_pumaga_topp": None,
+        "q_len": None,
         "timing": None,
         "t_c": r.get("t_c"),
         "wall": r.get("wall"),
@@ -520,6 +536,8 @@ def one_run(env: Env, planner: str, seed: int, a) -> dict:
         return rec
     rec["ok"] = True
     rec["reason"] = None
+    w = np.asarray(q, float)
+    rec["q_len"] = float(np.sum(np.linalg.norm(np.diff(w, axis=0), axis=1)))
     if planner in TIMED_METHODS:
         # pumaga's own metrics of the timed motion (d_s/d_e on the spline's samples).
         rec.update(d_s=r["d_s"], d_e=r["d_e"], t_e=r["t_e"], timing="pumaga spline GA", t_e_pumaga_topp=r.get("t_topp"))
@@ -541,6 +559,35 @@ def one_run(env: Env, planner: str, seed: int, a) -> dict:
     return rec
 
 
+def cycle_time_summary(runs, group_of, groups, planners) -> str:
+    """Per pumaga timed method: in how many rows its median t_e is at most BIT* + TOPP-RA's
+    (problems both solved), with the median ratio."""
+    if "bitstar" not in planners:
+        return ""
+    out = []
+    for m in [p for p in planners if p in TIMED_METHODS]:
+        wins, rows, ratios = 0, 0, []
+        for g in groups:
+            by = {}
+            for r in runs:
+                if group_of[r["env"]] == g and r["ok"] and r["t_e"] is not None:
+                    by.setdefault(r["planner"], {})[(r["env"], r["seed"])] = r["t_e"]
+            both = sorted(set(by.get(m, {})) & set(by.get("bitstar", {})))
+            if not both:
+                continue
+            rows += 1
+            ours = statistics.median(by[m][k] for k in both)
+            theirs = statistics.median(by["bitstar"][k] for k in both)
+            wins += ours <= theirs
+            ratios += [by[m][k] / by["bitstar"][k] for k in both]
+        if rows:
+            out.append(
+                f"- `{m}`: median t_e ≤ BIT* + TOPP-RA's in {wins} of {rows} rows (on the problems both "
+                f"solved); median per-problem ratio {statistics.median(ratios):.3f}."
+            )
+    return ("\n\n" + "\n".join(out)) if out else ""
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", default="0-4", help="seeds, e.g. 0-4 or 0,3 (default 0-4)")
@@ -550,7 +597,11 @@ def main() -> int:
         help="scenario names (scenarios/thesis/NAME.toml or scenarios/NAME.toml) or paths, comma separated "
         "(default: Example 1's ten environments, Example 3, ur5_table, panda_shelf)",
     )
-    ap.add_argument("--planners", default=",".join(PUMAGA_METHODS + OMPL_METHODS))
+    ap.add_argument("--planners", default=None,
+                    help="planners, comma separated (default: all; with --mbm: " + ",".join(MBM_PLANNERS) + ")")
+    ap.add_argument("--mbm", default=None, help="MotionBenchMaker robots (panda,ur5) instead of --envs")
+    ap.add_argument("--per-set", type=int, default=10, help="with --mbm: problems per set (default 10)")
+    ap.add_argument("--sets", default=None, help="with --mbm: sets to run, comma separated (default all)")
     ap.add_argument("--bitstar-time", type=float, default=10.0, help="BIT* budget, s (default 10)")
     ap.add_argument("--rrt-time", type=float, default=10.0, help="RRT-Connect budget, s (it stops at its first path)")
     ap.add_argument("--time-budget", type=float, default=None, help="time budget of pumaga's planners, s (default none)")
@@ -564,17 +615,33 @@ def main() -> int:
     ap.add_argument("--out", default=None, help="write the markdown table here")
     ap.add_argument("--json", default=None, help="write every run's figures here (default: OUT with .json)")
     ap.add_argument("--venv", default=str(DEFAULT_VENV), help="virtual environment to set up and run in")
-    ap.add_argument("--section", default="compare",
-                    help="section of benches/README.md to rewrite with the table (default: compare)")
+    ap.add_argument("--section", default=None,
+                    help="section of benches/README.md to rewrite with the table "
+                    "(default: compare, with --mbm compare_mbm)")
     ap.add_argument("--no-readme", action="store_true", help="do not rewrite benches/README.md")
     a = ap.parse_args()
 
     seeds = parse_seeds(a.seeds)
+    if a.planners is None:
+        a.planners = ",".join(MBM_PLANNERS if a.mbm else PUMAGA_METHODS + OMPL_METHODS)
+    if a.section is None:
+        a.section = "compare_mbm" if a.mbm else "compare"
     planners = [p for p in a.planners.split(",") if p]
     for p in planners:
         if p not in PUMAGA_METHODS + OMPL_METHODS:
             raise SystemExit(f"--planners: unknown planner {p!r} (available: {', '.join(PUMAGA_METHODS + OMPL_METHODS)})")
-    envs = [Env(resolve_env(e)) for e in a.envs.split(",") if e]
+    if a.mbm:
+        envs = []
+        for robot in [r for r in a.mbm.split(",") if r]:
+            sets = [x for x in a.sets.split(",") if x] if a.sets else None
+            for e in pumaga.mbm_problems(robot, sets=sets, per_set=a.per_set):
+                if e["problem"] is None:
+                    _log(f"{robot}/{e['set']}/{e['index']}: unusable ({e['error']})")
+                    continue
+                envs.append(Env(problem=e["problem"], name=f"{robot}/{e['set']}/{e['index']}",
+                                group=f"{robot}/{e['set']}"))
+    else:
+        envs = [Env(resolve_env(e)) for e in a.envs.split(",") if e]
     def seeds_of(planner):
         if planner in SEED_FREE_METHODS and not a.search_every_seed:
             return seeds[:1]
@@ -609,23 +676,32 @@ def main() -> int:
                 )
 
     lines = [
-        "| environment | planner | success | d_s (m) | d_e (m) | t_e (s) | t_TOPP pumaga (s) | t_c (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| environment | planner | success | d_s (m) | d_e (m) | joint length (rad) | t_e (s) "
+        "| t_TOPP pumaga (s) | t_c (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for env in envs:
+    group_of = {env.name: env.group for env in envs}
+    groups = list(dict.fromkeys(env.group for env in envs))
+    for g in groups:
         for planner in planners:
-            rs = [r for r in runs if r["env"] == env.name and r["planner"] == planner]
+            rs = [r for r in runs if group_of[r["env"]] == g and r["planner"] == planner]
             good = [r for r in rs if r["ok"]]
             lines.append(
-                f"| {env.name} | {planner} | {len(good)}/{len(rs)} | {fmt(med([r['d_s'] for r in good]))} | "
-                f"{fmt(med([r['d_e'] for r in good]))} | {fmt(med([r['t_e'] for r in good]))} | "
+                f"| {g} | {planner} | {len(good)}/{len(rs)} | {fmt(med([r['d_s'] for r in good]))} | "
+                f"{fmt(med([r['d_e'] for r in good]))} | {fmt(med([r['q_len'] for r in good]), 2)} | "
+                f"{fmt(med([r['t_e'] for r in good]))} | "
                 f"{fmt(med([r['t_e_pumaga_topp'] for r in good]))} | "
-                f"{fmt(med([r['t_c'] for r in rs]), 2)} |"
+                f"{fmt(med([r['t_c'] for r in rs]), 3 if a.mbm else 2)} |"
             )
-    table = "\n".join(lines)
+    table = "\n".join(lines) + cycle_time_summary(runs, group_of, groups, planners)
     header = (
         f"Seeds {a.seeds}; BIT* {a.bitstar_time:g} s; medians over the successful seeds (t_c over all "
-        "seeds). The graph searches (astar, uniform_cost, greedy) do not depend on the seed"
+        "seeds)"
+        + (f"; {a.per_set} problems per MotionBenchMaker set, medians over problems and seeds"
+           if a.mbm else "")
+        + f"; pumaga's time budget {a.time_budget if a.time_budget is not None else 'none'}"
+        + f", threads {a.threads or os.cpu_count()}"
+        + ". The graph searches (astar, uniform_cost, greedy) do not depend on the seed"
         + ("" if a.search_every_seed else " and ran once")
         + ". Success: the planner's path passed the harness' own check (joint limits, endpoints, "
         "pumaga's continuous motion check of every motion). t_e: TOPP-RA (toppra) under the "

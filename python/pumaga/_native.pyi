@@ -28,8 +28,10 @@ __all__ = [
     "Robot",
     "Scenario",
     "Scene",
+    "ValidityChecker",
     "load_result",
     "load_scenario",
+    "mbm_problems",
     "plan",
     "time_optimal",
     "_test_panic",
@@ -232,6 +234,39 @@ class PlanningProblem:
     def self_collision(self) -> bool: ...
     def check_configuration(self, q: _ArrayLike) -> None:
         """ValueError naming `q` unless q is within the limits and collision-free."""
+    def validity_checker(self) -> "ValidityChecker":
+        """The boolean checks the planners search with (configurations, joint-linear motions)."""
+
+@final
+class ValidityChecker:
+    """Boolean validity checks of a problem's robot in its scene, as the planners search:
+    made by `PlanningProblem.validity_checker()`."""
+
+    def is_valid(self, q: _ArrayLike) -> bool:
+        """Within the joint limits and clear of obstacles and self-collision pairs by > margin."""
+    def motion_is_valid(self, qa: _ArrayLike, qb: _ArrayLike) -> bool:
+        """Every configuration of the joint-linear motion valid (certified, conservative)."""
+    @property
+    def margin(self) -> float: ...
+    @property
+    def dof(self) -> int: ...
+
+class _MbmEntry(TypedDict):
+    set: str
+    index: int
+    vamp_valid: Optional[bool]
+    problem: Optional[PlanningProblem]
+    error: Optional[str]
+
+def mbm_problems(
+    robot: str,
+    *,
+    sets: Optional[Sequence[str]] = None,
+    per_set: Optional[int] = None,
+    cylinders: str = "exact",
+    data_dir: Optional[_PathLike] = None,
+) -> List[_MbmEntry]:
+    """MotionBenchMaker problems (VAMP's export) of `panda` or `ur5` as planning problems."""
 
 @final
 class Scenario:

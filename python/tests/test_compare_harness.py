@@ -54,14 +54,27 @@ def test_verify_accepts_verified_path_and_rejects_blocked_line(cyl3, cyl3_path):
     assert not ok and "endpoints" in why
 
 
-def test_state_validity_is_pumaga_clearance(cyl3, cyl3_path):
+def test_state_validity_is_the_planners_check(cyl3, cyl3_path):
     q = np.asarray(cyl3_path.q)
     assert all(cyl3.valid(x) for x in q)
-    # Somewhere on the blocked straight line a configuration is invalid (clearance <= 0).
+    # Somewhere on the blocked straight line a configuration is invalid: clearance at most
+    # the planners' margin, and only there.
+    margin = cyl3.checker.margin
     line = [cyl3.start + s * (cyl3.goal - cyl3.start) for s in np.linspace(0, 1, 201)]
     bad = [x for x in line if not cyl3.valid(x)]
     assert bad
-    assert all(cyl3.scene.clearance(cyl3.robot, x) <= 0 for x in bad)
+
+    def least(x):
+        c = cyl3.scene.clearance(cyl3.robot, x)
+        return min(c, cyl3.robot.self_clearance(x)) if cyl3.self_collision else c
+
+    assert all(least(x) <= margin for x in bad)
+    assert all(least(x) > margin for x in line if cyl3.valid(x))
+    # The motion validator OMPL gets never accepts what the verification rejects.
+    assert not cyl3.motion_valid(cyl3.start, cyl3.goal)
+    for a, b in zip(q[:-1], q[1:]):
+        if cyl3.motion_valid(a, b):
+            assert cyl3.motion_free(a, b)
 
 
 def test_pumaga_topp_spline_is_verified(harness, cyl3, cyl3_path):

@@ -8,7 +8,8 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::{Cylinder, Obstacle, Scene};
-use crate::model::Pose;
+use crate::model::{Model, Pose};
+use crate::urdf::{load_urdf, load_urdf_with_srdf, UrdfOptions};
 use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -146,7 +147,8 @@ impl MbmProblem {
     }
 }
 
-/// Parses an `mbm-json/1` file's text; `file` labels errors.
+/// Parses an `mbm-json/1` file's text (every problem with at least one goal); `file` labels
+/// errors.
 pub fn parse_mbm(text: &str, file: &str) -> Result<MbmFile> {
     let f: MbmFile = serde_json::from_str(text).map_err(|e| Error::Parse {
         file: file.to_string(),
@@ -157,6 +159,17 @@ pub fn parse_mbm(text: &str, file: &str) -> Result<MbmFile> {
             file: file.to_string(),
             message: format!("format `{}`, expected `mbm-json/1`", f.format),
         });
+    }
+    for (set, problems) in &f.problems {
+        if let Some(p) = problems.iter().find(|p| p.goals.is_empty()) {
+            return Err(Error::Parse {
+                file: file.to_string(),
+                message: format!(
+                    "problems.{set}[{}].goals: empty (needs a configuration)",
+                    p.index
+                ),
+            });
+        }
     }
     Ok(f)
 }
@@ -182,4 +195,62 @@ pub fn data_dir() -> Option<PathBuf> {
         .iter()
         .map(|rel| root.join(rel))
         .find(|dir| dir.is_dir())
+}
+
+/// The MotionBenchMaker robots of the data directory: `panda` and `ur5`.
+pub const ROBOTS: [&str; 2] = ["panda", "ur5"];
+
+/// Acceleration limits for timing the MotionBenchMaker robots, rad/s² (the URDFs give
+/// velocity limits only): the Panda's from Franka's datasheet; none published for the UR5,
+/// 5 rad/s² assumed. `None` for another robot.
+pub fn acceleration_limits(robot: &str) -> Option<&'static [f64]> {
+    match robot {
+        "panda" => Some(&[15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]),
+        "ur5" => Some(&[5.0; 6]),
+        _ => None,
+    }
+}
+
+/// The spherized robot `robot` (`panda` or `ur5`) of the data directory `dir`, with the
+/// self-collision pairs VAMP checks: the Panda's SRDF `disable_collisions` removed; for the
+/// UR5, VAMP's list `selfpairs_ur5.json` (`ur5.srdf` disables no pair of the force-torque
+/// sensor link, which overlaps `wrist_2_link` in every configuration).
+pub fn robot_model(dir: &Path, robot: &str) -> Result<Model> {
+    let robots = dir.join("robots");
+    let urdf = robots.join(format!("{robot}_spherized.urdf"));
+    let options = UrdfOptions::default();
+    match robot {
+        "panda" => load_urdf_with_srdf(urdf, robots.join("panda.srdf"), None, None, &options),
+        "ur5" => {
+            let mut m = load_urdf(urdf, None, None, &options)?;
+            let path = robots.join("selfpairs_ur5.json");
+            let file = path.display().to_string();
+            let text = std::fs::read_to_string(&path).map_err(|e| Error::Io {
+                path: file.clone(),
+                message: e.to_string(),
+            })?;
+            let pairs: Vec<(String, String)> =
+                serde_json::from_str(&text).map_err(|e| Error::Parse {
+                    file,
+                    message: e.to_string(),
+                })?;
+            let checked = |a: &String, b: &String| {
+                pairs
+                    .iter()
+                    .any(|(x, y)| (x == a && y == b) || (x == b && y == a))
+            };
+            let links = &m.segment_links;
+            let n = m.segments.len();
+            m.self_collision_pairs = (0..n)
+                .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+                .filter(|&(i, j)| checked(&links[i], &links[j]))
+                .collect();
+            Ok(m)
+        }
+        other => Err(Error::invalid(
+            "robot",
+            other,
+            "must be one of the MotionBenchMaker robots: panda, ur5",
+        )),
+    }
 }

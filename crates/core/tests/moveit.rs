@@ -254,6 +254,42 @@ fn ur5_srdf_pairs_against_vamp() {
     assert!(ours.iter().all(|(a, b)| a != b));
 }
 
+/// The benchmark robots as `mbm::robot_model` builds them: the UR5 checks exactly VAMP's
+/// link pairs (those between links that have spheres), the Panda its SRDF's; an unknown robot
+/// and a problem without a goal are errors that say so.
+#[test]
+fn mbm_robot_models() {
+    use pumaga_core::mbm::{parse_mbm, robot_model};
+    let Some(dir) = mbm_dir() else { return };
+    let ur5 = robot_model(&dir, "ur5").unwrap();
+    let vamp = vamp_pairs(&dir.join("robots/selfpairs_ur5.json"));
+    let ours = link_pairs(&ur5);
+    assert!(!ours.is_empty());
+    assert!(ours.is_subset(&vamp), "{:?}", ours.difference(&vamp));
+    let panda = robot_model(&dir, "panda").unwrap();
+    let srdf = load_urdf_with_srdf(
+        dir.join("robots/panda_spherized.urdf"),
+        dir.join("robots/panda.srdf"),
+        None,
+        None,
+        &UrdfOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(panda.self_collision_pairs, srdf.self_collision_pairs);
+    let e = robot_model(&dir, "kuka").unwrap_err().to_string();
+    assert!(
+        e.contains("robot") && e.contains("kuka") && e.contains("panda, ur5"),
+        "{e}"
+    );
+    let text = r#"{"format": "mbm-json/1", "robot": "panda", "joints": [], "problems": {"box": [
+        {"index": 3, "start": [0, 0, 0, 0, 0, 0, 0], "goals": [], "obstacles": []}]}}"#;
+    let e = parse_mbm(text, "x.json").unwrap_err().to_string();
+    assert!(
+        e.contains("x.json") && e.contains("problems.box[3].goals"),
+        "{e}"
+    );
+}
+
 const TWO_LINKS: &str = r#"<robot name="two">
   <link name="a"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
   <link name="b"><collision><origin xyz="0 0 0.5"/><geometry><sphere radius="0.1"/></geometry></collision>

@@ -162,8 +162,8 @@ pub fn plan_indirect(
     control: &RunControl,
 ) -> Result<PlanResult> {
     let t0 = Instant::now();
-    let path = crate::path::plan_path(problem, path_params, control)?;
-    time_planned_path(problem, path, timing_params, control, t0)
+    let (path, seed) = crate::path::plan_path_and_seed(problem, path_params, control)?;
+    time_planned_path(problem, path, seed, timing_params, control, t0)
 }
 
 /// Knot spacing (radians, joint space) of the last timing attempt of a planned path.
@@ -206,10 +206,15 @@ fn no_timing(
 }
 
 /// The timing half of [`plan_indirect`]: `path` (a path result) decimated, re-spread and
-/// timed; an unsolved path is returned as it is. `t_c` counts from `t0`.
+/// timed; an unsolved path is returned as it is. `alternative` (the front end's shortest
+/// path in joint space, certified free by the search checks) is timed too when there is time
+/// left, and its trajectory returned when it is faster: the path planner minimises the
+/// distance travelled (eq. 3.6), which under joint limits is not the time. `t_c` counts from
+/// `t0`.
 pub(crate) fn time_planned_path(
     problem: &PlanningProblem,
     path: PlanResult,
+    alternative: Option<Vec<Vec<f64>>>,
     timing_params: &TimeOptimizerParams,
     control: &RunControl,
     t0: Instant,
@@ -220,6 +225,40 @@ pub(crate) fn time_planned_path(
             ..path
         });
     }
+    let mut r = time_path_configs(problem, &path, timing_params, control)?;
+    if let Some(alt) = alternative.filter(|a| *a != path.q && a.len() >= 2) {
+        if !control.should_stop() {
+            let alt_path = PlanResult {
+                q: alt,
+                ..path.clone()
+            };
+            let a = time_path_configs(problem, &alt_path, timing_params, control)?;
+            let t_e = |x: &PlanResult| x.metrics.t_e.unwrap_or(f64::INFINITY);
+            if a.solved && (!r.solved || t_e(&a) < t_e(&r)) {
+                r = PlanResult {
+                    interrupted: r.interrupted || a.interrupted,
+                    ..a
+                };
+            }
+        }
+    }
+    r.method = Method::Indirect;
+    r.interrupted |= path.interrupted;
+    // The convergence history of the path GA (the time optimizer's is in its own run).
+    r.history = path.history;
+    r.metrics.t_c = t0.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+/// Times the configurations of `path` (solved): decimated and re-spread, then, when no
+/// timing of those meets the limits, every configuration, then the path densely subdivided,
+/// then (when "auto" chose TOPP-RA) the spline GA on the configurations.
+fn time_path_configs(
+    problem: &PlanningProblem,
+    path: &PlanResult,
+    timing_params: &TimeOptimizerParams,
+    control: &RunControl,
+) -> Result<PlanResult> {
     let knots = subdivide_path(
         &decimate_path(problem, &path.q, timing_params.decimation_tolerance)?,
         timing_params.knot_spacing,
@@ -258,10 +297,5 @@ pub(crate) fn time_planned_path(
             r = a;
         }
     }
-    r.method = Method::Indirect;
-    r.interrupted |= path.interrupted;
-    // The convergence history of the path GA (the time optimizer's is in its own run).
-    r.history = path.history;
-    r.metrics.t_c = t0.elapsed().as_secs_f64();
     Ok(r)
 }

@@ -86,9 +86,9 @@ pub fn plan(
 /// The direct method of chapter 4 behind the joint-space front end of the path planner
 /// ([`PathParams::front_end`](crate::path::PathParams)): when the front end finds a path,
 /// the trajectory GA gets [`PathParams::grid_creation_steps`](crate::path::PathParams) to
-/// create its population on the grid, and if the grid cannot serve the problem, the front
-/// end's path is timed as the indirect method times its paths (the result says
-/// `indirect`).
+/// create its population on the grid; the front end's paths are timed as the indirect method
+/// times its paths, and that motion is returned (the result then says `indirect`) when the
+/// direct GA found none or a slower one.
 fn trajectory_with_front_end(
     problem: &PlanningProblem,
     params: &PlannerParams,
@@ -117,18 +117,35 @@ fn trajectory_with_front_end(
         ..PlanResult::default()
     };
     let Some(front) =
-        front_end(problem, &params.path, control, base, t0, false)?.filter(|f| f.solved)
+        front_end(problem, &params.path, control, base, t0, false)?.filter(|f| f.result.solved)
     else {
         return direct(None);
     };
+    let mut direct_result = None;
     if !control.should_stop() {
         let steps = crate::path::creation_steps(&params.path, &problem.model, true);
         let r = direct(Some(steps))?;
-        if r.solved || r.interrupted {
+        if r.interrupted || (r.solved && control.should_stop()) {
             return Ok(r);
         }
+        direct_result = Some(r).filter(|r| r.solved);
     }
-    time_planned_path(problem, front, &params.timing, control, t0)
+    let indirect = time_planned_path(
+        problem,
+        front.result,
+        front.shortest_seed,
+        &params.timing,
+        control,
+        t0,
+    )?;
+    // The faster of the two motions (the direct GA's, or the front end's paths timed).
+    Ok(match direct_result {
+        Some(mut d) if !(indirect.solved && indirect.metrics.t_e < d.metrics.t_e) => {
+            d.metrics.t_c = t0.elapsed().as_secs_f64();
+            d
+        }
+        _ => indirect,
+    })
 }
 
 /// Samples a timed result at `n ≥ 2` equally spaced times (t, q, q̇, q̈, τ, power); `None`

@@ -8,7 +8,6 @@ use pumaga_core::geometry::{Obstacle, Scene, Sphere};
 use pumaga_core::kinematics::Data;
 use pumaga_core::mbm::{data_dir, load_mbm, CylinderModel};
 use pumaga_core::nalgebra::Point3;
-use pumaga_core::urdf::{load_urdf_with_srdf, UrdfOptions};
 use pumaga_core::validity::ValidityData;
 use pumaga_ga::control::RunControl;
 use pumaga_ga::rrt::{joint_length, search, RrtParams};
@@ -206,15 +205,7 @@ fn motionbenchmaker_panda_problems() {
         eprintln!("skipped: no MotionBenchMaker data (set PUMAGA_MBM_DIR)");
         return;
     };
-    let r = dir.join("robots");
-    let model = load_urdf_with_srdf(
-        r.join("panda_spherized.urdf"),
-        r.join("panda.srdf"),
-        None,
-        None,
-        &UrdfOptions::default(),
-    )
-    .unwrap();
+    let model = pumaga_core::mbm::robot_model(&dir, "panda").unwrap();
     let file = load_mbm(dir.join("mbm_panda.json")).unwrap();
     let mut solved = 0;
     let mut total = 0;

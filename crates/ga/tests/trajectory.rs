@@ -385,11 +385,19 @@ fn planner_dispatch_knows_trajectory() {
         Method::Trajectory
     );
     let p = small_problem();
-    let params = PlannerParams {
+    let mut params = PlannerParams {
         trajectory: fast_params(),
         timing: fast_timing(),
         ..PlannerParams::default()
     };
+    // Behind the front end, the faster of the direct GA's motion and the front end's paths
+    // timed as by the indirect method (the same front end as `indirect` with the same seed).
+    let r = plan(&p, Method::Trajectory, &params, None, &RunControl::seed(1)).unwrap();
+    let ind = plan(&p, Method::Indirect, &params, None, &RunControl::seed(1)).unwrap();
+    assert!(r.solved && ind.solved, "{:?} {:?}", r.reason, ind.reason);
+    assert!(r.metrics.t_e.unwrap() <= ind.metrics.t_e.unwrap());
+    // Without it, the direct GA alone.
+    params.path.front_end = false;
     let r = plan(&p, Method::Trajectory, &params, None, &RunControl::seed(1)).unwrap();
     assert!(r.solved, "{:?}", r.reason);
     assert_eq!(r.method, pumaga_ga::Method::Trajectory);

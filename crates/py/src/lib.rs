@@ -8,6 +8,7 @@
 
 mod args;
 mod convert;
+mod mbm;
 mod params;
 mod pickle;
 mod plan;
@@ -17,6 +18,7 @@ mod robot;
 mod run;
 mod scenario;
 mod scene;
+mod validity;
 
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
@@ -50,9 +52,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add_class::<PlanningProblem>()?;
     m.add_class::<PlanResultPy>()?;
+    m.add_class::<validity::ValidityChecker>()?;
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(result::load_result, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_function(wrap_pyfunction!(mbm::mbm_problems, m)?)?;
     m.add_function(wrap_pyfunction!(plan::time_optimal, m)?)?;
     m.add_function(wrap_pyfunction!(_test_panic, m)?)?;
     m.add_function(wrap_pyfunction!(pickle::_unpickle, m)?)?;

@@ -5,6 +5,7 @@ use crate::convert::{arg_err, array1, guard, to_py_err, type_err, vec_n};
 use crate::robot::Robot;
 use crate::scenario::limits_dict;
 use crate::scene::Scene;
+use crate::validity::ValidityChecker;
 use numpy::PyArray1;
 use pumaga_core::geometry::Scene as CoreScene;
 use pumaga_ga::{Limits, PlanningProblem as CoreProblem};
@@ -194,6 +195,17 @@ impl PlanningProblem {
         guard(|| {
             let q = vec_n(q, "q", self.problem.dof())?;
             self.problem.check_configuration("q", &q).map_err(to_py_err)
+        })
+    }
+
+    /// The boolean checks the planners search with (`ValidityChecker`): configurations and
+    /// joint-linear motions, with the planners' margin (half the start's or goal's clearance
+    /// when that is smaller). Raises ValueError when the start or goal is within 2 µm of a
+    /// collision.
+    fn validity_checker(&self) -> PyResult<ValidityChecker> {
+        guard(|| {
+            let c = self.problem.validity_checker().map_err(to_py_err)?;
+            Ok(ValidityChecker::new(c))
         })
     }
 

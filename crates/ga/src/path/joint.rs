@@ -27,6 +27,7 @@ use pumaga_core::{Error, Result};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Largest joint step (radians) between the samples on which the objective is measured.
@@ -106,6 +107,17 @@ impl JointParams {
 /// A joint-space path chromosome: configurations from C^i to C^f.
 pub type JointPath = Vec<Vec<f64>>;
 
+/// A total order of paths (lexicographic on their configurations' values).
+fn cmp_paths(a: &JointPath, b: &JointPath) -> std::cmp::Ordering {
+    let flat = |p: &JointPath| p.iter().flatten().copied().collect::<Vec<f64>>();
+    let (fa, fb) = (flat(a), flat(b));
+    fa.iter()
+        .zip(&fb)
+        .map(|(x, y)| x.total_cmp(y))
+        .find(|o| o.is_ne())
+        .unwrap_or_else(|| fa.len().cmp(&fb.len()))
+}
+
 /// Per-island scratch of the joint-space GA.
 pub struct JointScratch {
     data: ValidityData,
@@ -127,6 +139,8 @@ pub struct JointPathProblem<'a> {
     /// Start of the plan, and the earliest time (ns after it) a front-end path was found.
     pub t0: Instant,
     pub first_path_ns: AtomicU64,
+    /// The front-end path of least joint-space length so far, with that length.
+    shortest_seed: Mutex<Option<(f64, JointPath)>>,
 }
 
 impl<'a> JointPathProblem<'a> {
@@ -146,6 +160,21 @@ impl<'a> JointPathProblem<'a> {
             control,
             t0,
             first_path_ns: AtomicU64::new(u64::MAX),
+            shortest_seed: Mutex::new(None),
+        }
+    }
+
+    /// Keeps `q` if it is the shortest front-end path in joint space so far (ties broken by
+    /// the configurations, so that the choice does not depend on the islands' order).
+    fn offer_seed(&self, q: &JointPath) {
+        let len = rrt::joint_length(q);
+        let mut best = self.shortest_seed.lock().unwrap_or_else(|e| e.into_inner());
+        let better = match &*best {
+            None => true,
+            Some((l, p)) => len.total_cmp(l).then_with(|| cmp_paths(q, p)).is_lt(),
+        };
+        if better {
+            *best = Some((len, q.clone()));
         }
     }
 
@@ -215,6 +244,7 @@ impl<'a> JointPathProblem<'a> {
             rng,
             self.control,
         );
+        self.offer_seed(&q);
         Some(q)
     }
 
@@ -432,6 +462,9 @@ pub struct JointOutcome {
     pub objective: f64,
     /// Seconds from `t0` to the first front-end path.
     pub t_first: Option<f64>,
+    /// The shortest front-end path in joint space (RRT-Connect, shortened): the time-optimal
+    /// timing of a path favours joint-space length, which the GA's objective does not see.
+    pub shortest_seed: Option<JointPath>,
     /// Best objective per island and generation.
     pub history: Vec<Vec<f64>>,
     /// The run was cancelled.
@@ -458,14 +491,19 @@ pub fn plan_joint(
         quiet.progress = None;
     }
     let jp = JointPathProblem::new(problem, checker, *params, &quiet, t0);
-    match quiet
+    let run = quiet
         .island_ga_seeded(&jp, params.ga, "path (joint space)", true, seed)
-        .run()
-    {
+        .run();
+    match run {
         Ok(r) if r.is_feasible() => Ok(Some(JointOutcome {
             objective: r.best_objective,
             path: r.best,
             t_first: jp.t_first(),
+            shortest_seed: jp
+                .shortest_seed
+                .into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .map(|(_, p)| p),
             history: r.history,
             interrupted: r.termination == Termination::Cancelled,
         })),

@@ -48,6 +48,7 @@ use crate::grid::{increment_for, Adjacency, AdjacencyParams, Grid, WorkspacePara
 use crate::method::Method;
 use crate::problem::PlanningProblem;
 use crate::result::{verified_path_result, PlanResult};
+use joint::JointPath;
 use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::{Error, Result};
@@ -180,6 +181,15 @@ pub fn plan_path(
     params: &PathParams,
     control: &RunControl,
 ) -> Result<PlanResult> {
+    plan_path_and_seed(problem, params, control).map(|(r, _)| r)
+}
+
+/// [`plan_path`], with the front end's shortest path in joint space ([`FrontEnd`]).
+pub(crate) fn plan_path_and_seed(
+    problem: &PlanningProblem,
+    params: &PathParams,
+    control: &RunControl,
+) -> Result<(PlanResult, Option<JointPath>)> {
     let t0 = Instant::now();
     // The whole run on a worker of the current rayon pool: its parallel loops (islands,
     // relaxation sweeps) are then forked from a worker, not handed over from the calling
@@ -192,7 +202,7 @@ fn plan_path_inner(
     params: &PathParams,
     control: &RunControl,
     t0: Instant,
-) -> Result<PlanResult> {
+) -> Result<(PlanResult, Option<JointPath>)> {
     params.validate()?;
     problem.check_configuration("start", &problem.start)?;
     problem.check_configuration("goal", &problem.goal)?;
@@ -207,11 +217,15 @@ fn plan_path_inner(
     } else {
         None
     };
-    let Some(front) = front.filter(|f| f.solved || f.interrupted) else {
-        return plan_grid(problem, params, control, None, result, t0);
+    let Some(FrontEnd {
+        result: front,
+        shortest_seed,
+    }) = front.filter(|f| f.result.solved || f.result.interrupted)
+    else {
+        return Ok((plan_grid(problem, params, control, None, result, t0)?, None));
     };
     if !params.grid || front.interrupted || control.should_stop() {
-        return Ok(front);
+        return Ok((front, shortest_seed));
     }
     let steps = creation_steps(params, &problem.model, false);
     let grid = plan_grid(problem, params, control, Some(steps), result, t0)?;
@@ -225,7 +239,7 @@ fn plan_path_inner(
     best.interrupted |= interrupted;
     best.metrics.t_first = front.metrics.t_first;
     best.metrics.t_c = t0.elapsed().as_secs_f64();
-    Ok(best)
+    Ok((best, shortest_seed))
 }
 
 /// The grid GA's creation steps per island when the front end has a path and
@@ -266,7 +280,7 @@ pub(crate) fn front_end(
     mut result: PlanResult,
     t0: Instant,
     report: bool,
-) -> Result<Option<PlanResult>> {
+) -> Result<Option<FrontEnd>> {
     let checker = problem.validity_checker()?;
     // A stream of its own: the grid GA's draws stay those of the seed.
     let seed = control.seed ^ 0x6A09_E667_F3BC_C908;
@@ -292,7 +306,17 @@ pub(crate) fn front_end(
         None => verified_path_result(problem, result, out.path, t0)?,
     };
     r.metrics.t_first = out.t_first;
-    Ok(Some(r))
+    Ok(Some(FrontEnd {
+        result: r,
+        shortest_seed: out.shortest_seed,
+    }))
+}
+
+/// What the joint-space front end found: its verified (refined) path, and its shortest path
+/// in joint space, another candidate for a minimum-time timing.
+pub(crate) struct FrontEnd {
+    pub result: PlanResult,
+    pub shortest_seed: Option<JointPath>,
 }
 
 /// The grid GA of §3.2 with its workspace extensions, the best path refined and verified;
