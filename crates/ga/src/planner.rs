@@ -88,7 +88,8 @@ pub fn plan(
 /// the trajectory GA gets [`PathParams::grid_creation_steps`](crate::path::PathParams) to
 /// create its population on the grid; the front end's paths are timed as the indirect method
 /// times its paths, and that motion is returned (the result then says `indirect`) when the
-/// direct GA found none or a slower one.
+/// direct GA found none or (unless [`PathParams::grid`](crate::path::PathParams), the
+/// thesis' methods) a slower one.
 fn trajectory_with_front_end(
     problem: &PlanningProblem,
     params: &PlannerParams,
@@ -125,7 +126,7 @@ fn trajectory_with_front_end(
     if !control.should_stop() {
         let steps = crate::path::creation_steps(&params.path, &problem.model, true);
         let r = direct(Some(steps))?;
-        if r.interrupted || (r.solved && control.should_stop()) {
+        if r.interrupted || (r.solved && (params.path.grid || control.should_stop())) {
             return Ok(r);
         }
         direct_result = Some(r).filter(|r| r.solved);
