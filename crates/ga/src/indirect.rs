@@ -163,6 +163,8 @@ pub fn plan_indirect(
 ) -> Result<PlanResult> {
     let t0 = Instant::now();
     let (path, seed) = crate::path::plan_path_and_seed(problem, path_params, control)?;
+    // The thesis' method (`grid`): the path GA's path alone.
+    let seed = seed.filter(|_| !path_params.grid);
     time_planned_path(problem, path, seed, timing_params, control, t0)
 }
 

@@ -134,7 +134,7 @@ fn trajectory_with_front_end(
     let indirect = time_planned_path(
         problem,
         front.result,
-        front.shortest_seed,
+        front.shortest_seed.filter(|_| !params.path.grid),
         &params.timing,
         control,
         t0,

@@ -81,8 +81,9 @@ pub struct PathParams {
     /// After the front end, also run the grid GA of §3.2 (the thesis' method) and return the
     /// shorter verified path of the two: shorter paths on problems the grid serves, at the
     /// cost of its creations and generations (seconds rather than tens of milliseconds).
-    /// The thesis' methods throughout: `trajectory` then returns the direct GA's motion
-    /// whenever it finds one, not the faster of it and the front end's paths timed.
+    /// The thesis' methods throughout: `indirect` then times the path alone (not also the
+    /// front end's shortest path in joint space), and `trajectory` returns the direct GA's
+    /// motion whenever it finds one.
     pub grid: bool,
     /// The front end's parameters.
     pub joint: joint::JointParams,
