@@ -5,7 +5,7 @@ spherized Panda and UR5, one thread, a 1 s budget per problem: problems solved (
 and verified by the conservative motion check), median seconds to the first path, to the
 shortened path, and with the final verification, the median joint-space length, and the
 minimum-time trajectory along the shortened path (TOPP-RA through pumaga's timing under the
-URDF velocity limits and the acceleration limits stated in benches/mbm.rs, verified): its
+URDF velocity limits and the acceleration limits of pumaga_core::mbm::acceleration_limits, verified): its
 t_e and the whole planning time, path and trajectory; beside VAMP's RRT-Connect figures on
 the same problems. A table per set gives medians and 95th percentiles.
 

@@ -90,12 +90,15 @@ fn pair_distance(
     j: usize,
 ) -> (f64, Point3<f64>, Point3<f64>) {
     let (s1, s2) = (&model.segments[i], &model.segments[j]);
-    let (_, _, p1, p2) = closest_segment_segment(
-        &kdata.points[s1.a],
-        &kdata.points[s1.b],
-        &kdata.points[s2.a],
-        &kdata.points[s2.b],
-    );
+    let (a1, b1) = (&kdata.points[s1.a], &kdata.points[s1.b]);
+    let (a2, b2) = (&kdata.points[s2.a], &kdata.points[s2.b]);
+    let (p1, p2) = if a1 == b1 && a2 == b2 {
+        // Two spheres.
+        (*a1, *a2)
+    } else {
+        let (_, _, p1, p2) = closest_segment_segment(a1, b1, a2, b2);
+        (p1, p2)
+    };
     ((p1 - p2).norm() - s1.radius - s2.radius, p1, p2)
 }
 
@@ -237,6 +240,11 @@ pub struct MotionCheck {
 
 const STACK_DOF: usize = 32; // holds dq and q: dof ≤ 16 stays on the stack
 
+/// Slack of the distance cutoff of [`motion_is_free`] (m, and relative): pruned obstacles lie
+/// beyond the cutoff by more than rounding, so that they cannot change the result.
+const CUTOFF_SLACK: f64 = 1e-12;
+const CUTOFF_RELATIVE_SLACK: f64 = 1e-9;
+
 /// Conservative check of the joint-linear motion q(s) = qa + s (qb − qa), s ∈ [0, 1]:
 /// `free` guarantees that no capsule touches an obstacle (or, with `self_collision`, another
 /// capsule of a listed pair) anywhere along the motion, not only at the evaluated samples.
@@ -247,7 +255,13 @@ const STACK_DOF: usize = 32; // holds dq and q: dof ≤ 16 stays on the stack
 /// displacement, so s can advance by Δs = min_i c_i / v_i (pairs: c_ij over
 /// [`MotionBound::pair_speed`], the summed bounds of the joints that move them apart) without
 /// contact. The check fails at the first configuration with clearance ≤ `opts.tolerance`.
-/// `kdata` is left at the last evaluated configuration. Allocation-free for dof ≤ 16.
+///
+/// Only the two minima matter at each step (the least clearance, reported, and the least
+/// c / v), so a segment or pair whose clearance cannot be below both is not evaluated: its
+/// clearance at an earlier step minus v times the advance since bounds it from below, and
+/// obstacles beyond that cutoff are pruned by their bounds. The result is that of every
+/// distance computed. `kdata` is left at the last evaluated configuration and holds the
+/// per-segment and per-pair bounds; allocation-free for dof ≤ 16 with a `Data` of `model`.
 pub fn motion_is_free(
     model: &Model,
     kdata: &mut Data,
@@ -302,9 +316,69 @@ pub fn motion_is_free(
     for j in 0..n {
         dq[j] = qb[j] - qa[j];
     }
+    // Per segment and pair: its speed bound v and a lower bound b of its clearance, held as
+    // b + v·s (valid at every later s, since the clearance changes by at most v per unit
+    // of s); NaN: not evaluated yet.
+    let ns = model.segments.len();
+    let np = if opts.self_collision {
+        model.self_collision_pairs.len()
+    } else {
+        0
+    };
+    let mut ws = std::mem::take(&mut kdata.motion);
+    if ws.len() < 2 * (ns + np) {
+        ws.resize(2 * (ns + np), 0.0);
+    }
+    let (seg_ws, pair_ws) = ws[..2 * (ns + np)].split_at_mut(2 * ns);
+    for (i, w) in seg_ws.chunks_exact_mut(2).enumerate() {
+        w[0] = bound.segment_speed(i, dq);
+        w[1] = f64::NAN;
+    }
+    for (w, &(i, j)) in pair_ws.chunks_exact_mut(2).zip(&model.self_collision_pairs) {
+        w[0] = bound.pair_speed(i, j, dq);
+        w[1] = f64::NAN;
+    }
+    let check = advance(model, kdata, scene, qa, qb, dq, q, seg_ws, pair_ws, opts);
+    kdata.motion = ws;
+    Ok(check)
+}
+
+/// Whether a clearance known to be at least `lower` can lower `c_all` or `step` (a clearance
+/// over speed `v`): when not, the segment or pair needs no evaluation, and the minima are
+/// those with every distance computed.
+#[inline]
+fn relevant(lower: f64, v: f64, c_all: f64, step: f64) -> Option<f64> {
+    let r = if v > 0.0 {
+        (step * v).max(c_all)
+    } else {
+        c_all
+    };
+    let r = r + r.abs() * CUTOFF_RELATIVE_SLACK + CUTOFF_SLACK;
+    // NaN (not evaluated yet) compares false: evaluated.
+    (!(lower > r)).then_some(r)
+}
+
+/// The conservative advancement of [`motion_is_free`] from s = 0, with the speed bounds and
+/// clearance bounds of the segments and pairs in `seg_ws` and `pair_ws` (pairs of values).
+#[allow(clippy::too_many_arguments)]
+fn advance(
+    model: &Model,
+    kdata: &mut Data,
+    scene: &Scene,
+    qa: &[f64],
+    qb: &[f64],
+    dq: &[f64],
+    q: &mut [f64],
+    seg_ws: &mut [f64],
+    pair_ws: &mut [f64],
+    opts: &MotionOptions,
+) -> MotionCheck {
+    let n = qa.len();
+    let ns = model.segments.len();
     let mut s = 0.0f64;
     let mut steps = 0usize;
     let mut min_c = f64::INFINITY;
+    let mut hint = (usize::MAX, usize::MAX);
     loop {
         for j in 0..n {
             q[j] = if s >= 1.0 { qb[j] } else { qa[j] + s * dq[j] };
@@ -313,57 +387,66 @@ pub fn motion_is_free(
         steps += 1;
         let mut c_all = f64::INFINITY;
         let mut step = f64::INFINITY;
-        for (i, seg) in model.segments.iter().enumerate() {
-            let a = &kdata.points[seg.a];
-            let b = &kdata.points[seg.b];
-            let c = match scene.closest(a, b, f64::INFINITY) {
+        // The segments that set the least clearance and the advance at the last step first
+        // (then the others), so that the cutoffs are tight early; minima do not depend on
+        // the order.
+        let (first, second) = hint;
+        let order = [first, second]
+            .into_iter()
+            .filter(|&i| i < ns)
+            .chain((0..ns).filter(|&i| i != first && i != second));
+        for i in order {
+            let (v, b) = (seg_ws[2 * i], seg_ws[2 * i + 1]);
+            let Some(r) = relevant(b - v * s, v, c_all, step) else {
+                continue;
+            };
+            let seg = &model.segments[i];
+            // Obstacles farther than the relevant clearance are pruned too.
+            let cutoff = r + seg.radius;
+            let c = match scene.closest(&kdata.points[seg.a], &kdata.points[seg.b], cutoff) {
                 Some((_, p)) => p.distance - seg.radius,
                 None => f64::INFINITY,
             };
+            // Without a closer obstacle the clearance is at least the cutoff's.
+            seg_ws[2 * i + 1] = c.min(r) + v * s;
+            if c < c_all {
+                c_all = c;
+                hint.0 = i;
+            }
+            if v > 0.0 && c / v < step {
+                step = c / v;
+                hint.1 = i;
+            }
+        }
+        for (w, &(i, j)) in pair_ws.chunks_exact_mut(2).zip(&model.self_collision_pairs) {
+            let v = w[0];
+            if relevant(w[1] - v * s, v, c_all, step).is_none() {
+                continue;
+            }
+            let (c, _, _) = pair_distance(model, kdata, i, j);
+            w[1] = c + v * s;
             c_all = c_all.min(c);
-            let v = bound.segment_speed(i, dq);
             if v > 0.0 {
                 step = step.min(c / v);
             }
         }
-        if opts.self_collision {
-            for &(i, j) in &model.self_collision_pairs {
-                let (c, _, _) = pair_distance(model, kdata, i, j);
-                c_all = c_all.min(c);
-                let v = bound.pair_speed(i, j, dq);
-                if v > 0.0 {
-                    step = step.min(c / v);
-                }
-            }
-        }
         min_c = min_c.min(c_all);
+        let check = |free, blocked_at, step_limit| MotionCheck {
+            free,
+            steps,
+            min_clearance: min_c,
+            blocked_at,
+            step_limit,
+        };
         if !(c_all > opts.tolerance) {
-            return Ok(MotionCheck {
-                free: false,
-                steps,
-                min_clearance: min_c,
-                blocked_at: Some(s),
-                step_limit: false,
-            });
+            return check(false, Some(s), false);
         }
         if s >= 1.0 || s + step > 1.0 {
             // The rest of the motion, qb included, lies within the safe advance.
-            return Ok(MotionCheck {
-                free: true,
-                steps,
-                min_clearance: min_c,
-                blocked_at: None,
-                step_limit: false,
-            });
+            return check(true, None, false);
         }
         if steps >= opts.max_steps {
-            return Ok(MotionCheck {
-                free: false,
-                steps,
-                min_clearance: min_c,
-                blocked_at: Some(s),
-                step_limit: true,
-            });
+            return check(false, Some(s), true);
         }
         s = (s + step).min(1.0);
     }

@@ -17,6 +17,9 @@ pub struct Data {
     pub points: Vec<Point3<f64>>,
     /// World pose of the tool frame.
     pub tool: Pose,
+    /// Workspace of [`crate::collision::motion_is_free`] (speed and clearance bounds per
+    /// segment and self-collision pair).
+    pub(crate) motion: Vec<f64>,
 }
 
 impl Data {
@@ -26,6 +29,7 @@ impl Data {
             frames: vec![Pose::identity(); model.dof() + 1],
             points: vec![Point3::origin(); model.points.len()],
             tool: Pose::identity(),
+            motion: vec![0.0; 2 * (model.segments.len() + model.self_collision_pairs.len())],
         }
     }
 }

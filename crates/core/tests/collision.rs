@@ -389,3 +389,142 @@ proptest! {
         }
     }
 }
+
+/// Conservative advancement computed the plain way (every segment against every obstacle and
+/// every self-collision pair at each step, public API only): what `motion_is_free` must
+/// return exactly, its pruning (distance cutoffs, clearance bounds carried between steps,
+/// bounding spheres) notwithstanding.
+fn plain_motion_check(
+    m: &Model,
+    scene: &Scene,
+    bound: &MotionBound,
+    qa: &[f64],
+    qb: &[f64],
+    opts: &MotionOptions,
+) -> MotionCheck {
+    let mut d = Data::new(m);
+    let dq: Vec<f64> = qb.iter().zip(qa).map(|(b, a)| b - a).collect();
+    let (mut s, mut steps, mut min_c) = (0.0f64, 0usize, f64::INFINITY);
+    loop {
+        let q: Vec<f64> = (0..qa.len())
+            .map(|j| if s >= 1.0 { qb[j] } else { qa[j] + s * dq[j] })
+            .collect();
+        kinematics::forward(m, &mut d, &q).unwrap();
+        steps += 1;
+        let (mut c_all, mut step) = (f64::INFINITY, f64::INFINITY);
+        for (i, seg) in m.segments.iter().enumerate() {
+            let c = scene
+                .closest(&d.points[seg.a], &d.points[seg.b], f64::INFINITY)
+                .map_or(f64::INFINITY, |(_, p)| p.distance - seg.radius);
+            c_all = c_all.min(c);
+            let v = bound.segment_speed(i, &dq);
+            if v > 0.0 {
+                step = step.min(c / v);
+            }
+        }
+        if opts.self_collision {
+            for &(i, j) in &m.self_collision_pairs {
+                let (s1, s2) = (&m.segments[i], &m.segments[j]);
+                let (_, _, p1, p2) = closest_segment_segment(
+                    &d.points[s1.a],
+                    &d.points[s1.b],
+                    &d.points[s2.a],
+                    &d.points[s2.b],
+                );
+                let c = (p1 - p2).norm() - s1.radius - s2.radius;
+                c_all = c_all.min(c);
+                let v = bound.pair_speed(i, j, &dq);
+                if v > 0.0 {
+                    step = step.min(c / v);
+                }
+            }
+        }
+        min_c = min_c.min(c_all);
+        let out = |free, blocked_at, step_limit| MotionCheck {
+            free,
+            steps,
+            min_clearance: min_c,
+            blocked_at,
+            step_limit,
+        };
+        if c_all <= opts.tolerance || c_all.is_nan() {
+            return out(false, Some(s), false);
+        }
+        if s >= 1.0 || s + step > 1.0 {
+            return out(true, None, false);
+        }
+        if steps >= opts.max_steps {
+            return out(false, Some(s), true);
+        }
+        s = (s + step).min(1.0);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// `motion_is_free` returns exactly the plain conservative advancement (same steps, same
+    /// least clearance, same verdict), with and without self-collision pairs.
+    #[test]
+    fn motion_check_is_the_plain_advancement(qa in q_strategy(), qb in q_strategy(),
+                                             obs in proptest::collection::vec(primitive(), 0..6),
+                                             self_collision in any::<bool>()) {
+        let m = puma560();
+        let bound = MotionBound::new(&m).unwrap();
+        let mut d = Data::new(&m);
+        let scene = Scene::new(obs).unwrap();
+        let opts = MotionOptions { self_collision, ..MotionOptions::default() };
+        let r = motion_is_free(&m, &mut d, &scene, &bound, &qa, &qb, &opts).unwrap();
+        prop_assert_eq!(r, plain_motion_check(&m, &scene, &bound, &qa, &qb, &opts));
+    }
+}
+
+/// The same on the spherized Panda and UR5 in MotionBenchMaker scenes (boxes and exact
+/// cylinders; 59 and 40 spheres, 690 and 383 self-collision pairs), when the data is there.
+#[test]
+fn motion_check_is_the_plain_advancement_on_mbm_robots() {
+    use pumaga_core::mbm::{data_dir, load_mbm, robot_model, CylinderModel};
+    let Some(dir) = data_dir() else {
+        eprintln!("skipped: no MotionBenchMaker data (set PUMAGA_MBM_DIR)");
+        return;
+    };
+    for robot in ["panda", "ur5"] {
+        let m = robot_model(&dir, robot).unwrap();
+        let file = load_mbm(dir.join(format!("mbm_{robot}.json"))).unwrap();
+        let bound = MotionBound::new(&m).unwrap();
+        let mut d = Data::new(&m);
+        let mut x = 0.377f64;
+        let mut next = || {
+            x = (x * 7.919 + 0.173).fract();
+            x
+        };
+        let (mut free, mut total) = (0, 0);
+        for problems in file.problems.values() {
+            for p in problems.iter().take(3) {
+                let scene = p.scene(CylinderModel::Exact).unwrap();
+                for k in 0..12 {
+                    let qa: Vec<f64> = m
+                        .joints
+                        .iter()
+                        .map(|j| j.limits.min + next() * (j.limits.max - j.limits.min))
+                        .collect();
+                    let qb: Vec<f64> = qa
+                        .iter()
+                        .zip(&m.joints)
+                        .map(|(q, j)| (q + (next() - 0.5) * 1.2).clamp(j.limits.min, j.limits.max))
+                        .collect();
+                    let opts = MotionOptions {
+                        self_collision: k % 2 == 0,
+                        ..MotionOptions::default()
+                    };
+                    let r = motion_is_free(&m, &mut d, &scene, &bound, &qa, &qb, &opts).unwrap();
+                    assert_eq!(r, plain_motion_check(&m, &scene, &bound, &qa, &qb, &opts));
+                    free += r.free as usize;
+                    total += 1;
+                }
+            }
+        }
+        // Both verdicts were exercised.
+        assert!(free > 0 && free < total, "{robot}: {free} of {total} free");
+    }
+}

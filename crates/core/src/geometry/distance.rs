@@ -379,7 +379,27 @@ fn point_cylinder(p: &P3, c: &Cylinder) -> (f64, V3, P3, CylinderPart) {
 /// zero-length segment).
 #[inline]
 pub(crate) fn point_cylinder_distance(p: &P3, c: &Cylinder) -> f64 {
-    point_cylinder(p, c).0
+    // The distance of `point_cylinder`, computed the same way, without normal and point.
+    let u = c.axis;
+    let w = p - c.center;
+    let z = w.dot(&u);
+    let rv = w - u * z;
+    let rv = rv - u * rv.dot(&u);
+    let dr = rv.norm() - c.radius;
+    let dz = z.abs() - 0.5 * c.length;
+    if dr <= 0.0 && dz <= 0.0 {
+        if dr >= dz {
+            dr
+        } else {
+            dz
+        }
+    } else if dz <= 0.0 {
+        dr
+    } else if dr <= 0.0 {
+        dz
+    } else {
+        (dr * dr + dz * dz).sqrt()
+    }
 }
 
 /// Segment–cylinder signed distance (exact cylinder, flat caps). The signed distance to a
@@ -672,4 +692,39 @@ pub fn distance_gradient(prox: &Proximity, ja: &[V3], jb: &[V3], out: &mut [f64]
         *o = n.dot(&(a * (1.0 - t) + b * t));
     }
     n != V3::zeros()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The distance-only point–cylinder query is bit for bit that of the full one.
+    #[test]
+    fn point_cylinder_distance_is_point_cylinder() {
+        let c = Cylinder {
+            center: P3::new(0.1, -0.2, 0.3),
+            axis: V3::new(1.0, 2.0, -0.5).normalize(),
+            radius: 0.07,
+            length: 0.3,
+        };
+        let mut x = 0.123_456_789f64;
+        for _ in 0..20_000 {
+            let mut r = || {
+                x = (x * 3.987_654_321 + 0.1).fract();
+                (x - 0.5) * 0.8
+            };
+            let p = c.center + V3::new(r(), r(), r());
+            assert_eq!(
+                point_cylinder_distance(&p, &c).to_bits(),
+                point_cylinder(&p, &c).0.to_bits()
+            );
+        }
+        // On the axis and on the surface.
+        for p in [c.center, c.center + c.axis * 0.15, c.center + c.axis * 0.4] {
+            assert_eq!(
+                point_cylinder_distance(&p, &c).to_bits(),
+                point_cylinder(&p, &c).0.to_bits()
+            );
+        }
+    }
 }

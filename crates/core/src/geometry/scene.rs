@@ -2,7 +2,7 @@
 //! (segment, obstacle) pair over the robot's capsules, both pruned by lower bounds.
 
 use super::bounds::{LowerBound, PRUNE_SLACK};
-use super::distance::Proximity;
+use super::distance::{closest_on_segment, Proximity};
 use super::lanes::{SegmentLanes, LANES, V};
 use super::shapes::{BoundingSphere, Obstacle};
 use crate::error::Result;
@@ -106,7 +106,8 @@ impl Scene {
     /// The obstacle closest to the segment [a, b], among those whose proximity distance is
     /// below `cutoff`; `None` if there is none. An obstacle is skipped without an exact query
     /// when its lower bound ([`Scene::lower_bound`]) is not below the best distance found so
-    /// far (or `cutoff`); spheres are evaluated exactly at once. Allocation-free.
+    /// far (or `cutoff`), or when its bounding sphere is not; spheres are evaluated exactly at
+    /// once. Allocation-free.
     #[inline]
     pub fn closest(&self, a: &P3, b: &P3, cutoff: f64) -> Option<(usize, Proximity)> {
         // The segment data, prepared at the first obstacle that is not a sphere.
@@ -121,6 +122,12 @@ impl Scene {
             .enumerate()
         {
             if !matches!(lb, LowerBound::Point { .. }) {
+                // The bounding sphere first (one point–segment distance), then the obstacle's
+                // own lower bound.
+                let (_, c) = closest_on_segment(a, b, &bs.center);
+                if (c - bs.center).norm() - bs.radius >= best + PRUNE_SLACK {
+                    continue;
+                }
                 let (s, bounded) = lanes.get_or_insert_with(|| {
                     let (s, bounded) = SegmentLanes::of(&[(*a, *b); LANES]);
                     (s, bounded[0])
