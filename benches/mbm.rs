@@ -10,7 +10,7 @@
 //!
 //! Usage: cargo run --release -p pumaga-bench --bin mbm -- ROBOT [--budget S] [--threads N]
 //!        [--seed K] [--per-set N] [--sets a,b] [--attempts N] [--shortcut-trials N]
-//!        [--range RAD] [--cylinders capsule|exact]
+//!        [--range RAD] [--topp-grid N] [--cylinders capsule|exact]
 //! ROBOT is `panda` or `ur5`. Problems whose start or goal VAMP itself finds invalid are
 //! skipped, as in VAMP's own benchmark. Cylinders are exact, as MotionBenchMaker and MoveIt
 //! define them (`--cylinders capsule`: the capsules around them, as VAMP checks them).
@@ -34,6 +34,7 @@ struct Args {
     sets: Option<Vec<String>>,
     cylinders: CylinderModel,
     rrt: RrtParams,
+    topp_grid: Option<usize>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -46,6 +47,7 @@ fn parse_args() -> Result<Args, String> {
         sets: None,
         cylinders: CylinderModel::Exact,
         rrt: RrtParams::default(),
+        topp_grid: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -88,6 +90,13 @@ fn parse_args() -> Result<Args, String> {
                         .map_err(|e| format!("--range: {e}"))?,
                 )
             }
+            "--topp-grid" => {
+                a.topp_grid = Some(
+                    value("--topp-grid")?
+                        .parse()
+                        .map_err(|e| format!("--topp-grid: {e}"))?,
+                )
+            }
             "--cylinders" => {
                 a.cylinders = match value("--cylinders")?.as_str() {
                     "capsule" => CylinderModel::Capsule,
@@ -114,9 +123,11 @@ fn run(a: &Args) -> Result<(), String> {
         acceleration: acceleration_limits(&a.robot).map(<[f64]>::to_vec),
         ..Limits::default()
     };
+    let defaults = TimeOptimizerParams::default();
     let timing = TimeOptimizerParams {
         interpolation: Interpolation::Topp,
-        ..TimeOptimizerParams::default()
+        topp_grid_intervals: a.topp_grid.unwrap_or(defaults.topp_grid_intervals),
+        ..defaults
     };
     let file = load_mbm(dir.join(format!("mbm_{}.json", a.robot))).map_err(|e| e.to_string())?;
     let pool = rayon::ThreadPoolBuilder::new()

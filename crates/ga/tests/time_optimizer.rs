@@ -9,7 +9,7 @@ use pumaga_ga::engine::GaParams;
 use pumaga_ga::timing::optimizer::DYNAMIC_LIMIT_MARGIN;
 use pumaga_ga::timing::{
     optimize_timing, topp_time, verify_timing, ClampedSpline, LimitEvaluator, PathParameter,
-    TimeOptimizerParams, ToppOptions,
+    SplinePath, TimeOptimizerParams, ToppOptions,
 };
 use pumaga_ga::Limits;
 use pumaga_ga::RunControl;
@@ -615,4 +615,71 @@ fn cancelled_run_returns_a_feasible_timing() {
     assert_eq!(r.generations, 0);
     assert!(r.verified(), "{:?}", r.limits);
     assert!((r.total_time - r.ga_time).abs() < 1e-9 * r.total_time);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The arc-length parameterisation of a spline path: the parameter is the arc length
+    /// measured independently (a fine chord sum), `q(s)` is the spline where it has run that
+    /// length, at unit joint-space speed (`|q'| = 1`), and `q'`, `q''` are the finite
+    /// differences of `q(s)`.
+    #[test]
+    fn arc_length_parameter_is_the_arc_length(
+        dir in prop::array::uniform3(0.3f64..1.0),
+        wiggle in prop::collection::vec(prop::array::uniform3(-0.2f64..0.2), 3..7),
+        stretch in prop::collection::vec(0.8f64..1.25, 6),
+        u in 0.2f64..0.8,
+    ) {
+        // Knots along a wiggly line, intervals near the chord lengths: no near stops inside
+        // (where |q̇| has a kink that the quadrature of the arc-length table resolves to
+        // ~1e-6 only).
+        let knots: Vec<Vec<f64>> = wiggle
+            .iter()
+            .enumerate()
+            .map(|(i, w)| (0..3).map(|j| i as f64 * dir[j] + w[j]).collect())
+            .collect();
+        let intervals: Vec<f64> = knots
+            .windows(2)
+            .zip(&stretch)
+            .map(|(w, f)| f * w[0].iter().zip(&w[1]).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt())
+            .collect();
+        let spline = ClampedSpline::new(&knots, &intervals).unwrap();
+        // Chord sums up to the end and up to t* = u T.
+        let n = 20_000;
+        let k_star = (u * n as f64).round() as usize;
+        let (mut qa, mut qb, mut q_star) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]);
+        let (mut chords, mut s) = (0.0, 0.0);
+        spline.position(0.0, &mut qa);
+        for k in 1..=n {
+            spline.position(spline.duration() * k as f64 / n as f64, &mut qb);
+            chords += qa.iter().zip(&qb).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+            if k == k_star {
+                s = chords;
+                q_star.clone_from(&qb);
+            }
+            std::mem::swap(&mut qa, &mut qb);
+        }
+        let mut path = SplinePath::new(spline, PathParameter::ArcLength).unwrap();
+        let end = path.end();
+        prop_assert!((end - chords).abs() < 1e-6 * end, "{} vs {}", end, chords);
+        let (mut q, mut d1, mut d2) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]);
+        path.eval(s, &mut q, &mut d1, &mut d2);
+        for j in 0..3 {
+            prop_assert!((q[j] - q_star[j]).abs() < 1e-6, "q[{}] {} vs {}", j, q[j], q_star[j]);
+        }
+        let speed = d1.iter().map(|v| v * v).sum::<f64>().sqrt();
+        prop_assert!((speed - 1.0).abs() < 1e-9, "|q'| = {}", speed);
+        let h = 2e-5 * end;
+        let (mut qp, mut qm) = (vec![0.0; 3], vec![0.0; 3]);
+        let (mut e1, mut e2) = (vec![0.0; 3], vec![0.0; 3]);
+        path.eval(s + h, &mut qp, &mut e1, &mut e2);
+        path.eval(s - h, &mut qm, &mut e1, &mut e2);
+        for j in 0..3 {
+            let fd1 = (qp[j] - qm[j]) / (2.0 * h);
+            let fd2 = (qp[j] - 2.0 * q[j] + qm[j]) / (h * h);
+            prop_assert!((fd1 - d1[j]).abs() < 1e-6, "q'[{}] {} vs {}", j, d1[j], fd1);
+            prop_assert!((fd2 - d2[j]).abs() < 1e-3 * (1.0 + d2[j].abs()), "q''[{}] {} vs {}", j, d2[j], fd2);
+        }
+    }
 }

@@ -73,6 +73,8 @@ pub struct SplinePath {
     /// Arc-length table: times and cumulative lengths.
     tt: Vec<f64>,
     ll: Vec<f64>,
+    /// Speed `|q̇|` at the table times (the slopes `dt/ds = 1/|q̇|` of the cubic Hermite guess).
+    vv: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
 }
@@ -98,6 +100,7 @@ impl SplinePath {
             parameter,
             tt: Vec::new(),
             ll: Vec::new(),
+            vv: Vec::new(),
             qd: vec![0.0; dof],
             qdd: vec![0.0; dof],
         };
@@ -115,6 +118,9 @@ impl SplinePath {
                     p.tt.push(tb);
                 }
             }
+            let tt = std::mem::take(&mut p.tt);
+            p.vv = tt.iter().map(|&t| p.speed(t)).collect();
+            p.tt = tt;
         }
         Ok(p)
     }
@@ -165,10 +171,22 @@ impl SplinePath {
                     .partition_point(|&l| l < s)
                     .min(self.ll.len() - 2);
                 let (t0, t1, l0, l1) = (self.tt[m], self.tt[m + 1], self.ll[m], self.ll[m + 1]);
-                let mut t = if l1 > l0 {
-                    t0 + (t1 - t0) * (s - l0) / (l1 - l0)
-                } else {
+                let (v0, v1) = (self.vv[m], self.vv[m + 1]);
+                let h = l1 - l0;
+                let mut t = if !(h > 0.0) {
                     t0
+                } else if v0 > 1e-9 && v1 > 1e-9 {
+                    // Cubic Hermite in s through (l0, t0), (l1, t1) with slopes 1/|q̇|: close
+                    // enough that Newton's first check usually passes.
+                    let x = (s - l0) / h;
+                    let (x2, x3) = (x * x, x * x * x);
+                    let guess = (2.0 * x3 - 3.0 * x2 + 1.0) * t0
+                        + (x3 - 2.0 * x2 + x) * h / v0
+                        + (-2.0 * x3 + 3.0 * x2) * t1
+                        + (x3 - x2) * h / v1;
+                    guess.clamp(t0, t1)
+                } else {
+                    t0 + (t1 - t0) * (s - l0) / h
                 };
                 // Newton on the arc length, to round-off (2–3 iterations from the table).
                 let tol = 1e-14 * self.end().max(1.0);
