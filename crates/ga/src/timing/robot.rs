@@ -173,7 +173,7 @@ impl SplinePath {
                 let (t0, t1, l0, l1) = (self.tt[m], self.tt[m + 1], self.ll[m], self.ll[m + 1]);
                 let (v0, v1) = (self.vv[m], self.vv[m + 1]);
                 let h = l1 - l0;
-                let mut t = if !(h > 0.0) {
+                let mut t = if h <= 0.0 || h.is_nan() {
                     t0
                 } else if v0 > 1e-9 && v1 > 1e-9 {
                     // Cubic Hermite in s through (l0, t0), (l1, t1) with slopes 1/|q̇|: close
@@ -188,7 +188,7 @@ impl SplinePath {
                 } else {
                     t0 + (t1 - t0) * (s - l0) / h
                 };
-                // Newton on the arc length, to round-off (2–3 iterations from the table).
+                // Newton on the arc length, to round-off.
                 let tol = 1e-14 * self.end().max(1.0);
                 for _ in 0..6 {
                     let err = l0 + self.length(t0, t) - s;
