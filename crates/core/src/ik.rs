@@ -654,7 +654,7 @@ impl IkScratch {
 /// (joints pushed against a limit are frozen for that step). Starts from `q_start` clamped
 /// into the limits. Returns the solution (borrowed from `ws`; `.to_vec()` to keep it) or
 /// [`Error::NoConvergence`]. A local method: on the Puma 560, from starts up to 0.2 rad per
-/// joint away from a solution and in its closed-form branch, about 2 in 10⁵ end at a local
+/// joint away from a solution and in its closed-form branch, about 2 in 10⁴ end at a local
 /// minimum on a joint limit instead (a smaller `max_step` does not change that rate).
 pub fn solve_pose<'w>(
     model: &Model,

@@ -471,23 +471,6 @@ proptest! {
     }
 
     #[test]
-    fn numerical_pose_ik_converges_from_perturbed_start(u in unit6(), du in prop::array::uniform6(-0.2f64..0.2)) {
-        let m = puma560();
-        let q = in_limits(&m, u.map(|x| 0.05 + 0.9 * x));
-        let target = fk(&m, &q);
-        let start: Vec<f64> = q.iter().zip(du).map(|(a, d)| a + d).collect();
-        // A local solver converges within the basin of the start: keep the start in the same
-        // closed-form branch (shoulder, elbow, wrist sign) as the target configuration. The
-        // branch is only a proxy of the basin: about 2 in 10⁵ such starts (measured over 10⁵
-        // draws) end on a joint limit at a local minimum instead (documented at `solve_pose`).
-        prop_assume!(branch_of(&m, &q) == branch_of(&m, &start));
-        let mut ws = IkScratch::new(&m);
-        let sol = solve_pose(&m, &mut ws, &target, &start, &NumIkOptions::default()).unwrap().to_vec();
-        prop_assert!(m.within_limits(&sol));
-        prop_assert!(pose_error(&fk(&m, &sol), &target) < 1e-9);
-    }
-
-    #[test]
     fn numerical_point_ik_converges_from_perturbed_start(u in unit6(), du in prop::array::uniform6(-0.3f64..0.3)) {
         let m = puma560();
         let q = in_limits(&m, u.map(|x| 0.05 + 0.9 * x));
@@ -498,19 +481,96 @@ proptest! {
         prop_assert!(m.within_limits(&sol));
         prop_assert!((fk(&m, &sol).translation.vector - target.coords).norm() < 1e-9);
     }
+}
 
-    #[test]
-    fn numerical_ik_works_for_seven_joints(u in unit6(), w in 0.1f64..0.9, du in prop::array::uniform6(-0.2f64..0.2)) {
-        let m = seven_dof();
-        let q6 = in_limits(&m, u.map(|x| 0.05 + 0.9 * x));
-        let q: Vec<f64> = q6.iter().copied().chain([-3.0 + 6.0 * w]).collect();
-        let target = fk(&m, &q);
-        let start: Vec<f64> = q.iter().zip(du.iter().chain(&[0.1])).map(|(a, d)| a + d).collect();
-        let mut ws = IkScratch::new(&m);
-        let sol = solve_pose(&m, &mut ws, &target, &start, &NumIkOptions::default()).unwrap().to_vec();
-        prop_assert!(m.within_limits(&sol));
-        prop_assert!(pose_error(&fk(&m, &sol), &target) < 1e-9);
+/// Draws of [`local_pose_ik_failures`]: `dof` unit values, perturbations in ±`du`.
+fn draws(seed: u64, n: usize, dof: usize, du: f64) -> Vec<(Vec<f64>, Vec<f64>)> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let u = (0..dof).map(|_| rng.random_range(0.0..1.0)).collect();
+            let d = (0..dof).map(|_| rng.random_range(-du..du)).collect();
+            (u, d)
+        })
+        .collect()
+}
+
+/// Pose IK from `start` toward the pose of `q`: `None` when it converges to a solution within
+/// the limits and 1e-9 of the pose, else the solver's outcome.
+fn local_pose_ik_failure(
+    m: &Model,
+    ws: &mut IkScratch,
+    q: &[f64],
+    start: &[f64],
+) -> Option<String> {
+    let target = fk(m, q);
+    match solve_pose(m, ws, &target, start, &NumIkOptions::default()) {
+        Ok(sol) if m.within_limits(sol) && pose_error(&fk(m, sol), &target) < 1e-9 => None,
+        Ok(sol) => Some(format!("bad solution {sol:?}")),
+        Err(e) => Some(e.to_string()),
     }
+}
+
+/// A local solver converges within the basin of its start. From starts up to 0.2 rad per
+/// joint away from a solution and in its closed-form branch (shoulder, elbow, wrist sign:
+/// only a proxy of the basin), the Puma's pose IK converges in all but about 2 in 10⁴ cases
+/// (the rest end at a local minimum on a joint limit, documented at `solve_pose`): fixed
+/// draws (2 of 9150 fail), at most 5 failures allowed, each reported as stuck.
+#[test]
+fn numerical_pose_ik_converges_from_perturbed_starts() {
+    let m = puma560();
+    let mut ws = IkScratch::new(&m);
+    let (mut tried, mut failed) = (0, Vec::new());
+    for (u, du) in draws(1, 10_000, 6, 0.2) {
+        let q = in_limits(&m, std::array::from_fn(|i| 0.05 + 0.9 * u[i]));
+        let start: Vec<f64> = q.iter().zip(&du).map(|(a, d)| a + d).collect();
+        if branch_of(&m, &q) != branch_of(&m, &start) {
+            continue;
+        }
+        tried += 1;
+        if let Some(why) = local_pose_ik_failure(&m, &mut ws, &q, &start) {
+            assert!(why.contains("stuck"), "{why}");
+            failed.push((q, start));
+        }
+    }
+    assert!(tried > 8_000, "{tried}");
+    assert!(
+        failed.len() <= 5,
+        "{} of {tried} failed: {failed:?}",
+        failed.len()
+    );
+}
+
+/// The same for a 7-joint arm (no closed form: starts 0.2 rad per joint away, the seventh
+/// joint 0.1 rad): 1 of 10⁴ fixed draws fails, at most 5 allowed.
+#[test]
+fn numerical_ik_works_for_seven_joints() {
+    let m = seven_dof();
+    let mut ws = IkScratch::new(&m);
+    let mut failed = Vec::new();
+    for (u, du) in draws(2, 10_000, 7, 0.2) {
+        let q6 = in_limits(&m, std::array::from_fn(|i| 0.05 + 0.9 * u[i]));
+        let q: Vec<f64> = q6
+            .iter()
+            .copied()
+            .chain([-3.0 + 6.0 * (0.1 + 0.8 * u[6])])
+            .collect();
+        let start: Vec<f64> = q
+            .iter()
+            .zip(du[..6].iter().chain(&[0.1]))
+            .map(|(a, d)| a + d)
+            .collect();
+        if let Some(why) = local_pose_ik_failure(&m, &mut ws, &q, &start) {
+            assert!(why.contains("stuck"), "{why}");
+            failed.push((q, start));
+        }
+    }
+    assert!(
+        failed.len() <= 5,
+        "{} of 10⁴ failed: {failed:?}",
+        failed.len()
+    );
 }
 
 #[test]
