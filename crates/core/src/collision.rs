@@ -338,7 +338,88 @@ pub fn motion_is_free(
         w[0] = bound.pair_speed(i, j, dq);
         w[1] = f64::NAN;
     }
-    let check = advance(model, kdata, scene, qa, qb, dq, q, seg_ws, pair_ws, opts);
+    let position = |s: f64, q: &mut [f64]| {
+        for j in 0..n {
+            q[j] = if s >= 1.0 { qb[j] } else { qa[j] + s * dq[j] };
+        }
+    };
+    let check = advance(model, kdata, scene, position, q, seg_ws, pair_ws, opts);
+    kdata.motion = ws;
+    Ok(check)
+}
+
+/// Conservative check of a curved motion `q(s)`, s ∈ [0, 1], given by `position(s, q)`,
+/// along which joint j moves at most `rate[j]` per unit of s (`|dq_j/ds| ≤ rate[j]`): the
+/// conservative advancement of [`motion_is_free`] with the speed bounds of `rate` in place
+/// of `|qb − qa|`, so that `free` guarantees that no configuration of the curve, not only
+/// the evaluated ones, touches anything. The curve must stay within the joint limits of
+/// prismatic joints (the motion bound assumes it); `position` must give finite values of
+/// the right length. Used for spline motions (`rate[j] = h · max|q̇_j|` over a segment of
+/// duration h). Allocation-free for dof ≤ 16 with a `Data` of `model`.
+pub fn curve_is_free(
+    model: &Model,
+    kdata: &mut Data,
+    scene: &Scene,
+    bound: &MotionBound,
+    rate: &[f64],
+    position: impl FnMut(f64, &mut [f64]),
+    opts: &MotionOptions,
+) -> Result<MotionCheck> {
+    let n = model.dof();
+    check_vector("rate", rate, n)?;
+    if rate.iter().any(|r| *r < 0.0) {
+        return Err(Error::invalid(
+            "rate",
+            format!("{rate:?}"),
+            "joint rates must be ≥ 0",
+        ));
+    }
+    if bound.dof != n || bound.rates.len() != n * model.segments.len() {
+        return Err(Error::invalid(
+            "bound",
+            format!("{} joints, {} rates", bound.dof, bound.rates.len()),
+            format!(
+                "built for another model ({} joints, {} segments)",
+                n,
+                model.segments.len()
+            ),
+        ));
+    }
+    if !(opts.tolerance.is_finite() && opts.tolerance >= 0.0) {
+        return Err(Error::invalid(
+            "opts.tolerance",
+            opts.tolerance,
+            "must be a finite number ≥ 0",
+        ));
+    }
+    let mut stack = [0.0f64; STACK_DOF];
+    let mut heap = Vec::new();
+    let q: &mut [f64] = if n <= STACK_DOF {
+        &mut stack[..n]
+    } else {
+        heap.resize(n, 0.0);
+        &mut heap
+    };
+    let ns = model.segments.len();
+    let np = if opts.self_collision {
+        model.self_collision_pairs.len()
+    } else {
+        0
+    };
+    let mut ws = std::mem::take(&mut kdata.motion);
+    if ws.len() < 2 * (ns + np) {
+        ws.resize(2 * (ns + np), 0.0);
+    }
+    let (seg_ws, pair_ws) = ws[..2 * (ns + np)].split_at_mut(2 * ns);
+    for (i, w) in seg_ws.chunks_exact_mut(2).enumerate() {
+        w[0] = bound.segment_speed(i, rate);
+        w[1] = f64::NAN;
+    }
+    for (w, &(i, j)) in pair_ws.chunks_exact_mut(2).zip(&model.self_collision_pairs) {
+        w[0] = bound.pair_speed(i, j, rate);
+        w[1] = f64::NAN;
+    }
+    let check = advance(model, kdata, scene, position, q, seg_ws, pair_ws, opts);
     kdata.motion = ws;
     Ok(check)
 }
@@ -358,30 +439,35 @@ fn relevant(lower: f64, v: f64, c_all: f64, step: f64) -> Option<f64> {
     (!(lower > r)).then_some(r)
 }
 
-/// The conservative advancement of [`motion_is_free`] from s = 0, with the speed bounds and
-/// clearance bounds of the segments and pairs in `seg_ws` and `pair_ws` (pairs of values).
+/// The conservative advancement of [`motion_is_free`] from s = 0 along `position(s, q)`, with
+/// the speed bounds and clearance bounds of the segments and pairs in `seg_ws` and `pair_ws`
+/// (pairs of values).
 #[allow(clippy::too_many_arguments)]
 fn advance(
     model: &Model,
     kdata: &mut Data,
     scene: &Scene,
-    qa: &[f64],
-    qb: &[f64],
-    dq: &[f64],
+    mut position: impl FnMut(f64, &mut [f64]),
     q: &mut [f64],
     seg_ws: &mut [f64],
     pair_ws: &mut [f64],
     opts: &MotionOptions,
 ) -> MotionCheck {
-    let n = qa.len();
     let ns = model.segments.len();
     let mut s = 0.0f64;
     let mut steps = 0usize;
     let mut min_c = f64::INFINITY;
     let mut hint = (usize::MAX, usize::MAX);
     loop {
-        for j in 0..n {
-            q[j] = if s >= 1.0 { qb[j] } else { qa[j] + s * dq[j] };
+        position(s, q);
+        if q.iter().any(|v| !v.is_finite()) {
+            return MotionCheck {
+                free: false,
+                steps,
+                min_clearance: min_c,
+                blocked_at: Some(s),
+                step_limit: false,
+            };
         }
         forward_unchecked(model, kdata, q);
         steps += 1;

@@ -528,3 +528,108 @@ fn motion_check_is_the_plain_advancement_on_mbm_robots() {
         assert!(free > 0 && free < total, "{robot}: {free} of {total} free");
     }
 }
+
+/// A joint-space arc: the chord from `qa` to `qb` bent by `w` (`sin(π s) · w` at s), and
+/// a bound on its joint rates `|dq_j/ds| ≤ |qb_j − qa_j| + π |w_j|`.
+fn arc(qa: &[f64; 6], qb: &[f64; 6], w: &[f64; 6]) -> (impl Fn(f64, &mut [f64]) + Copy, [f64; 6]) {
+    let (qa, qb, w) = (*qa, *qb, *w);
+    let position = move |s: f64, q: &mut [f64]| {
+        let bend = (std::f64::consts::PI * s).sin();
+        for j in 0..6 {
+            q[j] = qa[j] + s * (qb[j] - qa[j]) + bend * w[j];
+        }
+    };
+    let rate = std::array::from_fn(|j| (qb[j] - qa[j]).abs() + std::f64::consts::PI * w[j].abs());
+    (position, rate)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(60))]
+
+    /// Along a straight line, with the rates of the line, the curve check is the motion
+    /// check, to the step.
+    #[test]
+    fn curve_check_of_a_line_is_the_motion_check(qa in q_strategy(), qb in q_strategy(),
+                                                  obs in proptest::collection::vec(primitive(), 1..6)) {
+        let m = puma560();
+        let bound = MotionBound::new(&m).unwrap();
+        let mut d = Data::new(&m);
+        let scene = Scene::new(obs).unwrap();
+        let opts = MotionOptions::default();
+        let line = motion_is_free(&m, &mut d, &scene, &bound, &qa, &qb, &opts).unwrap();
+        let (position, rate) = arc(&qa, &qb, &[0.0; 6]);
+        let curve = curve_is_free(&m, &mut d, &scene, &bound, &rate, position, &opts).unwrap();
+        prop_assert_eq!(line, curve);
+    }
+
+    /// If the curve check says free, 1000 samples along a bent motion find no contact; if
+    /// the samples find one, it does not say free.
+    #[test]
+    fn free_curve_has_no_sampled_contact(qa in q_strategy(), qb in q_strategy(),
+                                         w in prop::array::uniform6(-0.5f64..0.5),
+                                         obs in proptest::collection::vec(primitive(), 1..6)) {
+        let m = puma560();
+        let bound = MotionBound::new(&m).unwrap();
+        let mut d = Data::new(&m);
+        let scene = Scene::new(obs).unwrap();
+        let opts = MotionOptions::default();
+        let (position, rate) = arc(&qa, &qb, &w);
+        let r = curve_is_free(&m, &mut d, &scene, &bound, &rate, position, &opts).unwrap();
+        let mut q = [0.0; 6];
+        let mut min_sampled = f64::INFINITY;
+        for k in 0..=1000 {
+            position(k as f64 / 1000.0, &mut q);
+            kinematics::forward(&m, &mut d, &q).unwrap();
+            let c = clearance(&m, &d, &scene).distance.min(self_clearance(&m, &d).distance);
+            min_sampled = min_sampled.min(c);
+        }
+        if r.free {
+            prop_assert!(min_sampled >= 0.0, "free but sampled clearance {min_sampled}");
+        }
+        if min_sampled < 0.0 {
+            prop_assert!(!r.free);
+        }
+    }
+}
+
+/// The curve is checked, not its chord: a sphere on the tool point at the middle of a bent
+/// motion blocks the curve while the chord between the same ends is free; bad rates are
+/// errors.
+#[test]
+fn curve_check_follows_the_curve() {
+    let m = puma560();
+    let bound = MotionBound::new(&m).unwrap();
+    let mut d = Data::new(&m);
+    let qa = example1_start();
+    let qb = [-34.65, -169.14, 58.56, 0.0, 15.78, 0.0].map(|x| x * DEG);
+    let w = [0.6, 0.0, -0.4, 0.0, 0.0, 0.0];
+    let (position, rate) = arc(&qa, &qb, &w);
+    let mut mid = [0.0; 6];
+    position(0.5, &mut mid);
+    kinematics::forward(&m, &mut d, &mid).unwrap();
+    let scene = sphere_scene(d.points[m.point_index("g4").unwrap()], 0.03);
+    let opts = MotionOptions::default();
+    let chord = motion_is_free(&m, &mut d, &scene, &bound, &qa, &qb, &opts).unwrap();
+    assert!(chord.free, "{chord:?}");
+    let r = curve_is_free(&m, &mut d, &scene, &bound, &rate, position, &opts).unwrap();
+    assert!(!r.free && !r.step_limit, "{r:?}");
+    let s = r.blocked_at.unwrap();
+    assert!(s > 0.0 && s < 0.5 + 1e-9, "{s}");
+    assert!(clearance(&m, &d, &scene).distance <= opts.tolerance);
+    let far = sphere_scene(P3::new(3.0, 3.0, 3.0), 0.2);
+    assert!(
+        curve_is_free(&m, &mut d, &far, &bound, &rate, position, &opts)
+            .unwrap()
+            .free
+    );
+    let mut negative = rate;
+    negative[1] = -1.0;
+    assert!(curve_is_free(&m, &mut d, &far, &bound, &negative, position, &opts).is_err());
+    assert!(curve_is_free(&m, &mut d, &far, &bound, &rate[..5], position, &opts).is_err());
+    let nan = |_: f64, q: &mut [f64]| q.fill(f64::NAN);
+    assert!(
+        !curve_is_free(&m, &mut d, &far, &bound, &rate, nan, &opts)
+            .unwrap()
+            .free
+    );
+}

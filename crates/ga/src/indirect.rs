@@ -14,9 +14,9 @@ use pumaga_core::{Error, Result};
 use std::time::Instant;
 
 /// Clearance (m) every chord that [`decimate_path`] introduces keeps from obstacles (and
-/// between self-collision pairs): more than the spline check's tolerance
-/// (2 · [`crate::timing::SPLINE_CHORD_DEVIATION`]), so that a spline through knots on such a chord, made to
-/// follow it closely by knot insertion, passes the spline check.
+/// between self-collision pairs), so that a spline through knots on such a chord, which
+/// deviates from it a little between knots (less after knot insertion), passes the spline
+/// check ([`crate::timing::verify_spline_motion`]).
 pub const DECIMATION_CLEARANCE: f64 = 0.005;
 
 /// Knot decimation of a collision-free configuration sequence (Douglas–Peucker in joint

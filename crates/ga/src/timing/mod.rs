@@ -51,6 +51,4 @@ pub use sequence::{
 };
 pub use spline::{ClampedSpline, SegmentMaxima, SplineEnds};
 pub use topp::{Discretization, Infeasible, Parameterization, PathGrid, Row, Topp};
-pub use verification::{
-    spline_collisions, verify_spline_motion, SplineMotionCheck, SPLINE_CHORD_DEVIATION,
-};
+pub use verification::{spline_collisions, verify_spline_motion, SplineMotionCheck};

@@ -5,15 +5,8 @@ use crate::problem::PlanningProblem;
 use crate::timing::ClampedSpline;
 use pumaga_core::collision::{self, MotionOptions};
 use pumaga_core::kinematics::Data;
+use pumaga_core::model::JointKind;
 use pumaga_core::Result;
-
-/// Largest displacement (m) of any capsule axis point away from the chord between two
-/// consecutive checked samples of a spline; chords are then checked with a clearance margin
-/// of that size.
-pub const SPLINE_CHORD_DEVIATION: f64 = 0.001;
-
-/// Refinement levels of the spline check (deviation bound `SPLINE_CHORD_DEVIATION / 8^level`).
-const SPLINE_CHECK_LEVELS: usize = 3;
 
 /// Outcome of [`verify_spline_motion`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,15 +16,13 @@ pub struct SplineMotionCheck {
     pub steps: usize,
 }
 
-/// Conservative collision check of the whole spline motion. Each spline segment is cut into
-/// sub-intervals short enough that the spline stays within δ_j = Δt²/8 · max|q̈_j| of its
-/// chord in every joint, and every point of every capsule axis within
-/// Σ_j r_j δ_j ≤ [`SPLINE_CHORD_DEVIATION`] of where the chord puts it (r_j: the model's
-/// motion bound per joint). The chords are then checked by [`collision::motion_is_free`]
-/// with that deviation (twice it, for self-collision pairs) as the clearance tolerance, so a
-/// pass guarantees the spline itself touches nothing. A segment that fails only by that
-/// margin is re-checked with the deviation bound divided by 8 and then 64 (more, shorter
-/// chords, smaller margin; the guarantee is the same). Stops at the first collision.
+/// Conservative collision check of the whole spline motion (not of the chords between its
+/// knots): each spline segment of duration h is checked by [`collision::curve_is_free`],
+/// the conservative advancement along the cubic itself with the joint rates
+/// `h · max|q̇_j|` of that segment (closed form, [`ClampedSpline::segment_maxima`]) and the
+/// default tolerance of [`MotionOptions`], so a pass guarantees that no configuration of
+/// the spline touches anything. A segment along which a prismatic joint leaves its limits
+/// is not certified (the motion bound assumes them). Stops at the first collision.
 pub fn verify_spline_motion(
     problem: &PlanningProblem,
     spline: &ClampedSpline,
@@ -56,13 +47,10 @@ fn spline_motion(
     let model = &problem.model;
     let n = model.dof();
     let bound = &problem.motion_bound;
-    let rate: Vec<f64> = (0..n)
-        .map(|j| {
-            (0..model.segments.len())
-                .map(|s| bound.rate(s, j))
-                .fold(0.0, f64::max)
-        })
-        .collect();
+    let opts = MotionOptions {
+        self_collision: problem.self_collision,
+        ..MotionOptions::default()
+    };
     let mut d = Data::new(model);
     let mut out = SplineMotionCheck {
         free: true,
@@ -70,60 +58,31 @@ fn spline_motion(
         steps: 0,
     };
     let mut colliding = Vec::new();
-    let (mut qa, mut qb) = (vec![0.0; n], vec![0.0; n]);
+    let mut rate = vec![0.0; n];
     let times = spline.knot_times().to_vec();
-    for (seg, h) in spline.intervals().iter().enumerate() {
-        // Σ_j r_j h²/(8 m²) max|q̈_j| ≤ deviation  ⇒  m ≥ h sqrt(Σ_j r_j max|q̈_j| / (8 dev)).
-        let curvature: f64 = (0..n)
-            .map(|j| rate[j] * spline.segment_maxima(seg, j).acceleration)
-            .sum();
-        let t0 = times[seg];
-        // A segment that fails only because of the clearance margin (the spline passes closer
-        // than 2·dev to something, but no checked configuration touches it) is re-checked with
-        // finer chords and a proportionally smaller margin, down to dev/64.
-        let mut free = false;
-        let mut seg_min = f64::INFINITY;
-        for level in 0..SPLINE_CHECK_LEVELS {
-            let dev = SPLINE_CHORD_DEVIATION / 8f64.powi(level as i32);
-            let opts = MotionOptions {
-                tolerance: 2.0 * dev,
-                self_collision: problem.self_collision,
-                ..MotionOptions::default()
-            };
-            let m = ((h * (curvature / (8.0 * dev)).sqrt()).ceil() as usize).clamp(1, 1 << 20);
-            spline.position(t0, &mut qa);
-            free = true;
-            seg_min = f64::INFINITY;
-            for k in 1..=m {
-                let t = if k == m {
-                    times[seg + 1]
-                } else {
-                    t0 + h * k as f64 / m as f64
-                };
-                spline.position(t, &mut qb);
-                let c = collision::motion_is_free(
-                    model,
-                    &mut d,
-                    &problem.scene,
-                    bound,
-                    &qa,
-                    &qb,
-                    &opts,
-                )?;
-                out.steps += c.steps;
-                seg_min = seg_min.min(c.min_clearance);
-                if !c.free {
-                    free = false;
-                    break;
-                }
-                std::mem::swap(&mut qa, &mut qb);
-            }
-            // A touching configuration cannot be cured by finer chords.
-            if free || seg_min <= 0.0 {
-                break;
-            }
+    for (seg, &h) in spline.intervals().iter().enumerate() {
+        for (j, r) in rate.iter_mut().enumerate() {
+            *r = h * spline.segment_maxima(seg, j).velocity;
         }
-        out.min_clearance = out.min_clearance.min(seg_min);
+        let prismatic_outside = model.joints.iter().enumerate().any(|(j, joint)| {
+            let (lo, hi) = spline.segment_range(seg, j);
+            joint.kind == JointKind::Prismatic && (lo < joint.limits.min || hi > joint.limits.max)
+        });
+        let (t0, t1) = (times[seg], times[seg + 1]);
+        let free = !prismatic_outside && {
+            let c = collision::curve_is_free(
+                model,
+                &mut d,
+                &problem.scene,
+                bound,
+                &rate,
+                |s, q| spline.position(if s >= 1.0 { t1 } else { t0 + s * h }, q),
+                &opts,
+            )?;
+            out.steps += c.steps;
+            out.min_clearance = out.min_clearance.min(c.min_clearance);
+            c.free
+        };
         if !free {
             out.free = false;
             colliding.push(seg);
