@@ -316,36 +316,13 @@ pub fn motion_is_free(
     for j in 0..n {
         dq[j] = qb[j] - qa[j];
     }
-    // Per segment and pair: its speed bound v and a lower bound b of its clearance, held as
-    // b + v·s (valid at every later s, since the clearance changes by at most v per unit
-    // of s); NaN: not evaluated yet.
-    let ns = model.segments.len();
-    let np = if opts.self_collision {
-        model.self_collision_pairs.len()
-    } else {
-        0
-    };
-    let mut ws = std::mem::take(&mut kdata.motion);
-    if ws.len() < 2 * (ns + np) {
-        ws.resize(2 * (ns + np), 0.0);
-    }
-    let (seg_ws, pair_ws) = ws[..2 * (ns + np)].split_at_mut(2 * ns);
-    for (i, w) in seg_ws.chunks_exact_mut(2).enumerate() {
-        w[0] = bound.segment_speed(i, dq);
-        w[1] = f64::NAN;
-    }
-    for (w, &(i, j)) in pair_ws.chunks_exact_mut(2).zip(&model.self_collision_pairs) {
-        w[0] = bound.pair_speed(i, j, dq);
-        w[1] = f64::NAN;
-    }
+    let dq = &*dq;
     let position = |s: f64, q: &mut [f64]| {
         for j in 0..n {
             q[j] = if s >= 1.0 { qb[j] } else { qa[j] + s * dq[j] };
         }
     };
-    let check = advance(model, kdata, scene, position, q, seg_ws, pair_ws, opts);
-    kdata.motion = ws;
-    Ok(check)
+    Ok(advance(model, kdata, scene, bound, dq, position, q, opts))
 }
 
 /// Conservative check of a curved motion `q(s)`, s ∈ [0, 1], given by `position(s, q)`,
@@ -400,28 +377,7 @@ pub fn curve_is_free(
         heap.resize(n, 0.0);
         &mut heap
     };
-    let ns = model.segments.len();
-    let np = if opts.self_collision {
-        model.self_collision_pairs.len()
-    } else {
-        0
-    };
-    let mut ws = std::mem::take(&mut kdata.motion);
-    if ws.len() < 2 * (ns + np) {
-        ws.resize(2 * (ns + np), 0.0);
-    }
-    let (seg_ws, pair_ws) = ws[..2 * (ns + np)].split_at_mut(2 * ns);
-    for (i, w) in seg_ws.chunks_exact_mut(2).enumerate() {
-        w[0] = bound.segment_speed(i, rate);
-        w[1] = f64::NAN;
-    }
-    for (w, &(i, j)) in pair_ws.chunks_exact_mut(2).zip(&model.self_collision_pairs) {
-        w[0] = bound.pair_speed(i, j, rate);
-        w[1] = f64::NAN;
-    }
-    let check = advance(model, kdata, scene, position, q, seg_ws, pair_ws, opts);
-    kdata.motion = ws;
-    Ok(check)
+    Ok(advance(model, kdata, scene, bound, rate, position, q, opts))
 }
 
 /// Whether a clearance known to be at least `lower` can lower `c_all` or `step` (a clearance
@@ -439,11 +395,50 @@ fn relevant(lower: f64, v: f64, c_all: f64, step: f64) -> Option<f64> {
     (!(lower > r)).then_some(r)
 }
 
-/// The conservative advancement of [`motion_is_free`] from s = 0 along `position(s, q)`, with
-/// the speed bounds and clearance bounds of the segments and pairs in `seg_ws` and `pair_ws`
-/// (pairs of values).
+/// The conservative advancement of [`motion_is_free`] from s = 0 along `position(s, q)`, the
+/// joints moving at most `speeds[j]` per unit of s.
 #[allow(clippy::too_many_arguments)]
 fn advance(
+    model: &Model,
+    kdata: &mut Data,
+    scene: &Scene,
+    bound: &MotionBound,
+    speeds: &[f64],
+    position: impl FnMut(f64, &mut [f64]),
+    q: &mut [f64],
+    opts: &MotionOptions,
+) -> MotionCheck {
+    // Per segment and pair: its speed bound v and a lower bound b of its clearance, held as
+    // b + v·s (valid at every later s, since the clearance changes by at most v per unit
+    // of s); NaN: not evaluated yet.
+    let ns = model.segments.len();
+    let np = if opts.self_collision {
+        model.self_collision_pairs.len()
+    } else {
+        0
+    };
+    let mut ws = std::mem::take(&mut kdata.motion);
+    if ws.len() < 2 * (ns + np) {
+        ws.resize(2 * (ns + np), 0.0);
+    }
+    let (seg_ws, pair_ws) = ws[..2 * (ns + np)].split_at_mut(2 * ns);
+    for (i, w) in seg_ws.chunks_exact_mut(2).enumerate() {
+        w[0] = bound.segment_speed(i, speeds);
+        w[1] = f64::NAN;
+    }
+    for (w, &(i, j)) in pair_ws.chunks_exact_mut(2).zip(&model.self_collision_pairs) {
+        w[0] = bound.pair_speed(i, j, speeds);
+        w[1] = f64::NAN;
+    }
+    let check = advance_from(model, kdata, scene, position, q, seg_ws, pair_ws, opts);
+    kdata.motion = ws;
+    check
+}
+
+/// The advancement of [`advance`] with the speed bounds and clearance bounds of the segments
+/// and pairs in `seg_ws` and `pair_ws` (pairs of values).
+#[allow(clippy::too_many_arguments)]
+fn advance_from(
     model: &Model,
     kdata: &mut Data,
     scene: &Scene,

@@ -86,10 +86,12 @@ pub fn plan(
 /// The direct method of chapter 4 behind the joint-space front end of the path planner
 /// ([`PathParams::front_end`](crate::path::PathParams)): when the front end finds a path,
 /// the trajectory GA gets [`PathParams::grid_creation_steps`](crate::path::PathParams) to
-/// create its population on the grid; the front end's paths are timed as the indirect method
-/// times its paths, and that motion is returned (the result then says `indirect`) when the
-/// direct GA found none or (unless [`PathParams::grid`](crate::path::PathParams), the
-/// thesis' methods) a slower one.
+/// create its population on the grid. The front end's paths are timed as the indirect method
+/// times its paths (first, so that the direct GA gets what is left of the time budget), and
+/// that motion is returned (the result then says `indirect`) when the direct GA found none or
+/// a slower one. With [`PathParams::grid`](crate::path::PathParams) (the thesis' methods) the
+/// direct GA's trajectory is returned whenever it finds one, and the paths are timed only
+/// when it does not.
 fn trajectory_with_front_end(
     problem: &PlanningProblem,
     params: &PlannerParams,
@@ -122,31 +124,41 @@ fn trajectory_with_front_end(
     else {
         return direct(None);
     };
-    let mut direct_result = None;
-    if !control.should_stop() {
-        let steps = crate::path::creation_steps(&params.path, &problem.model, true);
-        let r = direct(Some(steps))?;
-        if r.interrupted || (r.solved && (params.path.grid || control.should_stop())) {
-            return Ok(r);
+    let steps = crate::path::creation_steps(&params.path, &problem.model, true);
+    if params.path.grid {
+        // The thesis' methods: the direct GA's trajectory whenever it finds one.
+        if !control.should_stop() {
+            let r = direct(Some(steps))?;
+            if r.interrupted || r.solved {
+                return Ok(r);
+            }
         }
-        direct_result = Some(r).filter(|r| r.solved);
+        return time_planned_path(problem, front.result, None, &params.timing, control, t0);
     }
+    // The front end's paths are timed first, so that a deadline that cuts the direct GA
+    // short still leaves the faster of the two motions to return.
     let indirect = time_planned_path(
         problem,
         front.result,
-        front.shortest_seed.filter(|_| !params.path.grid),
+        front.shortest_seed,
         &params.timing,
         control,
         t0,
     )?;
-    // The faster of the two motions (the direct GA's, or the front end's paths timed).
-    Ok(match direct_result {
-        Some(mut d) if !(indirect.solved && indirect.metrics.t_e < d.metrics.t_e) => {
-            d.metrics.t_c = t0.elapsed().as_secs_f64();
-            d
+    if control.should_stop() {
+        return Ok(indirect);
+    }
+    let d = direct(Some(steps))?;
+    let mut best = if d.solved && !(indirect.solved && indirect.metrics.t_e < d.metrics.t_e) {
+        d
+    } else {
+        PlanResult {
+            interrupted: indirect.interrupted || d.interrupted,
+            ..indirect
         }
-        _ => indirect,
-    })
+    };
+    best.metrics.t_c = t0.elapsed().as_secs_f64();
+    Ok(best)
 }
 
 /// Samples a timed result at `n ≥ 2` equally spaced times (t, q, q̇, q̈, τ, power); `None`

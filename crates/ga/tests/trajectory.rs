@@ -8,6 +8,7 @@ use pumaga_core::kinematics::{self, Data};
 use pumaga_core::nalgebra::Point3;
 use pumaga_core::robots::puma560;
 use pumaga_core::Model;
+use pumaga_ga::control::Progress;
 use pumaga_ga::engine::{GaParams, GaProblem, GaRng};
 use pumaga_ga::grid::{increment_for, Grid, WorkspaceParams};
 use pumaga_ga::path::PathParams;
@@ -21,6 +22,8 @@ use pumaga_ga::trajectory::{
 use pumaga_ga::RunControl;
 use pumaga_ga::{Limits, PlanningProblem};
 use rand::SeedableRng;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 mod common;
 use common::{ex1_goal, ex1_start, peak_torque_ratio};
@@ -396,6 +399,23 @@ fn planner_dispatch_knows_trajectory() {
     let ind = plan(&p, Method::Indirect, &params, None, &RunControl::seed(1)).unwrap();
     assert!(r.solved && ind.solved, "{:?} {:?}", r.reason, ind.reason);
     assert!(r.metrics.t_e.unwrap() <= ind.metrics.t_e.unwrap());
+    // Also when the direct GA is stopped at its first report (as by a deadline or a signal):
+    // the front end's paths are timed before it runs.
+    let flag = Arc::new(AtomicBool::new(false));
+    let (f, phases) = (flag.clone(), Arc::new(Mutex::new(Vec::new())));
+    let seen = phases.clone();
+    let control = RunControl::seed(1)
+        .with_cancel(flag)
+        .with_progress(Arc::new(move |pr: &Progress| {
+            seen.lock().unwrap().push(pr.phase);
+            if pr.phase == "trajectory" {
+                f.store(true, Ordering::Relaxed);
+            }
+        }));
+    let cut = plan(&p, Method::Trajectory, &params, None, &control).unwrap();
+    assert!(phases.lock().unwrap().contains(&"trajectory"));
+    assert!(cut.solved && cut.interrupted, "{:?}", cut.reason);
+    assert!(cut.metrics.t_e.unwrap() <= ind.metrics.t_e.unwrap());
     // Without it, the direct GA alone.
     params.path.front_end = false;
     let r = plan(&p, Method::Trajectory, &params, None, &RunControl::seed(1)).unwrap();
