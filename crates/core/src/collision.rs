@@ -274,24 +274,7 @@ pub fn motion_is_free(
     let n = model.dof();
     check_vector("qa", qa, n)?;
     check_vector("qb", qb, n)?;
-    if bound.dof != n || bound.rates.len() != n * model.segments.len() {
-        return Err(Error::invalid(
-            "bound",
-            format!("{} joints, {} rates", bound.dof, bound.rates.len()),
-            format!(
-                "built for another model ({} joints, {} segments)",
-                n,
-                model.segments.len()
-            ),
-        ));
-    }
-    if !(opts.tolerance.is_finite() && opts.tolerance >= 0.0) {
-        return Err(Error::invalid(
-            "opts.tolerance",
-            opts.tolerance,
-            "must be a finite number ≥ 0",
-        ));
-    }
+    check_bound_and_options(model, bound, opts)?;
     for (j, joint) in model.joints.iter().enumerate() {
         if joint.kind == JointKind::Prismatic {
             for (name, q) in [("qa", qa), ("qb", qb)] {
@@ -351,6 +334,22 @@ pub fn curve_is_free(
             "joint rates must be ≥ 0",
         ));
     }
+    check_bound_and_options(model, bound, opts)?;
+    let mut stack = [0.0f64; STACK_DOF];
+    let mut heap = Vec::new();
+    let q: &mut [f64] = if n <= STACK_DOF {
+        &mut stack[..n]
+    } else {
+        heap.resize(n, 0.0);
+        &mut heap
+    };
+    Ok(advance(model, kdata, scene, bound, rate, position, q, opts))
+}
+
+/// The checks of [`motion_is_free`] and [`curve_is_free`] on `bound` (built for `model`) and
+/// `opts.tolerance` (finite, ≥ 0).
+fn check_bound_and_options(model: &Model, bound: &MotionBound, opts: &MotionOptions) -> Result<()> {
+    let n = model.dof();
     if bound.dof != n || bound.rates.len() != n * model.segments.len() {
         return Err(Error::invalid(
             "bound",
@@ -369,15 +368,7 @@ pub fn curve_is_free(
             "must be a finite number ≥ 0",
         ));
     }
-    let mut stack = [0.0f64; STACK_DOF];
-    let mut heap = Vec::new();
-    let q: &mut [f64] = if n <= STACK_DOF {
-        &mut stack[..n]
-    } else {
-        heap.resize(n, 0.0);
-        &mut heap
-    };
-    Ok(advance(model, kdata, scene, bound, rate, position, q, opts))
+    Ok(())
 }
 
 /// Whether a clearance known to be at least `lower` can lower `c_all` or `step` (a clearance

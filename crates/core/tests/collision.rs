@@ -267,17 +267,7 @@ proptest! {
         let scene = Scene::new(obs).unwrap();
         let opts = MotionOptions::default();
         let r = motion_is_free(&m, &mut d, &scene, &bound, &qa, &qb, &opts).unwrap();
-        let mut q = [0.0; 6];
-        let mut min_sampled = f64::INFINITY;
-        for k in 0..=1000 {
-            let s = k as f64 / 1000.0;
-            for j in 0..6 {
-                q[j] = qa[j] + s * (qb[j] - qa[j]);
-            }
-            kinematics::forward(&m, &mut d, &q).unwrap();
-            let c = clearance(&m, &d, &scene).distance.min(self_clearance(&m, &d).distance);
-            min_sampled = min_sampled.min(c);
-        }
+        let min_sampled = min_sampled_clearance(&m, &mut d, &scene, arc(&qa, &qb, &[0.0; 6]).0);
         if r.free {
             prop_assert!(min_sampled >= 0.0, "free but sampled clearance {min_sampled}");
             prop_assert!(r.min_clearance >= min_sampled - 1e-12 || r.min_clearance > 0.0);
@@ -529,6 +519,27 @@ fn motion_check_is_the_plain_advancement_on_mbm_robots() {
     }
 }
 
+/// The least clearance (obstacles and self-collision pairs) of 1001 configurations equally
+/// spaced in s along `position(s, q)`, s ∈ [0, 1].
+fn min_sampled_clearance(
+    m: &Model,
+    d: &mut Data,
+    scene: &Scene,
+    position: impl Fn(f64, &mut [f64]),
+) -> f64 {
+    let mut q = [0.0; 6];
+    let mut min_sampled = f64::INFINITY;
+    for k in 0..=1000 {
+        position(k as f64 / 1000.0, &mut q);
+        kinematics::forward(m, d, &q).unwrap();
+        let c = clearance(m, d, scene)
+            .distance
+            .min(self_clearance(m, d).distance);
+        min_sampled = min_sampled.min(c);
+    }
+    min_sampled
+}
+
 /// A joint-space arc: the chord from `qa` to `qb` bent by `w` (`sin(π s) · w` at s), and
 /// a bound on its joint rates `|dq_j/ds| ≤ |qb_j − qa_j| + π |w_j|`.
 fn arc(qa: &[f64; 6], qb: &[f64; 6], w: &[f64; 6]) -> (impl Fn(f64, &mut [f64]) + Copy, [f64; 6]) {
@@ -575,14 +586,7 @@ proptest! {
         let opts = MotionOptions::default();
         let (position, rate) = arc(&qa, &qb, &w);
         let r = curve_is_free(&m, &mut d, &scene, &bound, &rate, position, &opts).unwrap();
-        let mut q = [0.0; 6];
-        let mut min_sampled = f64::INFINITY;
-        for k in 0..=1000 {
-            position(k as f64 / 1000.0, &mut q);
-            kinematics::forward(&m, &mut d, &q).unwrap();
-            let c = clearance(&m, &d, &scene).distance.min(self_clearance(&m, &d).distance);
-            min_sampled = min_sampled.min(c);
-        }
+        let min_sampled = min_sampled_clearance(&m, &mut d, &scene, position);
         if r.free {
             prop_assert!(min_sampled >= 0.0, "free but sampled clearance {min_sampled}");
         }
