@@ -300,10 +300,12 @@ pub fn motion_is_free(
         dq[j] = qb[j] - qa[j];
     }
     let dq = &*dq;
+    // Finite by the checks above.
     let position = |s: f64, q: &mut [f64]| {
         for j in 0..n {
             q[j] = if s >= 1.0 { qb[j] } else { qa[j] + s * dq[j] };
         }
+        true
     };
     Ok(advance(model, kdata, scene, bound, dq, position, q, opts))
 }
@@ -322,7 +324,7 @@ pub fn curve_is_free(
     scene: &Scene,
     bound: &MotionBound,
     rate: &[f64],
-    position: impl FnMut(f64, &mut [f64]),
+    mut position: impl FnMut(f64, &mut [f64]),
     opts: &MotionOptions,
 ) -> Result<MotionCheck> {
     let n = model.dof();
@@ -343,7 +345,20 @@ pub fn curve_is_free(
         heap.resize(n, 0.0);
         &mut heap
     };
-    Ok(advance(model, kdata, scene, bound, rate, position, q, opts))
+    let finite_position = |s: f64, q: &mut [f64]| {
+        position(s, q);
+        q.iter().all(|v| v.is_finite())
+    };
+    Ok(advance(
+        model,
+        kdata,
+        scene,
+        bound,
+        rate,
+        finite_position,
+        q,
+        opts,
+    ))
 }
 
 /// The checks of [`motion_is_free`] and [`curve_is_free`] on `bound` (built for `model`) and
@@ -386,8 +401,9 @@ fn relevant(lower: f64, v: f64, c_all: f64, step: f64) -> Option<f64> {
     (!(lower > r)).then_some(r)
 }
 
-/// The conservative advancement of [`motion_is_free`] from s = 0 along `position(s, q)`, the
-/// joints moving at most `speeds[j]` per unit of s.
+/// The conservative advancement of [`motion_is_free`] from s = 0 along `position(s, q)` (which
+/// returns whether q is finite; blocked where it is not), the joints moving at most
+/// `speeds[j]` per unit of s.
 #[allow(clippy::too_many_arguments)]
 fn advance(
     model: &Model,
@@ -395,7 +411,7 @@ fn advance(
     scene: &Scene,
     bound: &MotionBound,
     speeds: &[f64],
-    position: impl FnMut(f64, &mut [f64]),
+    position: impl FnMut(f64, &mut [f64]) -> bool,
     q: &mut [f64],
     opts: &MotionOptions,
 ) -> MotionCheck {
@@ -433,7 +449,7 @@ fn advance_from(
     model: &Model,
     kdata: &mut Data,
     scene: &Scene,
-    mut position: impl FnMut(f64, &mut [f64]),
+    mut position: impl FnMut(f64, &mut [f64]) -> bool,
     q: &mut [f64],
     seg_ws: &mut [f64],
     pair_ws: &mut [f64],
@@ -445,8 +461,7 @@ fn advance_from(
     let mut min_c = f64::INFINITY;
     let mut hint = (usize::MAX, usize::MAX);
     loop {
-        position(s, q);
-        if q.iter().any(|v| !v.is_finite()) {
+        if !position(s, q) {
             return MotionCheck {
                 free: false,
                 steps,

@@ -257,7 +257,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(60))]
 
     /// If the conservative check says free, 1000 samples along the motion find no contact
-    /// (obstacles and self-collision pairs).
+    /// (obstacles and self-collision pairs). The curve check of the same line, with the
+    /// rates of the line, is the motion check, to the step.
     #[test]
     fn free_motion_has_no_sampled_contact(qa in q_strategy(), qb in q_strategy(),
                                           obs in proptest::collection::vec(primitive(), 1..6)) {
@@ -267,7 +268,10 @@ proptest! {
         let scene = Scene::new(obs).unwrap();
         let opts = MotionOptions::default();
         let r = motion_is_free(&m, &mut d, &scene, &bound, &qa, &qb, &opts).unwrap();
-        let min_sampled = min_sampled_clearance(&m, &mut d, &scene, arc(&qa, &qb, &[0.0; 6]).0);
+        let (line, rate) = arc(&qa, &qb, &[0.0; 6]);
+        let curve = curve_is_free(&m, &mut d, &scene, &bound, &rate, line, &opts).unwrap();
+        prop_assert_eq!(r, curve);
+        let min_sampled = min_sampled_clearance(&m, &mut d, &scene, line);
         if r.free {
             prop_assert!(min_sampled >= 0.0, "free but sampled clearance {min_sampled}");
             prop_assert!(r.min_clearance >= min_sampled - 1e-12 || r.min_clearance > 0.0);
@@ -556,22 +560,6 @@ fn arc(qa: &[f64; 6], qb: &[f64; 6], w: &[f64; 6]) -> (impl Fn(f64, &mut [f64]) 
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(60))]
-
-    /// Along a straight line, with the rates of the line, the curve check is the motion
-    /// check, to the step.
-    #[test]
-    fn curve_check_of_a_line_is_the_motion_check(qa in q_strategy(), qb in q_strategy(),
-                                                  obs in proptest::collection::vec(primitive(), 1..6)) {
-        let m = puma560();
-        let bound = MotionBound::new(&m).unwrap();
-        let mut d = Data::new(&m);
-        let scene = Scene::new(obs).unwrap();
-        let opts = MotionOptions::default();
-        let line = motion_is_free(&m, &mut d, &scene, &bound, &qa, &qb, &opts).unwrap();
-        let (position, rate) = arc(&qa, &qb, &[0.0; 6]);
-        let curve = curve_is_free(&m, &mut d, &scene, &bound, &rate, position, &opts).unwrap();
-        prop_assert_eq!(line, curve);
-    }
 
     /// If the curve check says free, 1000 samples along a bent motion find no contact; if
     /// the samples find one, it does not say free.

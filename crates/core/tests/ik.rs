@@ -483,7 +483,7 @@ proptest! {
     }
 }
 
-/// Draws of [`local_pose_ik_failures`]: `dof` unit values, perturbations in ±`du`.
+/// Fixed draws: `dof` unit values and perturbations in ±`du` per case.
 fn draws(seed: u64, n: usize, dof: usize, du: f64) -> Vec<(Vec<f64>, Vec<f64>)> {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -512,6 +512,30 @@ fn local_pose_ik_failure(
     }
 }
 
+/// Runs the pose IK on every (configuration, start) case; asserts that every failure is
+/// reported as stuck, and at most `allowed` of them.
+fn assert_rare_stuck_failures(
+    m: &Model,
+    cases: impl IntoIterator<Item = (Vec<f64>, Vec<f64>)>,
+    allowed: usize,
+) -> usize {
+    let mut ws = IkScratch::new(m);
+    let (mut tried, mut failed) = (0, Vec::new());
+    for (q, start) in cases {
+        tried += 1;
+        if let Some(why) = local_pose_ik_failure(m, &mut ws, &q, &start) {
+            assert!(why.contains("stuck"), "{why}");
+            failed.push((q, start));
+        }
+    }
+    assert!(
+        failed.len() <= allowed,
+        "{} of {tried} failed: {failed:?}",
+        failed.len()
+    );
+    tried
+}
+
 /// A local solver converges within the basin of its start. From starts up to 0.2 rad per
 /// joint away from a solution and in its closed-form branch (shoulder, elbow, wrist sign:
 /// only a proxy of the basin), the Puma's pose IK converges in all but about 2 in 10⁴ cases
@@ -520,26 +544,13 @@ fn local_pose_ik_failure(
 #[test]
 fn numerical_pose_ik_converges_from_perturbed_starts() {
     let m = puma560();
-    let mut ws = IkScratch::new(&m);
-    let (mut tried, mut failed) = (0, Vec::new());
-    for (u, du) in draws(1, 10_000, 6, 0.2) {
+    let cases = draws(1, 10_000, 6, 0.2).into_iter().filter_map(|(u, du)| {
         let q = in_limits(&m, std::array::from_fn(|i| 0.05 + 0.9 * u[i]));
         let start: Vec<f64> = q.iter().zip(&du).map(|(a, d)| a + d).collect();
-        if branch_of(&m, &q) != branch_of(&m, &start) {
-            continue;
-        }
-        tried += 1;
-        if let Some(why) = local_pose_ik_failure(&m, &mut ws, &q, &start) {
-            assert!(why.contains("stuck"), "{why}");
-            failed.push((q, start));
-        }
-    }
+        (branch_of(&m, &q) == branch_of(&m, &start)).then(|| (q.to_vec(), start))
+    });
+    let tried = assert_rare_stuck_failures(&m, cases, 5);
     assert!(tried > 8_000, "{tried}");
-    assert!(
-        failed.len() <= 5,
-        "{} of {tried} failed: {failed:?}",
-        failed.len()
-    );
 }
 
 /// The same for a 7-joint arm (no closed form: starts 0.2 rad per joint away, the seventh
@@ -547,30 +558,21 @@ fn numerical_pose_ik_converges_from_perturbed_starts() {
 #[test]
 fn numerical_ik_works_for_seven_joints() {
     let m = seven_dof();
-    let mut ws = IkScratch::new(&m);
-    let mut failed = Vec::new();
-    for (u, du) in draws(2, 10_000, 7, 0.2) {
+    let cases = draws(2, 10_000, 7, 0.2).into_iter().map(|(u, du)| {
         let q6 = in_limits(&m, std::array::from_fn(|i| 0.05 + 0.9 * u[i]));
         let q: Vec<f64> = q6
             .iter()
             .copied()
             .chain([-3.0 + 6.0 * (0.1 + 0.8 * u[6])])
             .collect();
-        let start: Vec<f64> = q
+        let start = q
             .iter()
             .zip(du[..6].iter().chain(&[0.1]))
             .map(|(a, d)| a + d)
             .collect();
-        if let Some(why) = local_pose_ik_failure(&m, &mut ws, &q, &start) {
-            assert!(why.contains("stuck"), "{why}");
-            failed.push((q, start));
-        }
-    }
-    assert!(
-        failed.len() <= 5,
-        "{} of 10⁴ failed: {failed:?}",
-        failed.len()
-    );
+        (q, start)
+    });
+    assert_eq!(assert_rare_stuck_failures(&m, cases, 5), 10_000);
 }
 
 #[test]
