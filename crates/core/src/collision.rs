@@ -10,7 +10,7 @@ use crate::error::{check_vector, Error, Result};
 use crate::geometry::{closest_segment_segment, Scene};
 use crate::kinematics::{forward_unchecked, Data};
 use crate::model::{JointKind, Model};
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 
 /// The smallest clearance found, and where.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -200,6 +200,52 @@ impl MotionBound {
     }
 }
 
+/// A safe advance from a configuration where a segment (or a pair, through the segment of
+/// the higher frame) is clear by `gap`: joint j moves the points of the segment at
+/// `speeds[j]`·d_j, d_j their distance from the joint's axis — at most the larger of the
+/// two `ends`' now (the distance to a line is convex) plus `reach` (points within `reach` of
+/// the ends: a bounding sphere), and `rates[j]` always; d_j grows by at most
+/// W_j = Σ_{k>j} `rates[k]`·`speeds[k]` per unit of path parameter (the joints beyond j move
+/// the points relative to the axis, joint j turns them about it). Over an advance δ the
+/// segment moves at most A δ + B δ² / 2 with A = Σ_j `speeds[j]`·min(d_j, `rates[j]`) and
+/// B = Σ_j `speeds[j]`·W_j over the revolute joints in `joints` (a prismatic one adds
+/// `rates[j]`·`speeds[j]` to A); the returned δ solves A δ + B δ² / 2 = `gap`. `axis(j)` is a
+/// revolute joint's axis (a point of it and its unit direction), `None` for a prismatic one.
+#[inline]
+pub fn local_advance(
+    gap: f64,
+    ends: [&Vector3<f64>; 2],
+    reach: f64,
+    joints: std::ops::Range<usize>,
+    rates: &[f64],
+    speeds: &[f64],
+    axis: impl Fn(usize) -> Option<(Vector3<f64>, Vector3<f64>)>,
+) -> f64 {
+    let (mut a, mut b, mut tail) = (0.0, 0.0, 0.0);
+    for j in joints.rev() {
+        let (r, v) = (rates[j], speeds[j].abs());
+        match axis(j) {
+            Some((o, z)) => {
+                let perp = |p: &Vector3<f64>| {
+                    let w = p - o;
+                    let t = w.dot(&z);
+                    (w.norm_squared() - t * t).max(0.0).sqrt()
+                };
+                a += v * (perp(ends[0]).max(perp(ends[1])) + reach).min(r);
+                b += v * tail;
+            }
+            None => a += v * r,
+        }
+        tail += r * v;
+    }
+    let root = (a * a + 2.0 * b * gap).sqrt();
+    if a + root > 0.0 {
+        2.0 * gap / (a + root) * (1.0 - 1e-12)
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Options of [`motion_is_free`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotionOptions {
@@ -254,7 +300,9 @@ const CUTOFF_RELATIVE_SLACK: f64 = 1e-9;
 /// v_i = Σ_j r_ij |Δq_j| ([`MotionBound`]), and the clearance is 1-Lipschitz in the axis
 /// displacement, so s can advance by Δs = min_i c_i / v_i (pairs: c_ij over
 /// [`MotionBound::pair_speed`], the summed bounds of the joints that move them apart) without
-/// contact. The check fails at the first configuration with clearance ≤ `opts.tolerance`.
+/// contact; a segment fixed in one frame may advance farther, by [`local_advance`] (its
+/// speed bound from its distances to the joint axes now). The check fails at the first
+/// configuration with clearance ≤ `opts.tolerance`.
 ///
 /// Only the two minima matter at each step (the least clearance, reported, and the least
 /// c / v), so a segment or pair whose clearance cannot be below both is not evaluated: its
@@ -437,7 +485,9 @@ fn advance(
         w[0] = bound.pair_speed(i, j, speeds);
         w[1] = f64::NAN;
     }
-    let check = advance_from(model, kdata, scene, position, q, seg_ws, pair_ws, opts);
+    let check = advance_from(
+        model, kdata, scene, bound, speeds, position, q, seg_ws, pair_ws, opts,
+    );
     kdata.motion = ws;
     check
 }
@@ -449,6 +499,8 @@ fn advance_from(
     model: &Model,
     kdata: &mut Data,
     scene: &Scene,
+    bound: &MotionBound,
+    speeds: &[f64],
     mut position: impl FnMut(f64, &mut [f64]) -> bool,
     q: &mut [f64],
     seg_ws: &mut [f64],
@@ -456,6 +508,7 @@ fn advance_from(
     opts: &MotionOptions,
 ) -> MotionCheck {
     let ns = model.segments.len();
+    let n = model.dof();
     let mut s = 0.0f64;
     let mut steps = 0usize;
     let mut min_c = f64::INFINITY;
@@ -471,6 +524,8 @@ fn advance_from(
             };
         }
         forward_unchecked(model, kdata, q);
+        let kdata = &*kdata;
+        let axis = |j: usize| frame_axis(model, kdata, j);
         steps += 1;
         let mut c_all = f64::INFINITY;
         let mut step = f64::INFINITY;
@@ -501,8 +556,20 @@ fn advance_from(
                 hint.0 = i;
             }
             if v > 0.0 && c / v < step {
-                step = c / v;
-                hint.1 = i;
+                let (pa, pb) = (&model.points[seg.a], &model.points[seg.b]);
+                let t = if pa.frame == pb.frame {
+                    let rates = &bound.rates[i * n..(i + 1) * n];
+                    let ends = [&kdata.points[seg.a].coords, &kdata.points[seg.b].coords];
+                    let local =
+                        local_advance(c, ends, 0.0, 0..pa.frame.min(n), rates, speeds, axis);
+                    local.max(c / v)
+                } else {
+                    c / v
+                };
+                if t < step {
+                    step = t;
+                    hint.1 = i;
+                }
             }
         }
         for (w, &(i, j)) in pair_ws.chunks_exact_mut(2).zip(&model.self_collision_pairs) {
@@ -513,8 +580,8 @@ fn advance_from(
             let (c, _, _) = pair_distance(model, kdata, i, j);
             w[1] = c + v * s;
             c_all = c_all.min(c);
-            if v > 0.0 {
-                step = step.min(c / v);
+            if v > 0.0 && c / v < step {
+                step = step.min(pair_advance(model, kdata, bound, speeds, i, j, c).max(c / v));
             }
         }
         min_c = min_c.min(c_all);
@@ -536,5 +603,121 @@ fn advance_from(
             return check(false, Some(s), true);
         }
         s = (s + step).min(1.0);
+    }
+}
+
+/// Axis of joint `j` after [`forward_unchecked`] (a point of it and its direction), `None`
+/// for a prismatic joint.
+#[inline]
+fn frame_axis(model: &Model, kdata: &Data, j: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let f = &kdata.frames[j + 1];
+    (model.joints[j].kind == JointKind::Revolute).then(|| {
+        (
+            f.translation.vector,
+            f.rotation.matrix().column(2).into_owned(),
+        )
+    })
+}
+
+/// [`local_advance`] of self-collision pair (`i`, `j`) at clearance `c`: the segment of the
+/// higher frame moves relative to the other one's frame by the joints between the two; 0
+/// when a segment spans frames.
+fn pair_advance(
+    model: &Model,
+    kdata: &Data,
+    bound: &MotionBound,
+    speeds: &[f64],
+    i: usize,
+    j: usize,
+    c: f64,
+) -> f64 {
+    let frames = |k: usize| {
+        let s = &model.segments[k];
+        let (fa, fb) = (model.points[s.a].frame, model.points[s.b].frame);
+        (fa == fb).then_some(fa)
+    };
+    let (Some(fi), Some(fj)) = (frames(i), frames(j)) else {
+        return 0.0;
+    };
+    let (k, lo, hi) = if fi <= fj { (j, fi, fj) } else { (i, fj, fi) };
+    let n = model.dof();
+    let seg = &model.segments[k];
+    let ends = [&kdata.points[seg.a].coords, &kdata.points[seg.b].coords];
+    local_advance(
+        c,
+        ends,
+        0.0,
+        lo.min(n)..hi.min(n),
+        &bound.rates[k * n..(k + 1) * n],
+        speeds,
+        |a| frame_axis(model, kdata, a),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robots::puma560;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Along the joint-linear motion, no end of a segment moves farther than `gap` within the
+    /// advance `local_advance` returns, sampled densely; and the bound is not vacuous.
+    #[test]
+    fn local_advance_bounds_the_motion() {
+        let m = puma560();
+        let bound = MotionBound::new(&m).unwrap();
+        let n = m.dof();
+        let (mut d0, mut d) = (Data::new(&m), Data::new(&m));
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut longer = 0;
+        let mut checked = 0;
+        for _ in 0..300 {
+            let qa: Vec<f64> = m
+                .joints
+                .iter()
+                .map(|j| rng.random_range(j.limits.min..=j.limits.max))
+                .collect();
+            let dq: Vec<f64> = (0..n).map(|_| rng.random_range(-3.0..3.0)).collect();
+            forward_unchecked(&m, &mut d0, &qa);
+            for (i, seg) in m.segments.iter().enumerate() {
+                let (fa, fb) = (m.points[seg.a].frame, m.points[seg.b].frame);
+                if fa != fb || fa == 0 {
+                    continue;
+                }
+                let gap = rng.random_range(0.001..1.5);
+                let ends = [&d0.points[seg.a].coords, &d0.points[seg.b].coords];
+                let rates = &bound.rates[i * n..(i + 1) * n];
+                let delta = local_advance(gap, ends, 0.0, 0..fa.min(n), rates, &dq, |j| {
+                    frame_axis(&m, &d0, j)
+                });
+                assert!(delta > 0.0);
+                if delta > gap / bound.segment_speed(i, &dq) {
+                    longer += 1;
+                }
+                let end = delta.min(4.0);
+                let mut q = vec![0.0; n];
+                for k in 1..=200 {
+                    let s = end * k as f64 / 200.0;
+                    for j in 0..n {
+                        q[j] = qa[j] + s * dq[j];
+                    }
+                    forward_unchecked(&m, &mut d, &q);
+                    for p in [seg.a, seg.b] {
+                        let moved = (d.points[p] - d0.points[p]).norm();
+                        assert!(
+                            moved <= gap * (1.0 + 1e-9),
+                            "{moved} > {gap} at {s}/{delta}"
+                        );
+                    }
+                }
+                checked += 1;
+            }
+        }
+        // The local bound beats the global one on most segments.
+        assert!(
+            checked > 300 && longer * 2 > checked,
+            "{longer} of {checked}"
+        );
     }
 }

@@ -7,6 +7,7 @@ use proptest::prelude::*;
 use pumaga_core::collision::*;
 use pumaga_core::geometry::*;
 use pumaga_core::kinematics::{self, Data};
+use pumaga_core::model::JointKind;
 use pumaga_core::nalgebra::{Point3, Rotation3, Translation3, Vector3};
 use pumaga_core::robots::puma560;
 use pumaga_core::{Model, Pose};
@@ -405,6 +406,28 @@ fn plain_motion_check(
             .collect();
         kinematics::forward(m, &mut d, &q).unwrap();
         steps += 1;
+        let n = m.dof();
+        let axis = |j: usize| {
+            (m.joints[j].kind == JointKind::Revolute).then(|| {
+                let f = &d.frames[j + 1];
+                (
+                    f.translation.vector,
+                    f.rotation.matrix().column(2).into_owned(),
+                )
+            })
+        };
+        let rates = |k: usize| (0..n).map(|j| bound.rate(k, j)).collect::<Vec<f64>>();
+        // The local advance of segment k at clearance c, moved by the joints from j0 up to
+        // its frame (0 when it spans frames).
+        let local = |k: usize, j0: usize, c: f64| {
+            let sg = &m.segments[k];
+            let f = m.points[sg.a].frame;
+            if f != m.points[sg.b].frame {
+                return 0.0;
+            }
+            let ends = [&d.points[sg.a].coords, &d.points[sg.b].coords];
+            local_advance(c, ends, 0.0, j0.min(n)..f.min(n), &rates(k), &dq, axis)
+        };
         let (mut c_all, mut step) = (f64::INFINITY, f64::INFINITY);
         for (i, seg) in m.segments.iter().enumerate() {
             let c = scene
@@ -413,7 +436,7 @@ fn plain_motion_check(
             c_all = c_all.min(c);
             let v = bound.segment_speed(i, &dq);
             if v > 0.0 {
-                step = step.min(c / v);
+                step = step.min((c / v).max(local(i, 0, c)));
             }
         }
         if opts.self_collision {
@@ -429,7 +452,16 @@ fn plain_motion_check(
                 c_all = c_all.min(c);
                 let v = bound.pair_speed(i, j, &dq);
                 if v > 0.0 {
-                    step = step.min(c / v);
+                    let (fi, fj) = (m.points[s1.a].frame, m.points[s2.a].frame);
+                    let spans = fi != m.points[s1.b].frame || fj != m.points[s2.b].frame;
+                    let l = if spans {
+                        0.0
+                    } else if fi <= fj {
+                        local(j, fi, c)
+                    } else {
+                        local(i, fj, c)
+                    };
+                    step = step.min((c / v).max(l));
                 }
             }
         }

@@ -26,8 +26,10 @@
 //! [`ValidityChecker::motion_valid`] certifies the joint-linear motion by conservative
 //! advancement as [`crate::collision::motion_is_free`] does, with the same speed bounds
 //! ([`MotionBound`]) but per group: each link group, and each pair of link groups, advances
-//! on its own from its lower bound on the clearance, recomputed only when the motion reaches
-//! it, so far links are looked at once or twice per motion; the kinematics computed for one
+//! on its own, recomputed only when the motion reaches it, so far links are looked at once
+//! or twice per motion. A unit's advance is the least of its members' (segments, segment
+//! pairs), each clearance over that member's own speed bound, or the group's
+//! [`crate::collision::local_advance`] through its bounding sphere when longer; the kinematics computed for one
 //! unit serve every other unit due before that unit's new frontier. Before advancing, a few
 //! configurations along a long motion are checked in bisection order, which rejects most
 //! colliding motions at once. Conservative advancement slows down geometrically as a link
@@ -39,9 +41,11 @@
 //! motion `motion_valid` accepts, `motion_is_free` with default options (self-collision on)
 //! accepts too. (i) The clearances along the whole motion exceed the margin, so every
 //! configuration `motion_is_free` evaluates passes its tolerance. (ii) Its steps are no
-//! longer than ours: each of our step functions `s ↦ s + (b(s) − margin) / v` lies below
-//! `s ↦ s + c(s) / v_i` of each of its segments and pairs (b ≤ c, v ≥ v_i), and those are
-//! non-decreasing in s (c is v_i-Lipschitz), so its advancement, driven by their minimum,
+//! longer than ours: each of our step functions lies below its step function of each of
+//! the unit's segments and pairs, `s ↦ s + max(c(s) / v_i, local_i(s))` (our clearances
+//! are lower, our speed bounds and the group's local bound higher), and those are
+//! non-decreasing in s (c is v_i-Lipschitz; the local bound's speed grows by at most its
+//! B per unit of s), so its advancement, driven by their minimum,
 //! passes one of our evaluation points with each step (a unit evaluated before its frontier
 //! keeps the farther of the two frontiers, which only adds points): it needs at most as many
 //! steps as we made evaluations. `motion_valid` gives up (rejects) after
@@ -110,6 +114,8 @@ struct Group {
     min_frame: usize,
     /// Whether any of its segments is a sphere.
     spheres: bool,
+    /// Largest distance from `center` to a point of its segments' axes (rigid groups).
+    axis_radius: f64,
 }
 
 impl Group {
@@ -180,6 +186,8 @@ pub struct ValidityChecker {
     frames: Vec<FrameGroup>,
     /// Per group, the largest speed bound of its segments per joint: `rates[g * dof + j]`.
     rates: Vec<f64>,
+    /// Per segment (checker order), its speed bound per joint: `seg_rates[k * dof + j]`.
+    seg_rates: Vec<f64>,
     units: Vec<PairUnit>,
     /// Pairs of checker segment indices, grouped by unit.
     pairs: Vec<(usize, usize)>,
@@ -218,6 +226,9 @@ pub struct ValidityData {
     /// minus margin at the last probe.
     frontier: Vec<f64>,
     speed: Vec<f64>,
+    /// Per segment, its speed bound along the motion from each joint on:
+    /// `seg_tail[k * (dof + 1) + j]` (joints j.. only).
+    seg_tail: Vec<f64>,
     last: Vec<(f64, f64)>,
     probed: Vec<f64>,
     /// Per motion unit of a moving group: the obstacle nearest at its last evaluation.
@@ -248,6 +259,7 @@ impl ValidityData {
             dq: vec![0.0; n],
             frontier: vec![0.0; nu],
             speed: vec![0.0; nu],
+            seg_tail: vec![0.0; checker.segs.len() * (n + 1)],
             last: vec![(f64::NAN, f64::NAN); nu],
             probed: vec![f64::INFINITY; nu],
             nearest: vec![0; nu],
@@ -358,6 +370,12 @@ impl ValidityChecker {
                 }
                 let (center, radius) =
                     bounding_sphere(segs[first..].iter().map(|s| (s.a, s.b, s.radius)));
+                let axis_radius = segs[first..]
+                    .iter()
+                    .map(|s| (s.a - center).norm().max((s.b - center).norm()))
+                    .fold(0.0, f64::max)
+                    * (1.0 + 1e-12)
+                    + 1e-12;
                 groups.push(Group {
                     frame: Some(f),
                     center,
@@ -366,6 +384,7 @@ impl ValidityChecker {
                     end: segs.len(),
                     min_frame: f,
                     spheres: segs[first..].iter().any(|s| s.sphere),
+                    axis_radius,
                 });
             }
             let (center, radius) =
@@ -400,6 +419,7 @@ impl ValidityChecker {
                 end: segs.len() + 1,
                 min_frame: s.fa.min(s.fb),
                 spheres: false,
+                axis_radius: 0.0,
             });
             segs.push(s);
             seg_index.push(i);
@@ -415,6 +435,11 @@ impl ValidityChecker {
                 }
             }
         }
+        let seg_rates = seg_index
+            .iter()
+            .flat_map(|&i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| bound.rate(i, j))
+            .collect();
         // Pair units, keyed by (group, group); pairs fixed to one frame are constant.
         let mut keyed: Vec<((usize, usize), (usize, usize))> = model
             .self_collision_pairs
@@ -472,6 +497,7 @@ impl ValidityChecker {
             groups,
             frames,
             rates,
+            seg_rates,
             units: Vec::new(),
             pairs: Vec::new(),
             scene: scene.clone(),
