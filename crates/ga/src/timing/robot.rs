@@ -75,8 +75,6 @@ pub struct SplinePath {
     ll: Vec<f64>,
     /// Speed `|q̇|` at the table times (the slopes `dt/ds = 1/|q̇|` of the cubic Hermite guess).
     vv: Vec<f64>,
-    qd: Vec<f64>,
-    qdd: Vec<f64>,
 }
 
 /// Arc-length table entries per spline segment (knot `j` is entry `j · ARC_PER_SEGMENT`).
@@ -101,8 +99,6 @@ impl SplinePath {
             tt: Vec::new(),
             ll: Vec::new(),
             vv: Vec::new(),
-            qd: vec![0.0; dof],
-            qdd: vec![0.0; dof],
         };
         if parameter == PathParameter::ArcLength {
             let per = ARC_PER_SEGMENT;
@@ -125,16 +121,12 @@ impl SplinePath {
         Ok(p)
     }
 
-    fn speed(&mut self, t: f64) -> f64 {
-        let dof = self.spline.dof();
-        let mut q = [0.0; 64];
-        let (q, qd, qdd) = (&mut q[..dof], &mut self.qd, &mut self.qdd);
-        self.spline.evaluate_qva(t, q, qd, qdd);
-        qd.iter().map(|v| v * v).sum::<f64>().sqrt()
+    fn speed(&self, t: f64) -> f64 {
+        self.spline.speed(t)
     }
 
     /// ∫_a^b |q̇| dt by 3-point Gauss–Legendre (a, b within one spline segment).
-    fn length(&mut self, a: f64, b: f64) -> f64 {
+    fn length(&self, a: f64, b: f64) -> f64 {
         let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
         GAUSS
             .iter()

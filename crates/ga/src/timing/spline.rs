@@ -453,6 +453,21 @@ impl ClampedSpline {
         }
     }
 
+    /// Speed |q̇(t)| (the Euclidean norm of the joint velocity) at time `t` (clamped to
+    /// `[0, t_n]`).
+    #[inline]
+    pub fn speed(&self, t: f64) -> f64 {
+        let (j, tau) = self.locate(t);
+        self.coef[j * self.dof..(j + 1) * self.dof]
+            .iter()
+            .map(|&[_, b, c, d]| {
+                let v = b + tau * (2.0 * c + tau * 3.0 * d);
+                v * v
+            })
+            .sum::<f64>()
+            .sqrt()
+    }
+
     /// Position at time `t` (clamped to `[0, t_n]`).
     #[inline]
     pub fn position(&self, t: f64, q: &mut [f64]) {
