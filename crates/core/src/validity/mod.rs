@@ -268,6 +268,19 @@ impl ValidityData {
     }
 }
 
+/// The `i`-th obstacle in the order that puts obstacle `first` first, the others in index
+/// order after it.
+#[inline(always)]
+fn nearest_first(first: usize, i: usize) -> usize {
+    if i == 0 {
+        first
+    } else if i <= first {
+        i - 1
+    } else {
+        i
+    }
+}
+
 /// Signed distance from a point to a box (box frame coordinates `p`, half extents `he`).
 #[inline(always)]
 fn point_box(p: &V3, he: &V3) -> f64 {
@@ -854,13 +867,7 @@ impl ValidityChecker {
             let mut least = f64::INFINITY;
             let mut arg = first;
             for i in 0..no {
-                let o = if i == 0 {
-                    first
-                } else if i <= first {
-                    i - 1
-                } else {
-                    i
-                };
+                let o = nearest_first(first, i);
                 let d = self.group_obstacle(data, g, o, enough.min(least), stop, true);
                 if !(d > stop) {
                     data.nearest[u] = o;
@@ -894,6 +901,34 @@ impl ValidityChecker {
         d - s1.radius - s2.radius
     }
 
+    /// The pairs of `p` in runs with the same first segment: (that segment, the run's range in
+    /// `pairs`).
+    fn pair_runs<'a>(
+        &'a self,
+        p: &'a PairUnit,
+    ) -> impl Iterator<Item = (usize, std::ops::Range<usize>)> + 'a {
+        let mut k = p.first;
+        std::iter::from_fn(move || {
+            if k >= p.end {
+                return None;
+            }
+            let i = self.pairs[k].0;
+            let start = k;
+            while k < p.end && self.pairs[k].0 == i {
+                k += 1;
+            }
+            Some((i, start..k))
+        })
+    }
+
+    /// Distance from checker segment `i` (world endpoints computed) to the sphere (`c`, `r`),
+    /// minus its radius: a lower bound on its clearance to anything within the sphere.
+    #[inline]
+    fn segment_sphere(&self, data: &ValidityData, i: usize, c: &P3, r: f64) -> f64 {
+        let (a, b) = data.world[i];
+        (closest_on_segment(&a, &b, c).1 - c).norm() - self.segs[i].radius - r
+    }
+
     /// As [`ValidityChecker::group_obstacle`] for the pairs of unit `u`.
     #[inline]
     fn unit_bound(&self, data: &mut ValidityData, u: usize, enough: f64, stop: f64) -> f64 {
@@ -909,31 +944,21 @@ impl ValidityChecker {
         let mut least = f64::INFINITY;
         // Pairs sorted by their first segment: a segment far from the other group's sphere
         // skips all its pairs.
-        let mut k = p.first;
-        while k < p.end {
-            let i = self.pairs[k].0;
-            let mut e = k + 1;
-            while e < p.end && self.pairs[e].0 == i {
-                e += 1;
-            }
-            if e - k > 1 {
-                let (a, b) = data.world[i];
-                let far =
-                    (closest_on_segment(&a, &b, &cb).1 - cb).norm() - self.segs[i].radius - rb;
+        for (i, run) in self.pair_runs(p) {
+            if run.len() > 1 {
+                let far = self.segment_sphere(data, i, &cb, rb);
                 if far > enough.min(least) {
                     least = least.min(far);
-                    k = e;
                     continue;
                 }
             }
-            for kk in k..e {
+            for kk in run {
                 let d = self.pair_distance(data, i, self.pairs[kk].1);
                 if !(d > stop) {
                     return d;
                 }
                 least = least.min(d);
             }
-            k = e;
         }
         least
     }

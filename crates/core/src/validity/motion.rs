@@ -1,9 +1,8 @@
 //! The motion check of [`ValidityChecker`]: fast rejection, then conservative advancement per
 //! link group and group pair (see the parent module's documentation).
 
-use super::{ValidityChecker, ValidityData, MAX_MOTION_EVALUATIONS, SLACK};
+use super::{nearest_first, ValidityChecker, ValidityData, MAX_MOTION_EVALUATIONS, SLACK};
 use crate::collision::local_advance;
-use crate::geometry::closest_on_segment;
 use crate::model::JointKind;
 
 /// Joint-space length (radians) per bisection level of the fast rejection of
@@ -258,13 +257,7 @@ impl ValidityChecker {
         let (mut least, mut pruned) = (f64::INFINITY, f64::INFINITY);
         let multi = gr.end - gr.first > 1;
         for i in 0..no {
-            let o = if i == 0 {
-                first
-            } else if i <= first {
-                i - 1
-            } else {
-                i
-            };
+            let o = nearest_first(first, i);
             // A lower bound on every member's clearance to o.
             let mut coarse = f64::NEG_INFINITY;
             if multi {
@@ -339,27 +332,16 @@ impl ValidityChecker {
         let (mut least, mut pruned) = (f64::INFINITY, f64::INFINITY);
         // Pairs sorted by their first segment: a segment far from the other group's sphere
         // skips all its pairs.
-        let mut k = p.first;
-        while k < p.end {
-            let i = self.pairs[k].0;
-            let mut e = k + 1;
-            while e < p.end && self.pairs[e].0 == i {
-                e += 1;
-            }
+        for (i, run) in self.pair_runs(p) {
             let vi = self.seg_speed(data, i, p.j0);
-            if e - k > 1 {
-                let (a, b) = data.world[i];
-                let far = (closest_on_segment(&a, &b, &cb).1 - cb).norm()
-                    - self.segs[i].radius
-                    - rb
-                    - SLACK;
+            if run.len() > 1 {
+                let far = self.segment_sphere(data, i, &cb, rb) - SLACK;
                 if far > m && self.clear_for(far, vi + vb) >= best {
                     pruned = pruned.min(far);
-                    k = e;
                     continue;
                 }
             }
-            for kk in k..e {
+            for kk in run {
                 let j = self.pairs[kk].1;
                 let d = self.pair_distance(data, i, j) - SLACK;
                 if !(d > m) {
@@ -368,7 +350,6 @@ impl ValidityChecker {
                 least = least.min(d);
                 best = best.min(self.clear_for(d, vi + self.seg_speed(data, j, p.j0)));
             }
-            k = e;
         }
         Some((least, pruned, best))
     }
