@@ -493,19 +493,76 @@ fn panda_problem_ends_are_valid() {
 #[test]
 fn panda_motions_satisfy_the_contract() {
     let Some(p) = panda() else { return };
-    let m = &p.model;
+    let tally = mbm_motions_tally(&p.model, &p.problems, 6);
+    eprintln!("panda motions: {tally:?}");
+    assert!(tally.accepted > 30 && tally.rejected > 30, "{tally:?}");
+}
+
+/// The contract on the spherized UR5 (with VAMP's self-collision pairs, many of them between
+/// links that stay close) in MotionBenchMaker scenes.
+#[test]
+fn ur5_motions_satisfy_the_contract() {
+    let Some((_, ur5, problems)) = ur5() else {
+        return;
+    };
+    let tally = mbm_motions_tally(&ur5, &problems, 7);
+    eprintln!("ur5 motions: {tally:?}");
+    assert!(tally.accepted > 30 && tally.rejected > 30, "{tally:?}");
+}
+
+/// The contract on self-collision alone: the spherized Panda and UR5 without obstacles, on
+/// long motions (many pass close to a self-collision) and short ones.
+#[test]
+fn self_collision_motions_satisfy_the_contract() {
+    let (Some(p), Some((_, ur5, _))) = (panda(), ur5()) else {
+        return;
+    };
+    let scene = Scene::new(Vec::new()).unwrap();
+    for (name, m) in [("panda", &p.model), ("ur5", &ur5)] {
+        let bound = MotionBound::new(m).unwrap();
+        let mut d = Data::new(m);
+        let checker = ValidityChecker::new(m, &scene, DEFAULT_MARGIN).unwrap();
+        let mut vd = ValidityData::new(&checker);
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let mut tally = Tally::default();
+        for k in 0..400 {
+            let qa = loop {
+                let q = random_in_limits(&mut rng, m);
+                if checker.config_valid(&mut vd, &q) {
+                    break q;
+                }
+            };
+            let step = [0.3, 1.0, 3.0, 10.0][k % 4];
+            let qb: Vec<f64> = qa
+                .iter()
+                .zip(&m.joints)
+                .map(|(v, j)| (v + rng.random_range(-step..step)).clamp(j.limits.min, j.limits.max))
+                .collect();
+            check_motion(
+                m, &mut d, &scene, &bound, &checker, &mut vd, &qa, &qb, 300, &mut tally,
+            );
+        }
+        eprintln!("{name} self-collision motions: {tally:?}");
+        assert!(
+            tally.accepted > 50 && tally.rejected > 50,
+            "{name}: {tally:?}"
+        );
+    }
+}
+
+/// [`check_motion`] on motions in four MotionBenchMaker sets: from the start or a random
+/// valid configuration, by a planner-sized step or to anywhere.
+fn mbm_motions_tally(m: &Model, problems: &mbm::MbmFile, seed: u64) -> Tally {
     let bound = MotionBound::new(m).unwrap();
     let mut d = Data::new(m);
-    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut tally = Tally::default();
     for set in ["table_pick", "bookshelf_small", "cage", "box"] {
-        for problem in p.problems.problems[set].iter().step_by(20) {
+        for problem in problems.problems[set].iter().step_by(20) {
             let scene = problem.scene(CylinderModel::Exact).unwrap();
             let checker = ValidityChecker::new(m, &scene, DEFAULT_MARGIN).unwrap();
             let mut vd = ValidityData::new(&checker);
             for k in 0..12 {
-                // From the start or a random valid configuration, by a planner-sized step or
-                // to anywhere.
                 let qa = if k % 3 == 0 {
                     problem.start.clone()
                 } else {
@@ -533,8 +590,7 @@ fn panda_motions_satisfy_the_contract() {
             }
         }
     }
-    eprintln!("panda motions: {tally:?}");
-    assert!(tally.accepted > 30 && tally.rejected > 30, "{tally:?}");
+    tally
 }
 
 /// VAMP's spherized UR5 with the SRDF's self-collision pairs, and with those of them VAMP

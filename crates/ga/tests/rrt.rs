@@ -201,19 +201,33 @@ fn a_spent_budget_returns_unsolved_with_a_reason() {
 
 #[test]
 fn motionbenchmaker_panda_problems() {
+    motionbenchmaker_problems("panda", 3);
+}
+
+/// The UR5, whose self-collision pairs include links that stay close: 20 problems per set,
+/// enough that a motion check which over-steps a grazing pair returns a motion the final
+/// check rejects.
+#[test]
+fn motionbenchmaker_ur5_problems() {
+    motionbenchmaker_problems("ur5", 20);
+}
+
+/// The first `per_set` valid problems of every set of `robot`: all solved, and every motion
+/// returned accepted by the checker and by the final conservative check.
+fn motionbenchmaker_problems(robot: &str, per_set: usize) {
     let Some(dir) = data_dir() else {
         eprintln!("skipped: no MotionBenchMaker data (set PUMAGA_MBM_DIR)");
         return;
     };
-    let model = pumaga_core::mbm::robot_model(&dir, "panda").unwrap();
-    let file = load_mbm(dir.join("mbm_panda.json")).unwrap();
+    let model = pumaga_core::mbm::robot_model(&dir, robot).unwrap();
+    let file = load_mbm(dir.join(format!("mbm_{robot}.json"))).unwrap();
     let mut solved = 0;
     let mut total = 0;
     for (set, problems) in &file.problems {
         for p in problems
             .iter()
             .filter(|p| p.vamp_valid != Some(false))
-            .take(3)
+            .take(per_set)
         {
             let scene = p.scene(CylinderModel::Capsule).unwrap();
             let Ok(problem) = PlanningProblem::new(
@@ -250,7 +264,7 @@ fn motionbenchmaker_panda_problems() {
             solved += 1;
         }
     }
-    eprintln!("MotionBenchMaker Panda: {solved}/{total} solved");
+    eprintln!("MotionBenchMaker {robot}: {solved}/{total} solved");
     assert!(total >= 15, "{total} problems usable");
     assert_eq!(solved, total);
 }
