@@ -508,7 +508,6 @@ fn advance_from(
     opts: &MotionOptions,
 ) -> MotionCheck {
     let ns = model.segments.len();
-    let n = model.dof();
     let mut s = 0.0f64;
     let mut steps = 0usize;
     let mut min_c = f64::INFINITY;
@@ -525,7 +524,6 @@ fn advance_from(
         }
         forward_unchecked(model, kdata, q);
         let kdata = &*kdata;
-        let axis = |j: usize| frame_axis(model, kdata, j);
         steps += 1;
         let mut c_all = f64::INFINITY;
         let mut step = f64::INFINITY;
@@ -556,16 +554,7 @@ fn advance_from(
                 hint.0 = i;
             }
             if v > 0.0 && c / v < step {
-                let (pa, pb) = (&model.points[seg.a], &model.points[seg.b]);
-                let t = if pa.frame == pb.frame {
-                    let rates = &bound.rates[i * n..(i + 1) * n];
-                    let ends = [&kdata.points[seg.a].coords, &kdata.points[seg.b].coords];
-                    let local =
-                        local_advance(c, ends, 0.0, 0..pa.frame.min(n), rates, speeds, axis);
-                    local.max(c / v)
-                } else {
-                    c / v
-                };
+                let t = segment_local_advance(model, kdata, bound, speeds, i, 0, c).max(c / v);
                 if t < step {
                     step = t;
                     hint.1 = i;
@@ -581,7 +570,8 @@ fn advance_from(
             w[1] = c + v * s;
             c_all = c_all.min(c);
             if v > 0.0 && c / v < step {
-                step = step.min(pair_advance(model, kdata, bound, speeds, i, j, c).max(c / v));
+                let local = pair_local_advance(model, kdata, bound, speeds, i, j, c);
+                step = step.min(local.max(c / v));
             }
         }
         min_c = min_c.min(c_all);
@@ -619,10 +609,45 @@ fn frame_axis(model: &Model, kdata: &Data, j: usize) -> Option<(Vector3<f64>, Ve
     })
 }
 
+/// The frame segment `k` is fixed in, `None` when its ends lie in different frames.
+fn single_frame(model: &Model, k: usize) -> Option<usize> {
+    let s = &model.segments[k];
+    let (fa, fb) = (model.points[s.a].frame, model.points[s.b].frame);
+    (fa == fb).then_some(fa)
+}
+
+/// [`local_advance`] of segment `k` at clearance `c`, moved by the joints from `j0` up to
+/// its frame; 0 when it spans frames.
+fn segment_local_advance(
+    model: &Model,
+    kdata: &Data,
+    bound: &MotionBound,
+    speeds: &[f64],
+    k: usize,
+    j0: usize,
+    c: f64,
+) -> f64 {
+    let Some(f) = single_frame(model, k) else {
+        return 0.0;
+    };
+    let n = model.dof();
+    let seg = &model.segments[k];
+    let ends = [&kdata.points[seg.a].coords, &kdata.points[seg.b].coords];
+    local_advance(
+        c,
+        ends,
+        0.0,
+        j0.min(n)..f.min(n),
+        &bound.rates[k * n..(k + 1) * n],
+        speeds,
+        |j| frame_axis(model, kdata, j),
+    )
+}
+
 /// [`local_advance`] of self-collision pair (`i`, `j`) at clearance `c`: the segment of the
 /// higher frame moves relative to the other one's frame by the joints between the two; 0
 /// when a segment spans frames.
-fn pair_advance(
+fn pair_local_advance(
     model: &Model,
     kdata: &Data,
     bound: &MotionBound,
@@ -631,27 +656,13 @@ fn pair_advance(
     j: usize,
     c: f64,
 ) -> f64 {
-    let frames = |k: usize| {
-        let s = &model.segments[k];
-        let (fa, fb) = (model.points[s.a].frame, model.points[s.b].frame);
-        (fa == fb).then_some(fa)
-    };
-    let (Some(fi), Some(fj)) = (frames(i), frames(j)) else {
-        return 0.0;
-    };
-    let (k, lo, hi) = if fi <= fj { (j, fi, fj) } else { (i, fj, fi) };
-    let n = model.dof();
-    let seg = &model.segments[k];
-    let ends = [&kdata.points[seg.a].coords, &kdata.points[seg.b].coords];
-    local_advance(
-        c,
-        ends,
-        0.0,
-        lo.min(n)..hi.min(n),
-        &bound.rates[k * n..(k + 1) * n],
-        speeds,
-        |a| frame_axis(model, kdata, a),
-    )
+    match (single_frame(model, i), single_frame(model, j)) {
+        (Some(fi), Some(fj)) if fi <= fj => {
+            segment_local_advance(model, kdata, bound, speeds, j, fi, c)
+        }
+        (Some(_), Some(fj)) => segment_local_advance(model, kdata, bound, speeds, i, fj, c),
+        _ => 0.0,
+    }
 }
 
 #[cfg(test)]
